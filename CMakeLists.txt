@@ -1,0 +1,91 @@
+cmake_minimum_required(VERSION 3.22)
+project(cakeflow VERSION 0.1.0 LANGUAGES C CXX)
+
+# ---- options ---------------------------------------------------------------------------------
+option(CAKEFLOW_ENABLE_TESTS "Build the GoogleTest unit and validation tests" ON)
+option(CAKEFLOW_ENABLE_BENCH "Build the Google Benchmark throughput benchmarks" ON)
+set(CAKEFLOW_OFFLOAD "none" CACHE STRING "OpenMP target offload: none | nvptx")
+set_property(CACHE CAKEFLOW_OFFLOAD PROPERTY STRINGS none nvptx)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+# ---- dependencies (Debian packages; see ./setup) -----------------------------------------------
+find_package(OpenMP REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(CLI11 REQUIRED)
+find_path(TOML11_INCLUDE_DIR toml.hpp REQUIRED)
+if(CAKEFLOW_ENABLE_TESTS)
+  find_package(GTest REQUIRED)
+endif()
+if(CAKEFLOW_ENABLE_BENCH)
+  find_package(benchmark REQUIRED)
+endif()
+
+include(FeatureSummary)
+add_feature_info(tests CAKEFLOW_ENABLE_TESTS "GoogleTest unit/validation tests")
+add_feature_info(bench CAKEFLOW_ENABLE_BENCH "Google Benchmark throughput benchmarks")
+
+if(CAKEFLOW_OFFLOAD STREQUAL "nvptx")
+  set(CAKEFLOW_OFFLOAD_FLAG 1)
+  set(CAKEFLOW_OFFLOAD_FLAGS -foffload=nvptx-none "-foffload-options=nvptx-none=-misa=sm_80 -lm"
+      -fcf-protection=none -fno-stack-protector)
+else()
+  set(CAKEFLOW_OFFLOAD_FLAG 0)
+  set(CAKEFLOW_OFFLOAD_FLAGS)
+endif()
+configure_file(include/cakeflow/config.hpp.in ${CMAKE_BINARY_DIR}/include/cakeflow/config.hpp @ONLY)
+
+set(CAKEFLOW_WARNINGS -Wall -Wextra -Wno-unknown-pragmas)
+
+# ---- kernels: OpenMP loops, no I/O -------------------------------------------------------------
+add_library(cakeflow_kernels STATIC
+  kernels/binning.cpp
+  kernels/contact.cpp
+  kernels/integrate.cpp)
+target_include_directories(cakeflow_kernels PUBLIC ${CMAKE_SOURCE_DIR}/include
+                                                   ${CMAKE_BINARY_DIR}/include)
+target_link_libraries(cakeflow_kernels PUBLIC OpenMP::OpenMP_CXX)
+target_compile_options(cakeflow_kernels PUBLIC ${CAKEFLOW_OFFLOAD_FLAGS} PRIVATE ${CAKEFLOW_WARNINGS})
+target_link_options(cakeflow_kernels PUBLIC ${CAKEFLOW_OFFLOAD_FLAGS})
+
+# ---- host: time loop, case files, I/O, CLI -----------------------------------------------------
+add_library(cakeflow_host STATIC
+  host/particles.cpp
+  host/dem.cpp
+  host/case.cpp
+  host/materials.cpp
+  host/insertion.cpp
+  host/json.cpp
+  host/output.cpp
+  host/progress.cpp
+  host/experiment_collision.cpp
+  host/experiment_packing.cpp
+  host/packing_metrics.cpp
+  host/run.cpp)
+target_include_directories(cakeflow_host PUBLIC ${CMAKE_SOURCE_DIR}/host ${TOML11_INCLUDE_DIR}
+                                                ${HDF5_INCLUDE_DIRS})
+target_link_libraries(cakeflow_host PUBLIC cakeflow_kernels Eigen3::Eigen ${HDF5_C_LIBRARIES})
+target_compile_definitions(cakeflow_host PUBLIC ${HDF5_DEFINITIONS})
+target_compile_options(cakeflow_host PRIVATE ${CAKEFLOW_WARNINGS})
+
+add_executable(cakeflow host/main.cpp)
+target_link_libraries(cakeflow PRIVATE cakeflow_host CLI11::CLI11)
+target_compile_options(cakeflow PRIVATE ${CAKEFLOW_WARNINGS})
+
+# ---- tests and benchmarks ----------------------------------------------------------------------
+if(CAKEFLOW_ENABLE_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(CAKEFLOW_ENABLE_BENCH)
+  add_subdirectory(bench)
+endif()
+
+feature_summary(WHAT ENABLED_FEATURES DISABLED_FEATURES)

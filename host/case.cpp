@@ -1,0 +1,427 @@
+// host/case.cpp -- strict TOML case loading (DESIGN sec. 5). See case.hpp for the rules.
+#include "case.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <toml.hpp>
+
+namespace cakeflow {
+
+namespace {
+
+std::string type_name(const toml::value& v)
+{
+  if (v.is_floating() || v.is_integer()) return "a number";
+  if (v.is_boolean()) return "a boolean";
+  if (v.is_string()) return "a string";
+  if (v.is_array()) return "an array";
+  if (v.is_table()) return "a table";
+  return "a date/time";
+}
+
+std::string fmt(double x)
+{
+  std::ostringstream s;
+  s << x;
+  return s.str();
+}
+
+class Reader {
+ public:
+  Reader(std::string file, toml::value root, std::set<std::string> overrides)
+      : file_(std::move(file)), root_(std::move(root)), overrides_(std::move(overrides))
+  {
+  }
+
+  [[noreturn]] void fail(const std::string& key, const std::string& problem) const
+  {
+    if (overrides_.count(key)) throw CaseError(file_, "--set " + key, problem);
+    throw CaseError(file_, key, problem);
+  }
+
+  const toml::value* find(const std::string& path)
+  {
+    const toml::value* v = &root_;
+    std::size_t start = 0;
+    while (true) {
+      const std::size_t dot = path.find('.', start);
+      const std::string part = path.substr(start, dot == std::string::npos ? dot : dot - start);
+      if (!v->is_table()) return nullptr;
+      const auto& t = v->as_table();
+      auto it = t.find(part);
+      if (it == t.end()) return nullptr;
+      v = &it->second;
+      if (dot == std::string::npos) break;
+      start = dot + 1;
+    }
+    used_.insert(path);
+    return v;
+  }
+
+  // Presence test that does not count as reading the key.
+  bool has(const std::string& path)
+  {
+    const bool was_used = used_.count(path) > 0;
+    const bool h = find(path) != nullptr;
+    if (!was_used) used_.erase(path);
+    return h;
+  }
+
+  double number(const std::string& path, double def)
+  {
+    const toml::value* v = find(path);
+    if (!v) return def;
+    if (v->is_floating()) return v->as_floating();
+    if (v->is_integer()) return static_cast<double>(v->as_integer());
+    fail(path, "expected a number, got " + type_name(*v));
+  }
+  double positive(const std::string& path, double def)
+  {
+    const double x = number(path, def);
+    if (!(x > 0.0) || !std::isfinite(x)) fail(path, "must be a positive number (got " + fmt(x) + ")");
+    return x;
+  }
+  double nonnegative(const std::string& path, double def)
+  {
+    const double x = number(path, def);
+    if (!(x >= 0.0) || !std::isfinite(x)) fail(path, "must be >= 0 (got " + fmt(x) + ")");
+    return x;
+  }
+  double in_range(const std::string& path, double def, double lo, double hi, bool lo_open)
+  {
+    const double x = number(path, def);
+    const bool ok = (lo_open ? x > lo : x >= lo) && x <= hi;
+    if (!ok)
+      fail(path, "must lie in " + std::string(lo_open ? "(" : "[") + fmt(lo) + ", " + fmt(hi) +
+                     "] (got " + fmt(x) + ")");
+    return x;
+  }
+  long integer(const std::string& path, long def)
+  {
+    const toml::value* v = find(path);
+    if (!v) return def;
+    if (v->is_integer()) return static_cast<long>(v->as_integer());
+    if (v->is_floating() && std::floor(v->as_floating()) == v->as_floating())
+      return static_cast<long>(v->as_floating());
+    fail(path, "expected an integer, got " + type_name(*v));
+  }
+  bool boolean(const std::string& path, bool def)
+  {
+    const toml::value* v = find(path);
+    if (!v) return def;
+    if (v->is_boolean()) return v->as_boolean();
+    fail(path, "expected true or false, got " + type_name(*v));
+  }
+  std::string string(const std::string& path, const std::string& def,
+                     const std::vector<std::string>& allowed = {})
+  {
+    const toml::value* v = find(path);
+    if (!v) return def;
+    if (!v->is_string()) fail(path, "expected a string, got " + type_name(*v));
+    const std::string s = v->as_string().str;
+    if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), s) == allowed.end()) {
+      std::string list;
+      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+      fail(path, "'" + s + "' is not one of: " + list);
+    }
+    return s;
+  }
+  template <class T, class Conv>
+  std::array<T, 3> triple(const std::string& path, std::array<T, 3> def, Conv conv)
+  {
+    const toml::value* v = find(path);
+    if (!v) return def;
+    if (!v->is_array() || v->as_array().size() != 3)
+      fail(path, "expected an array of 3 values, got " + type_name(*v));
+    std::array<T, 3> out{};
+    for (int k = 0; k < 3; ++k) out[k] = conv(v->as_array()[k], path);
+    return out;
+  }
+  std::array<double, 3> vec3(const std::string& path, std::array<double, 3> def)
+  {
+    return triple<double>(path, def, [this](const toml::value& e, const std::string& p) {
+      if (e.is_floating()) return e.as_floating();
+      if (e.is_integer()) return static_cast<double>(e.as_integer());
+      fail(p, "array elements must be numbers, got " + type_name(e));
+    });
+  }
+  std::array<bool, 3> bool3(const std::string& path, std::array<bool, 3> def)
+  {
+    return triple<bool>(path, def, [this](const toml::value& e, const std::string& p) {
+      if (e.is_boolean()) return e.as_boolean();
+      fail(p, "array elements must be true or false, got " + type_name(e));
+    });
+  }
+  std::vector<std::string> table_keys(const std::string& path)
+  {
+    std::vector<std::string> keys;
+    const bool was_used = used_.count(path) > 0;
+    const toml::value* v = find(path);
+    if (!was_used) used_.erase(path);
+    if (!v) return keys;
+    if (!v->is_table()) fail(path, "expected a table, got " + type_name(*v));
+    for (const auto& kv : v->as_table()) keys.push_back(kv.first);
+    std::sort(keys.begin(), keys.end());
+    return keys;
+  }
+
+  // Every leaf that nobody read is an error: misspelt or unsupported keys never pass silently.
+  void check_unused()
+  {
+    std::vector<std::string> unused;
+    collect(root_, "", unused);
+    std::sort(unused.begin(), unused.end());
+    if (!unused.empty()) fail(unused.front(), "unknown key (check the spelling; see docs/cases.md)");
+  }
+
+ private:
+  void collect(const toml::value& v, const std::string& prefix, std::vector<std::string>& out)
+  {
+    if (v.is_table() && !used_.count(prefix)) {
+      for (const auto& kv : v.as_table())
+        collect(kv.second, prefix.empty() ? kv.first : prefix + "." + kv.first, out);
+      return;
+    }
+    if (!used_.count(prefix)) out.push_back(prefix);
+  }
+
+  std::string file_;
+  toml::value root_;
+  std::set<std::string> overrides_;
+  std::set<std::string> used_;
+};
+
+// Applies one --set key.path=value: the value is a TOML literal, or else a bare string.
+void apply_override(toml::value& root, const std::string& file, const std::string& assignment,
+                    std::set<std::string>& keys)
+{
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw CaseError(file, "--set " + assignment, "expected key.path=value");
+  const std::string key = assignment.substr(0, eq);
+  const std::string text = assignment.substr(eq + 1);
+  toml::value value;
+  try {
+    std::istringstream in("v = " + text);
+    value = toml::parse(in, "--set").as_table().at("v");
+  } catch (const std::exception&) {
+    value = toml::value(text);
+  }
+  toml::value* t = &root;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t dot = key.find('.', start);
+    const std::string part = key.substr(start, dot == std::string::npos ? dot : dot - start);
+    if (part.empty()) throw CaseError(file, "--set " + key, "empty key component");
+    if (!t->is_table()) throw CaseError(file, "--set " + key, "parent is not a table");
+    auto& tab = t->as_table();
+    if (dot == std::string::npos) {
+      tab[part] = value;
+      break;
+    }
+    if (!tab.count(part)) tab[part] = toml::table{};
+    t = &tab[part];
+    start = dot + 1;
+  }
+  keys.insert(key);
+}
+
+InteractionSpec read_interaction(Reader& r, const std::string& prefix, const InteractionSpec& def)
+{
+  InteractionSpec s;
+  s.restitution = r.in_range(prefix + ".restitution", def.restitution, 0.0, 1.0, true);
+  s.sliding_friction = r.nonnegative(prefix + ".sliding_friction", def.sliding_friction);
+  s.rolling_friction = r.nonnegative(prefix + ".rolling_friction", def.rolling_friction);
+  s.work_of_adhesion = r.nonnegative(prefix + ".work_of_adhesion", def.work_of_adhesion);
+  s.restitution_model =
+      r.string(prefix + ".restitution_model", def.restitution_model, {"constant", "stokes"});
+  return s;
+}
+
+}  // namespace
+
+int species_index(const Case& c, const std::string& name)
+{
+  for (std::size_t i = 0; i < c.species.size(); ++i)
+    if (c.species[i].name == name) return static_cast<int>(i);
+  return -1;
+}
+
+Case load_case(const std::string& file, const std::vector<std::string>& sets)
+{
+  if (!std::filesystem::is_regular_file(file)) throw CaseError(file, "", "cannot read the case file (no such file)");
+  std::ifstream probe(file);
+  if (!probe) throw CaseError(file, "", "cannot read the case file (permission denied?)");
+  toml::value root;
+  try {
+    root = toml::parse(file);
+  } catch (const std::exception& e) {
+    std::string msg = e.what();
+    std::replace(msg.begin(), msg.end(), '\n', ' ');
+    throw CaseError(file, "", "not valid TOML: " + msg);
+  }
+  std::set<std::string> override_keys;
+  for (const auto& s : sets) apply_override(root, file, s, override_keys);
+
+  Reader r(file, root, override_keys);
+  Case c;
+  c.file = file;
+  c.name = std::filesystem::path(file).stem().string();
+  c.overrides.assign(override_keys.begin(), override_keys.end());
+
+  if (!r.has("experiment.kind")) r.fail("experiment.kind", "missing (one of collision, settling, packing, fixed_bed, consolidation, suspension)");
+  c.kind = r.string("experiment.kind", "",
+                    {"collision", "settling", "packing", "fixed_bed", "consolidation", "suspension"});
+
+  // [domain]
+  c.size = r.vec3("domain.size", c.size);
+  for (int d = 0; d < 3; ++d)
+    if (!(c.size[d] > 0.0)) r.fail("domain.size", "every extent must be > 0");
+  c.periodic = r.bool3("domain.periodic", c.periodic);
+  c.cell_size = r.nonnegative("domain.cell_size", 0.0);
+  c.gravity = r.vec3("domain.gravity", c.gravity);
+  c.bottom_wall = r.boolean("domain.bottom_wall", !c.periodic[2]);
+  c.top_wall = r.boolean("domain.top_wall", !c.periodic[2]);
+  if (c.periodic[2] && (c.bottom_wall || c.top_wall))
+    r.fail("domain.periodic", "z is periodic but a bottom/top wall is enabled");
+
+  // [time]
+  c.dt = r.positive("time.dt", c.dt);
+  c.end = r.positive("time.end", c.end);
+  c.fluid_dt = r.nonnegative("time.fluid_dt", 0.0);
+  c.max_velocity = r.nonnegative("time.max_velocity", 0.0);
+
+  // [fluid]
+  c.fluid_enabled = r.boolean("fluid.enabled", false);
+  c.fluid_density = r.positive("fluid.density", c.fluid_density);
+  c.fluid_viscosity = r.positive("fluid.viscosity", c.fluid_viscosity);
+  c.inlet_velocity = r.number("fluid.inlet_velocity", 0.0);
+  if (c.fluid_enabled)
+    r.fail("fluid.enabled", "this build has the dry DEM engine only; the fluid phase (issue 3) is "
+                            "not part of it yet, set fluid.enabled = false");
+
+  // [species.NAME]
+  const auto names = r.table_keys("species");
+  if (names.empty()) r.fail("species", "no species defined (add a [species.particle] table)");
+  for (const auto& nm : names) {
+    const std::string p = "species." + nm;
+    SpeciesSpec s;
+    s.name = nm;
+    if (!r.has(p + ".diameter")) r.fail(p + ".diameter", "missing");
+    s.diameter = r.positive(p + ".diameter", 0.0);
+    s.density = r.positive(p + ".density", s.density);
+    s.youngs_modulus = r.positive(p + ".youngs_modulus", s.youngs_modulus);
+    s.poisson_ratio = r.in_range(p + ".poisson_ratio", s.poisson_ratio, 0.0, 0.5, false);
+    if (s.poisson_ratio >= 0.5) r.fail(p + ".poisson_ratio", "must be < 0.5");
+    const bool has_count = r.has(p + ".count"), has_mass = r.has(p + ".mass"),
+               has_frac = r.has(p + ".mass_fraction");
+    if (int(has_count) + int(has_mass) + int(has_frac) != 1)
+      r.fail(p, "give exactly one of count, mass, mass_fraction");
+    if (has_count) {
+      s.count = r.integer(p + ".count", 0);
+      if (s.count < 0) r.fail(p + ".count", "must be >= 0");
+    }
+    if (has_mass) s.mass = r.positive(p + ".mass", 0.0);
+    if (has_frac) s.mass_fraction = r.in_range(p + ".mass_fraction", 0.0, 0.0, 1.0, false);
+    c.species.push_back(s);
+  }
+  // Bigger particles first (sec. 4.2.2: big ones are inserted first).
+  std::stable_sort(c.species.begin(), c.species.end(),
+                   [](const SpeciesSpec& a, const SpeciesSpec& b) { return a.diameter > b.diameter; });
+  if (static_cast<int>(c.species.size()) + 1 > 8) r.fail("species", "at most 7 species are supported");
+  c.total_mass = r.number("particles.total_mass", -1.0);
+  if (r.has("particles.total_mass") && !(c.total_mass > 0.0))
+    r.fail("particles.total_mass", "must be a positive number");
+  bool any_frac = false;
+  double frac_sum = 0.0;
+  for (const auto& s : c.species)
+    if (s.mass_fraction >= 0.0) {
+      any_frac = true;
+      frac_sum += s.mass_fraction;
+    }
+  if (any_frac && c.total_mass <= 0.0)
+    r.fail("particles.total_mass", "missing: species use mass_fraction");
+  if (any_frac && std::fabs(frac_sum - 1.0) > 1e-9)
+    r.fail("species", "mass_fraction values must add up to 1 (sum = " + fmt(frac_sum) + ")");
+  c.contact_capacity = static_cast<int>(r.integer("particles.contact_capacity", 16));
+  if (c.contact_capacity < 1 || c.contact_capacity > 256)
+    r.fail("particles.contact_capacity", "must lie in [1, 256]");
+  c.skin = r.positive("particles.skin", c.skin);
+
+  // [wall] material
+  c.wall_youngs_modulus = r.positive("wall.youngs_modulus", c.species.front().youngs_modulus);
+  c.wall_poisson_ratio = r.in_range("wall.poisson_ratio", c.species.front().poisson_ratio, 0.0, 0.5, false);
+  if (c.wall_poisson_ratio >= 0.5) r.fail("wall.poisson_ratio", "must be < 0.5");
+
+  // [interaction] defaults and [interaction.A-B] overrides
+  c.interaction = read_interaction(r, "interaction", InteractionSpec{});
+  for (const auto& key : r.table_keys("interaction")) {
+    if (!r.has("interaction." + key) || key == "restitution" || key == "sliding_friction" ||
+        key == "rolling_friction" || key == "work_of_adhesion" || key == "restitution_model")
+      continue;
+    const auto dash = key.find('-');
+    const std::string a = dash == std::string::npos ? key : key.substr(0, dash);
+    const std::string b = dash == std::string::npos ? "" : key.substr(dash + 1);
+    const int ia = species_index(c, a);
+    const int ib = b == "wall" ? static_cast<int>(c.species.size()) : species_index(c, b);
+    if (ia < 0 || ib < 0)
+      r.fail("interaction." + key,
+             "expected a pair 'A-B' of species names (B may be 'wall'); unknown species");
+    const InteractionSpec s = read_interaction(r, "interaction." + key, c.interaction);
+    c.pair_interaction[{std::min(ia, ib), std::max(ia, ib)}] = s;
+  }
+
+  // [lubrication], [drag]
+  c.lubrication_enabled = r.boolean("lubrication.enabled", false);
+  c.lubrication_cutoff = r.positive("lubrication.cutoff", c.lubrication_cutoff);
+  c.lubrication_roughness = r.nonnegative("lubrication.roughness", c.lubrication_roughness);
+  c.lubrication_amplification = r.boolean("lubrication.amplification", true);
+  if (c.lubrication_enabled)
+    r.fail("lubrication.enabled", "lubrication needs the fluid phase, which this build does not "
+                                  "have yet; set lubrication.enabled = false");
+  c.drag_model = r.string("drag.model", c.drag_model,
+                          {"beetstra", "ergun_fand", "di_felice", "gidaspow", "lu_wei_wei"});
+
+  // [output], [random]
+  c.snapshot_interval = r.positive("output.snapshot_interval", c.snapshot_interval);
+  c.checkpoint_interval = r.positive("output.checkpoint_interval", c.checkpoint_interval);
+  c.series_interval = r.nonnegative("output.series_interval", 0.0);
+  c.seed = r.integer("random.seed", 1);
+  if (c.seed < 1) r.fail("random.seed", "must be >= 1 (Park-Miller generator)");
+
+  // [insertion]
+  if (r.has("insertion.region_min") || r.has("insertion.region_max")) {
+    c.insert_region_set = true;
+    c.insert_min = r.vec3("insertion.region_min", {0.0, 0.0, 0.0});
+    c.insert_max = r.vec3("insertion.region_max", c.size);
+    for (int d = 0; d < 3; ++d)
+      if (!(c.insert_max[d] > c.insert_min[d]) || c.insert_min[d] < 0.0 ||
+          c.insert_max[d] > c.size[d] * (1 + 1e-12))
+        r.fail("insertion.region_max", "the region must be non-empty and inside domain.size");
+  }
+
+  // [experiment]
+  c.target = r.string("experiment.target", c.target, {"wall", "particle"});
+  c.impact_velocity = r.nonnegative("experiment.impact_velocity", c.impact_velocity);
+  c.impact_angle = r.in_range("experiment.impact_angle", 0.0, 0.0, 89.9, false);
+  c.initial_gap = r.positive("experiment.initial_gap", c.initial_gap);
+  c.release_height = r.nonnegative("experiment.release_height", 0.0);
+  c.settle_velocity = r.positive("experiment.settle_velocity", c.settle_velocity);
+  c.check_interval = r.positive("experiment.check_interval", c.check_interval);
+  c.min_time = r.number("experiment.min_time", -1.0);
+  if (c.kind == "collision" && c.impact_velocity <= 0.0 && c.release_height <= 0.0)
+    r.fail("experiment.impact_velocity", "must be > 0 for a dry collision");
+
+  r.check_unused();
+  if (c.kind != "collision" && c.kind != "packing")
+    throw CaseError(file, "experiment.kind",
+                    "'" + c.kind + "' needs the fluid phase; this build runs 'collision' and 'packing'");
+  return c;
+}
+
+}  // namespace cakeflow

@@ -1,0 +1,125 @@
+// host/case.hpp -- case files (TOML): the parsed, validated description of one run (DESIGN sec. 5).
+//
+// Every key is read through CaseReader, which checks its type and range and marks it as used; any
+// key left unused afterwards is a misspelling or an unsupported key, and loading fails with
+// CaseError (exit code 2) naming the file, the key and the problem. No silent defaults for typos.
+#pragma once
+
+#include <array>
+#include <map>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace cakeflow {
+
+// A bad case/data file or CLI input: reported as "FILE: KEY: PROBLEM", exit code 2.
+class CaseError : public std::runtime_error {
+ public:
+  CaseError(const std::string& file, const std::string& key, const std::string& problem)
+      : std::runtime_error(file + ": " + (key.empty() ? "" : key + ": ") + problem)
+  {
+  }
+};
+
+struct SpeciesSpec {
+  std::string name;
+  double diameter = 0.0;        // m
+  double density = 2500.0;      // kg/m^3
+  double youngs_modulus = 1e8;  // Pa
+  double poisson_ratio = 0.3;
+  long count = -1;              // number of particles, or
+  double mass = -1.0;           // total mass of this species [kg], or
+  double mass_fraction = -1.0;  // fraction of [particles] total_mass
+};
+
+struct InteractionSpec {
+  double restitution = 0.1;
+  double sliding_friction = 0.6;
+  double rolling_friction = 0.002;
+  double work_of_adhesion = 0.0;
+  std::string restitution_model = "constant";
+};
+
+struct Case {
+  std::string file;  // path as given
+  std::string name;  // file stem
+  std::string kind;  // collision | settling | packing | fixed_bed | consolidation | suspension
+
+  // [domain]
+  std::array<double, 3> size{3e-3, 3e-3, 12e-3};
+  std::array<bool, 3> periodic{true, true, false};
+  double cell_size = 0.0;
+  std::array<double, 3> gravity{0.0, 0.0, -9.81};
+  bool bottom_wall = true;
+  bool top_wall = true;
+
+  // [time]
+  double dt = 5e-7;
+  double end = 0.5;
+  double fluid_dt = 0.0;
+  double max_velocity = 0.0;  // expected largest impact velocity for Eq. 2.70; 0: estimated
+
+  // [fluid]
+  bool fluid_enabled = false;
+  double fluid_density = 1000.0;
+  double fluid_viscosity = 1e-3;
+  double inlet_velocity = 0.0;
+
+  // [species.NAME], [particles]
+  std::vector<SpeciesSpec> species;
+  double total_mass = -1.0;
+  int contact_capacity = 16;  // history slots per particle
+  double skin = 0.25;         // neighbour skin, x largest diameter
+
+  // [wall] material and [interaction], [interaction.A-B] (B may be "wall")
+  double wall_youngs_modulus = -1.0;  // -1: the first species' value
+  double wall_poisson_ratio = -1.0;
+  InteractionSpec interaction;
+  std::map<std::pair<int, int>, InteractionSpec> pair_interaction;  // wall = species.size()
+
+  // [lubrication] (parsed for the coupled solver; must stay disabled in dry runs)
+  bool lubrication_enabled = false;
+  double lubrication_cutoff = 0.001;
+  double lubrication_roughness = 0.01;
+  bool lubrication_amplification = true;
+
+  // [drag]
+  std::string drag_model = "beetstra";
+
+  // [output]
+  double snapshot_interval = 0.01;
+  double checkpoint_interval = 0.1;
+  double series_interval = 0.0;  // 0: snapshot_interval / 10
+
+  // [random]
+  long seed = 1;
+
+  // [insertion]: region of random insertion (default: the whole domain)
+  std::array<double, 3> insert_min{0, 0, 0};
+  std::array<double, 3> insert_max{0, 0, 0};
+  bool insert_region_set = false;
+
+  // [experiment] collision
+  std::string target = "wall";       // wall | particle
+  double impact_velocity = 0.1;      // m/s, relative approach speed
+  double impact_angle = 0.0;         // degrees from the normal
+  double initial_gap = 1e-6;         // m, surface gap at the start
+  double release_height = 0.0;       // m, used by the liquid collision case
+  // [experiment] packing
+  double settle_velocity = 1e-4;     // settled when KE < N 1/2 m v^2 with this v [m/s]
+  double check_interval = 5e-3;      // s between settling checks
+  double min_time = -1.0;            // s; -1: free-fall time across the domain
+
+  // Which keys came from --set (for messages).
+  std::vector<std::string> overrides;
+};
+
+// Loads FILE with `--set key.path=value` overrides applied first. Throws CaseError.
+Case load_case(const std::string& file, const std::vector<std::string>& sets = {});
+
+// Index of a species by name, -1 if absent.
+int species_index(const Case& c, const std::string& name);
+
+}  // namespace cakeflow

@@ -1,0 +1,126 @@
+// host/dem.cpp -- DEM time loop on the host: velocity Verlet around the contact kernel, with a
+// skin-triggered rebuild of the bin sort and neighbour list (sec. 2.8, "cell-based algorithm").
+#include "cakeflow/dem.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace cakeflow {
+
+void DemSystem::finalize()
+{
+  double dmax = 0.0;
+  for (double r : particles.radius) dmax = std::max(dmax, 2.0 * r);
+  if (skin <= 0.0) skin = 0.25 * dmax;
+  // Bins at least one interaction range (d_max + skin) wide; along periodic axes a multiple of 3
+  // bins when possible, so the 27 colour classes are conflict-free across the wrap.
+  const double range = dmax + skin;
+  for (int d = 0; d < 3; ++d) {
+    int nb = std::max(1, static_cast<int>(std::floor(box.len[d] / std::max(range, 1e-300))));
+    nb = std::min(nb, 1 << 10);
+    if (box.periodic[d] && nb >= 3) nb -= nb % 3;
+    grid_.n[d] = nb;
+    grid_.lo[d] = box.lo[d];
+    grid_.h[d] = box.len[d] / nb;
+    grid_.inv_h[d] = 1.0 / grid_.h[d];
+    grid_.periodic[d] = box.periodic[d];
+  }
+  need_build_ = true;
+  compute_forces();
+}
+
+void DemSystem::build_neighbors()
+{
+  const Index n = particles.size();
+  // Counting sort into bins (deterministic), then reorder every array for locality.
+  cell_of_.resize(n);
+  order_.resize(n);
+  cell_start_.resize(grid_.ncell() + 1);
+  ParticleView v = particles.view();
+  kernels::bin_particles(v, grid_, cell_of_.data());
+  kernels::counting_sort(cell_of_.data(), n, grid_.ncell(), cell_start_.data(), order_.data());
+  particles.permute(order_);
+  v = particles.view();
+
+  nb_count_.resize(n);
+  kernels::neighbor_count(v, box, grid_, cell_start_.data(), skin, nb_count_.data());
+  nb_offset_.resize(n + 1);
+  nb_offset_[0] = 0;
+  for (Index i = 0; i < n; ++i) nb_offset_[i + 1] = nb_offset_[i] + nb_count_[i];
+  nb_j_.resize(std::max<Index>(1, nb_offset_[n]));
+  kernels::neighbor_fill(v, box, grid_, cell_start_.data(), skin, nb_offset_.data(), nb_j_.data());
+
+  x0_ = particles.x;
+  y0_ = particles.y;
+  z0_ = particles.z;
+  need_build_ = false;
+  ++builds_;
+}
+
+bool DemSystem::displacement_exceeds_skin()
+{
+  const Index n = particles.size();
+  if (n == 0) return false;
+  blocks_a_.resize(reduction_blocks(n));
+  kernels::max_displacement2_blocks(particles.view(), box, x0_.data(), y0_.data(), z0_.data(),
+                                    blocks_a_.data());
+  double m = 0.0;
+  for (double b : blocks_a_) m = std::max(m, b);
+  return 4.0 * m > skin * skin;  // moved more than skin / 2
+}
+
+void DemSystem::compute_forces()
+{
+  if (need_build_ || displacement_exceeds_skin()) build_neighbors();
+  NeighborView nl{particles.size(), nb_offset_.data(), nb_j_.data()};
+  kernels::contact_forces(particles.view(), particles.history_view(), nl, box, walls, table, dt);
+  particles.swap_history();
+  if (extra_forces) extra_forces(*this);
+}
+
+void DemSystem::step()
+{
+  ParticleView v = particles.view();
+  kernels::kick(v, 0.5 * dt, gravity[0], gravity[1], gravity[2]);
+  kernels::drift(v, box, dt);
+  compute_forces();
+  kernels::kick(particles.view(), 0.5 * dt, gravity[0], gravity[1], gravity[2]);
+  ++steps_;
+  time_ = steps_ * dt;
+}
+
+StepStats DemSystem::energies()
+{
+  const Index n = particles.size();
+  StepStats s;
+  if (n == 0) return s;
+  blocks_a_.resize(reduction_blocks(n));
+  blocks_b_.resize(reduction_blocks(n));
+  kernels::kinetic_energy_blocks(particles.view(), blocks_a_.data(), blocks_b_.data());
+  for (std::size_t b = 0; b < blocks_a_.size(); ++b) {
+    s.ke_trans += blocks_a_[b];
+    s.ke_rot += blocks_b_[b];
+  }
+  return s;
+}
+
+void DemSystem::contact_stats(std::vector<int>& coordination, std::vector<double>& overlap_ratio)
+{
+  const Index n = particles.size();
+  coordination.assign(n, 0);
+  overlap_ratio.assign(n, 0.0);
+  if (need_build_) build_neighbors();
+  NeighborView nl{n, nb_offset_.data(), nb_j_.data()};
+  kernels::contact_stats(particles.view(), nl, box, walls, coordination.data(),
+                         overlap_ratio.data());
+}
+
+bool DemSystem::history_overflowed()
+{
+  for (int o : particles.hist_overflow)
+    if (o) return true;
+  return false;
+}
+
+}  // namespace cakeflow

@@ -1,0 +1,141 @@
+// host/experiment_collision.cpp -- a binary collision: sphere-wall or sphere-sphere, head-on or
+// oblique. Measures the normal restitution (ratio of normal relative velocities after/before),
+// the contact duration (gap crossings interpolated inside the step) and writes the trajectory.
+#include <cmath>
+#include <filesystem>
+
+#include "insertion.hpp"
+#include "materials.hpp"
+#include "output.hpp"
+#include "progress.hpp"
+#include "run.hpp"
+
+namespace cakeflow {
+
+namespace {
+
+struct PairState {
+  double gap;              // surface-to-surface distance (negative: overlap) [m]
+  double vn, vt;           // normal / tangential relative velocity of the centres [m/s]
+  double w;                // angular speed of particle 0 [rad/s]
+};
+
+}  // namespace
+
+ExperimentResult run_collision(const Case& c, const RunOptions& opt)
+{
+  DemSystem dem;
+  setup_dem(c, dem);
+  const bool wall = c.target == "wall";
+  if (wall && !c.bottom_wall)
+    throw CaseError(c.file, "domain.bottom_wall", "a collision with the wall needs the bottom wall");
+  const SpeciesSpec& s0 = c.species.front();
+  const SpeciesSpec& s1 = c.species.back();
+  const double r0 = 0.5 * s0.diameter, r1 = 0.5 * s1.diameter;
+  const double v = c.impact_velocity;
+  const double th = c.impact_angle * M_PI / 180.0;
+  const double cx = 0.5 * c.size[0], cy = 0.5 * c.size[1], cz = 0.5 * c.size[2];
+  ParticleSoA& p = dem.particles;
+  if (wall) {
+    // Approach along -z onto the bottom wall; the oblique part along +x.
+    if (r0 + c.initial_gap + r0 > c.size[2]) throw CaseError(c.file, "domain.size", "too small for the sphere");
+    p.add(0, 0, cx, cy, r0 + c.initial_gap, r0, s0.density);
+    p.vx[0] = v * std::sin(th);
+    p.vz[0] = -v * std::cos(th);
+  } else {
+    // Two spheres on the x axis approaching each other with relative speed v.
+    const double half = 0.5 * (r0 + r1 + c.initial_gap);
+    if (2 * half + r0 + r1 > c.size[0]) throw CaseError(c.file, "domain.size", "too small for two spheres");
+    p.add(0, 0, cx - half, cy, cz, r0, s0.density);
+    p.add(1, static_cast<int>(c.species.size()) - 1, cx + half, cy, cz, r1, s1.density);
+    const double m0 = p.mass[0], m1 = p.mass[1];
+    // Zero total momentum: each sphere carries its share of the relative velocity.
+    const double f0 = m1 / (m0 + m1), f1 = m0 / (m0 + m1);
+    p.vx[0] = f0 * v * std::cos(th);
+    p.vy[0] = f0 * v * std::sin(th);
+    p.vx[1] = -f1 * v * std::cos(th);
+    p.vy[1] = -f1 * v * std::sin(th);
+  }
+  check_time_step(c, std::max(v, 1e-12), opt.force);
+  dem.finalize();
+
+  auto state = [&]() {
+    PairState st{};
+    const Index a = p.id[0] == 0 ? 0 : 1;  // the sort may have reordered the two
+    if (wall) {
+      st.gap = p.z[0] - p.radius[0];
+      st.vn = p.vz[0];
+      st.vt = p.vx[0];
+    } else {
+      const Index b = 1 - a;
+      // Normal from a to b along the line of centres (x axis at contact for head-on).
+      const double dx = p.x[b] - p.x[a], dy = p.y[b] - p.y[a], dz = p.z[b] - p.z[a];
+      const double dist = std::sqrt(dx * dx + dy * dy + dz * dz);
+      st.gap = dist - p.radius[a] - p.radius[b];
+      const double ux = dx / dist, uy = dy / dist, uz = dz / dist;
+      const double rvx = p.vx[b] - p.vx[a], rvy = p.vy[b] - p.vy[a], rvz = p.vz[b] - p.vz[a];
+      st.vn = rvx * ux + rvy * uy + rvz * uz;  // < 0 while approaching
+      const double tx = rvx - st.vn * ux, ty = rvy - st.vn * uy, tz = rvz - st.vn * uz;
+      st.vt = std::sqrt(tx * tx + ty * ty + tz * tz);
+    }
+    st.w = std::sqrt(p.wx[a] * p.wx[a] + p.wy[a] * p.wy[a] + p.wz[a] * p.wz[a]);
+    return st;
+  };
+
+  std::filesystem::create_directories(opt.out_dir);
+  io::ResultWriter out(opt.out_dir);
+  out.attribute("case", c.file);
+  out.attribute("kind", c.kind);
+  out.snapshot(0.0, 0, p);
+
+  Progress bar("collision", c.end, !opt.quiet);
+  PairState prev = state();
+  const PairState first = prev;
+  double t_start = -1.0, t_end = -1.0, max_overlap = 0.0;
+  long after_steps = 0;
+  while (dem.time() < c.end) {
+    const double t_prev = dem.time();
+    dem.step();
+    const PairState st = state();
+    const double t = dem.time();
+    // Gap zero crossings, interpolated linearly within the step.
+    if (t_start < 0 && prev.gap > 0 && st.gap <= 0) t_start = t_prev + c.dt * prev.gap / (prev.gap - st.gap);
+    if (t_start >= 0 && t_end < 0 && prev.gap <= 0 && st.gap > 0)
+      t_end = t_prev + c.dt * (-prev.gap) / (st.gap - prev.gap);
+    max_overlap = std::max(max_overlap, -st.gap);
+    out.series_row(t, {{"gap", st.gap}, {"normal_velocity", st.vn}, {"tangential_velocity", st.vt},
+                       {"angular_velocity", st.w}});
+    prev = st;
+    if (t_end >= 0 && ++after_steps > 20) break;
+    bar.update(t);
+  }
+  out.snapshot(dem.time(), dem.steps_done(), p);
+  out.close();
+  bar.finish();
+  if (t_end < 0)
+    throw CaseError(c.file, "time.end", "the collision did not finish before time.end; increase it");
+
+  const PairState last = state();
+  ExperimentResult r;
+  r.n_particles = p.size();
+  r.steps = dem.steps_done();
+  r.sim_time = dem.time();
+  r.particle_steps = r.steps * r.n_particles;
+  const double vn_in = std::fabs(first.vn);
+  const double m_eff = wall ? p.mass[0] : p.mass[0] * p.mass[1] / (p.mass[0] + p.mass[1]);
+  const double r_eff = wall ? r0 : r0 * r1 / (r0 + r1);
+  const double e_star = dem.table.at(0, wall ? static_cast<int>(c.species.size()) : static_cast<int>(c.species.size()) - 1).e_star;
+  r.summary.set("target", c.target)
+      .set("impact_velocity", v)
+      .set("impact_angle", c.impact_angle)
+      .set("restitution", -last.vn / first.vn)
+      .set("rebound_velocity", std::fabs(last.vn))
+      .set("tangential_restitution", first.vt != 0.0 ? last.vt / first.vt : 0.0)
+      .set("rebound_angular_velocity", last.w)
+      .set("contact_duration", t_end - t_start)
+      .set("hertz_duration", hertz_time(m_eff, r_eff, e_star, vn_in))
+      .set("max_overlap_ratio", max_overlap / (2.0 * std::min(r0, wall ? r0 : r1)));
+  return r;
+}
+
+}  // namespace cakeflow

@@ -1,0 +1,127 @@
+// host/experiment_packing.cpp -- dry pouring into a periodic box with a bottom wall (sec. 4.3.3):
+// insertion at rest (sec. 4.2.2), fall under gravity, run until the kinetic energy has decayed,
+// then measure the bed: void fraction from the top-particle height (as the reference does, sec.
+// 4.3.1.2), void fraction of a bulk slab, coordination numbers and the largest overlap.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include "insertion.hpp"
+#include "output.hpp"
+#include "packing_metrics.hpp"
+#include "progress.hpp"
+#include "run.hpp"
+
+namespace cakeflow {
+
+ExperimentResult run_packing(const Case& c, const RunOptions& opt)
+{
+  DemSystem dem;
+  setup_dem(c, dem);
+  if (!c.bottom_wall) throw CaseError(c.file, "domain.bottom_wall", "a packing needs the bottom wall");
+  ParticleSoA& p = dem.particles;
+  double t0 = 0.0;
+  long s0 = 0;
+  if (!opt.restart.empty()) {
+    io::read_checkpoint(opt.restart, t0, s0, p);
+  } else {
+    insert_particles(c, dem.box, p);
+  }
+  if (p.size() == 0) throw CaseError(c.file, "species", "the case inserts no particles");
+
+  // Largest expected impact speed: free fall over the domain height (Eq. 2.70 needs it).
+  const double g = std::sqrt(c.gravity[0] * c.gravity[0] + c.gravity[1] * c.gravity[1] +
+                             c.gravity[2] * c.gravity[2]);
+  const double v_max = c.max_velocity > 0 ? c.max_velocity : std::sqrt(2.0 * g * c.size[2]);
+  check_time_step(c, std::max(v_max, 1e-6), opt.force);
+  dem.set_time(t0, s0);
+  dem.finalize();
+
+  const Index n = p.size();
+  double mass_sum = 0.0;
+  for (Index i = 0; i < n; ++i) mass_sum += p.mass[i];
+  // Settled when the total kinetic energy is below that of all particles moving at settle_velocity.
+  const double ke_threshold = 0.5 * mass_sum * c.settle_velocity * c.settle_velocity;
+  const double min_time = c.min_time >= 0 ? c.min_time : (g > 0 ? std::sqrt(2.0 * c.size[2] / g) : 0.0);
+
+  std::filesystem::create_directories(opt.out_dir);
+  io::ResultWriter out(opt.out_dir);
+  out.attribute("case", c.file);
+  out.attribute("kind", c.kind);
+  std::vector<int> coord;
+  std::vector<double> ovl;
+  dem.contact_stats(coord, ovl);
+  out.snapshot(dem.time(), dem.steps_done(), p, &coord);
+
+  const long check_every = std::max(1L, std::lround(c.check_interval / c.dt));
+  const long snap_every = std::max(1L, std::lround(c.snapshot_interval / c.dt));
+  const long ckpt_every = std::max(1L, std::lround(c.checkpoint_interval / c.dt));
+  const double series_dt = c.series_interval > 0 ? c.series_interval : c.snapshot_interval / 10.0;
+  const long series_every = std::max(1L, std::lround(series_dt / c.dt));
+  const std::string ckpt = (std::filesystem::path(opt.out_dir) / "checkpoint.h5").string();
+
+  Progress bar("packing", c.end, !opt.quiet);
+  bool settled = false;
+  double ke = 0.0;
+  char info[128] = "";
+  while (dem.time() < c.end - 0.5 * c.dt) {
+    dem.step();
+    const long k = dem.steps_done();
+    if (k % series_every == 0 || k % check_every == 0) {
+      const StepStats e = dem.energies();
+      ke = e.ke_trans + e.ke_rot;
+      double zmax = 0.0;
+      for (Index i = 0; i < n; ++i) zmax = std::max(zmax, p.z[i]);
+      if (k % series_every == 0)
+        out.series_row(dem.time(), {{"kinetic_energy", e.ke_trans}, {"rotational_energy", e.ke_rot},
+                                    {"z_top", zmax}});
+      if (k % check_every == 0) {
+        if (dem.history_overflowed())
+          throw CaseError(c.file, "particles.contact_capacity",
+                          "a particle has more contacts than history slots; increase it");
+        std::snprintf(info, sizeof info, "KE %.2e J (settled below %.2e)", ke, ke_threshold);
+        if (dem.time() >= min_time && ke < ke_threshold) {
+          settled = true;
+          break;
+        }
+      }
+    }
+    if (k % snap_every == 0) {
+      dem.contact_stats(coord, ovl);
+      out.snapshot(dem.time(), k, p, &coord);
+    }
+    if (k % ckpt_every == 0) io::write_checkpoint(ckpt, dem.time(), k, p);
+    bar.update(dem.time(), info);
+  }
+  bar.finish(settled ? "settled" : "NOT settled by time.end");
+
+  dem.contact_stats(coord, ovl);
+  out.snapshot(dem.time(), dem.steps_done(), p, &coord);
+  out.close();
+  io::write_checkpoint(ckpt, dem.time(), dem.steps_done(), p);
+
+  double dmax = 0.0;
+  for (const auto& s : c.species) dmax = std::max(dmax, s.diameter);
+  const BedMetrics m = bed_metrics(p, dem.box, coord, ovl, 3.0 * dmax);
+
+  ExperimentResult r;
+  r.n_particles = n;
+  r.steps = dem.steps_done() - s0;
+  r.sim_time = dem.time();
+  r.particle_steps = r.steps * n;
+  r.summary.set("settled", settled)
+      .set("kinetic_energy", ke)
+      .set("bed_height", m.bed_height)
+      .set("void_fraction_top", m.void_fraction_top)
+      .set("void_fraction_bulk", m.void_fraction_bulk)
+      .set("bulk_slab", std::vector<double>{m.slab_lo, m.slab_hi})
+      .set("coordination_mean", m.coordination_mean)
+      .set("coordination_mean_bulk", m.coordination_mean_bulk)
+      .set("coordination_histogram", m.coordination_histogram)
+      .set("max_overlap_ratio", m.max_overlap_ratio)
+      .set("neighbor_builds", dem.neighbor_builds());
+  return r;
+}
+
+}  // namespace cakeflow

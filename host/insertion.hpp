@@ -1,0 +1,20 @@
+// host/insertion.hpp -- seeded random insertion without overlaps (sec. 4.2.2).
+#pragma once
+
+#include "case.hpp"
+#include "cakeflow/particles.hpp"
+#include "cakeflow/params.hpp"
+
+namespace cakeflow {
+
+// Number of particles of species s: `count`, or its mass (direct or as a fraction of the total)
+// divided by the particle mass, rounded to the nearest integer.
+long species_count(const Case& c, int s);
+
+// Inserts every species, largest first, at uniformly random non-overlapping positions in the
+// insertion region (default: the whole domain, centres at least R from non-periodic faces), at rest.
+// The Park-Miller generator (std::minstd_rand) seeded with random.seed makes it reproducible.
+// Throws CaseError when the particles do not fit.
+void insert_particles(const Case& c, const Box& box, ParticleSoA& p);
+
+}  // namespace cakeflow

@@ -1,0 +1,83 @@
+// host/main.cpp -- the cakeflow command line (DESIGN sec. 5).
+//
+//   cakeflow run CASE.toml [--out DIR] [--set key.path=value ...] [--threads N] [--quiet] [--force]
+//   cakeflow info
+//
+// Exit codes: 0 success, 2 bad input (case file, CLI), 1 any other failure.
+#include <omp.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "case.hpp"
+#include "cakeflow/config.hpp"
+#include "run.hpp"
+
+namespace {
+
+void print_info()
+{
+  std::printf("cakeflow %s\n", CAKEFLOW_VERSION);
+  std::printf("build:    %s, %s\n", CAKEFLOW_BUILD_TYPE, CAKEFLOW_COMPILER);
+  std::printf("openmp:   %d (max threads %d, OMP_NUM_THREADS=%s)\n", _OPENMP, omp_get_max_threads(),
+              std::getenv("OMP_NUM_THREADS") ? std::getenv("OMP_NUM_THREADS") : "unset");
+  std::printf("offload:  %s", CAKEFLOW_OFFLOAD ? CAKEFLOW_OFFLOAD_TARGET : "none (host OpenMP)");
+  std::printf(", devices visible: %d", omp_get_num_devices());
+  if (CAKEFLOW_OFFLOAD && omp_get_num_devices() == 0) std::printf(" (host fallback)");
+  std::printf("\n");
+  std::printf("kinds:    collision, packing (dry DEM)\n");
+}
+
+}  // namespace
+
+int main(int argc, char** argv)
+{
+  CLI::App app{"cakeflow: filter-cake formation by DEM(-CFD)"};
+  app.require_subcommand(1);
+
+  cakeflow::RunOptions opt;
+  std::string case_file;
+  std::vector<std::string> sets;
+  auto* run = app.add_subcommand("run", "run a case file");
+  run->add_option("case", case_file, "case file (TOML)")->required();
+  run->add_option("--out", opt.out_dir, "output folder (default: out/<case name>)");
+  run->add_option("--set", sets, "override a case key: key.path=value (TOML literal)")->take_all();
+  run->add_option("--threads", opt.threads, "OpenMP threads (default: OMP_NUM_THREADS)")
+      ->check(CLI::PositiveNumber);
+  run->add_flag("--quiet", opt.quiet, "no progress bar");
+  run->add_flag("--force", opt.force, "run even when dt violates the stability criterion");
+  run->add_option("--restart", opt.restart, "resume a packing from DIR/checkpoint.h5");
+  auto* info = app.add_subcommand("info", "version, build options, threads, devices");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "cakeflow: command line: %s\n", e.what());
+    return 2;
+  }
+
+  if (info->parsed()) {
+    print_info();
+    return 0;
+  }
+  try {
+    const cakeflow::Case c = cakeflow::load_case(case_file, sets);
+    if (run->count("--out") == 0) opt.out_dir = (std::filesystem::path("out") / c.name).string();
+    const std::string summary = cakeflow::run_case(c, opt);
+    std::fputs(summary.c_str(), stdout);
+    std::fprintf(stderr, "cakeflow: results in %s/ (summary.json, result.h5, result.xdmf)\n",
+                 opt.out_dir.c_str());
+    return 0;
+  } catch (const cakeflow::CaseError& e) {
+    std::fprintf(stderr, "cakeflow: error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "cakeflow: error: %s\n", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,710 @@
+// host/output.cpp -- result files (HDF5 + XDMF), checkpoints, atomic text output. See output.hpp.
+#include "output.hpp"
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <numeric>
+#include <sstream>
+#include <stdexcept>
+#include <type_traits>
+#include <utility>
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <hdf5.h>
+
+namespace cakeflow::io {
+
+// The header stores the file handle without including <hdf5.h>.
+static_assert(std::is_same<hid_t, std::int64_t>::value, "hid_t must be int64_t (HDF5 >= 1.10)");
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// ---- errors ------------------------------------------------------------------------------------
+
+// HDF5 prints its whole error stack to stderr by default; we report one message instead.
+void quiet_hdf5() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+
+// The most specific message on the HDF5 error stack (e.g. "... errno = 2, error message = 'No such
+// file or directory'"), which says more than the API-level one; clears the stack.
+std::string hdf5_detail()
+{
+  std::string out;
+  H5Ewalk2(
+      H5E_DEFAULT, H5E_WALK_UPWARD,
+      [](unsigned n, const H5E_error2_t* e, void* data) -> herr_t {
+        if (n == 0 && e->desc) *static_cast<std::string*>(data) = e->desc;
+        return 0;
+      },
+      &out);
+  H5Eclear2(H5E_DEFAULT);
+  return out;
+}
+
+[[noreturn]] void fail(const std::string& file, const std::string& what)
+{
+  const std::string detail = hdf5_detail();
+  throw std::runtime_error(file + ": " + what + (detail.empty() ? "" : " (" + detail + ")"));
+}
+
+[[noreturn]] void fail_errno(const std::string& file, const std::string& what, int err)
+{
+  throw std::runtime_error(file + ": " + what + ": " + std::strerror(err));
+}
+
+hid_t check_id(hid_t id, const std::string& file, const std::string& what)
+{
+  if (id < 0) fail(file, what);
+  return id;
+}
+
+void check(herr_t r, const std::string& file, const std::string& what)
+{
+  if (r < 0) fail(file, what);
+}
+
+// Owns one HDF5 identifier, so early exits (throws) never leak handles: a leaked dataset handle
+// would keep the file open after H5Fclose and break the rename that follows.
+class Handle {
+ public:
+  Handle(hid_t id, herr_t (*closer)(hid_t)) : id_(id), closer_(closer) {}
+  ~Handle()
+  {
+    if (id_ >= 0) closer_(id_);
+  }
+  Handle(const Handle&) = delete;
+  Handle& operator=(const Handle&) = delete;
+  hid_t get() const { return id_; }
+  // Closes now and reports the result (H5Fclose does the real writing, so it can fail).
+  herr_t close()
+  {
+    const herr_t r = id_ >= 0 ? closer_(id_) : 0;
+    id_ = -1;
+    return r;
+  }
+
+ private:
+  hid_t id_;
+  herr_t (*closer_)(hid_t);
+};
+
+// ---- files on disk -----------------------------------------------------------------------------
+
+// Data must be on disk before the rename makes it visible, or a crash could expose an empty file.
+void fsync_file(const std::string& path)
+{
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) fail_errno(path, "cannot open for fsync", errno);
+  if (::fsync(fd) != 0) {
+    const int err = errno;
+    ::close(fd);
+    fail_errno(path, "fsync failed", err);
+  }
+  ::close(fd);
+}
+
+// Makes the rename itself durable. Best effort: some file systems cannot fsync a directory.
+void fsync_parent_dir(const std::string& path)
+{
+  fs::path dir = fs::path(path).parent_path();
+  if (dir.empty()) dir = ".";
+  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) return;
+  ::fsync(fd);
+  ::close(fd);
+}
+
+void rename_over(const std::string& from, const std::string& to)
+{
+  if (std::rename(from.c_str(), to.c_str()) != 0)
+    fail_errno(to, "cannot rename " + from + " to it", errno);
+  fsync_parent_dir(to);
+}
+
+// ---- HDF5 writing ------------------------------------------------------------------------------
+
+// File types are fixed little-endian so files are identical on every machine; memory types native.
+template <class T>
+struct H5Types;
+template <>
+struct H5Types<double> {
+  static hid_t mem() { return H5T_NATIVE_DOUBLE; }
+  static hid_t file() { return H5T_IEEE_F64LE; }
+  static H5T_class_t cls() { return H5T_FLOAT; }
+};
+template <>
+struct H5Types<std::int64_t> {
+  static hid_t mem() { return H5T_NATIVE_INT64; }
+  static hid_t file() { return H5T_STD_I64LE; }
+  static H5T_class_t cls() { return H5T_INTEGER; }
+};
+template <>
+struct H5Types<int> {
+  static_assert(sizeof(int) == 4, "int must be 32-bit");
+  static hid_t mem() { return H5T_NATIVE_INT; }
+  static hid_t file() { return H5T_STD_I32LE; }
+  static H5T_class_t cls() { return H5T_INTEGER; }
+};
+
+// Writes one dataset of rank 1 (cols == 0) or 2 (n x cols) from a contiguous buffer.
+template <class T>
+void write_dataset(hid_t loc, const std::string& name, const std::vector<T>& data, hsize_t n,
+                   hsize_t cols, const std::string& file)
+{
+  const hsize_t expected = cols == 0 ? n : n * cols;
+  if (data.size() != expected)
+    throw std::runtime_error(file + ": dataset " + name + ": has " + std::to_string(data.size()) +
+                             " values, expected " + std::to_string(expected));
+  const hsize_t dims[2] = {n, cols};
+  Handle space(check_id(H5Screate_simple(cols == 0 ? 1 : 2, dims, nullptr), file,
+                        "cannot create dataspace for " + name),
+               H5Sclose);
+  Handle dset(check_id(H5Dcreate2(loc, name.c_str(), H5Types<T>::file(), space.get(), H5P_DEFAULT,
+                                  H5P_DEFAULT, H5P_DEFAULT),
+                       file, "cannot create dataset " + name),
+              H5Dclose);
+  // Nothing to write for an empty array (and HDF5 rejects a null buffer).
+  if (expected > 0)
+    check(H5Dwrite(dset.get(), H5Types<T>::mem(), H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()), file,
+          "cannot write dataset " + name);
+  check(dset.close(), file, "cannot close dataset " + name);
+}
+
+template <class T>
+void write_scalar_attr(hid_t obj, const std::string& name, T value, const std::string& file)
+{
+  Handle space(check_id(H5Screate(H5S_SCALAR), file, "cannot create dataspace for " + name),
+               H5Sclose);
+  Handle attr(check_id(H5Acreate2(obj, name.c_str(), H5Types<T>::file(), space.get(), H5P_DEFAULT,
+                                  H5P_DEFAULT),
+                       file, "cannot create attribute " + name),
+              H5Aclose);
+  check(H5Awrite(attr.get(), H5Types<T>::mem(), &value), file, "cannot write attribute " + name);
+}
+
+// A fixed-length, null-terminated UTF-8 string: the form h5dump, h5py and ParaView all read.
+void write_string_attr(hid_t obj, const std::string& name, const std::string& value,
+                       const std::string& file)
+{
+  Handle type(check_id(H5Tcopy(H5T_C_S1), file, "cannot create string type"), H5Tclose);
+  check(H5Tset_size(type.get(), value.size() + 1), file, "cannot size string type");
+  check(H5Tset_strpad(type.get(), H5T_STR_NULLTERM), file, "cannot set string padding");
+  check(H5Tset_cset(type.get(), H5T_CSET_UTF8), file, "cannot set string character set");
+  Handle space(check_id(H5Screate(H5S_SCALAR), file, "cannot create dataspace for " + name),
+               H5Sclose);
+  Handle attr(check_id(H5Acreate2(obj, name.c_str(), type.get(), space.get(), H5P_DEFAULT,
+                                  H5P_DEFAULT),
+                       file, "cannot create attribute " + name),
+              H5Aclose);
+  check(H5Awrite(attr.get(), type.get(), value.c_str()), file, "cannot write attribute " + name);
+}
+
+hid_t create_group(hid_t loc, const std::string& name, const std::string& file)
+{
+  return check_id(H5Gcreate2(loc, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), file,
+                  "cannot create group " + name);
+}
+
+// n x 3 row-major buffer from three component arrays, rows taken in `order`.
+void interleave3(const std::vector<double>& a, const std::vector<double>& b,
+                 const std::vector<double>& c, const std::vector<Index>& order,
+                 std::vector<double>& out)
+{
+  out.resize(order.size() * 3);
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    const auto i = static_cast<std::size_t>(order[k]);
+    out[3 * k] = a[i];
+    out[3 * k + 1] = b[i];
+    out[3 * k + 2] = c[i];
+  }
+}
+
+template <class T>
+void gather(const std::vector<T>& src, const std::vector<Index>& order, std::vector<T>& out)
+{
+  out.resize(order.size());
+  for (std::size_t k = 0; k < order.size(); ++k) out[k] = src[static_cast<std::size_t>(order[k])];
+}
+
+// Every per-particle vector must have n entries; a mismatch is a caller bug that would otherwise
+// read out of bounds.
+void check_sizes(const ParticleSoA& p, const std::string& file)
+{
+  const auto n = static_cast<std::size_t>(p.size());
+  bool ok = p.species.size() == n && p.body.size() == n;
+  for (const auto* v : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.fx, &p.fy,
+                        &p.fz, &p.tx, &p.ty, &p.tz, &p.radius, &p.mass, &p.inv_mass,
+                        &p.inv_inertia})
+    ok = ok && v->size() == n;
+  if (!ok) throw std::runtime_error(file + ": particle arrays have inconsistent sizes");
+}
+
+std::string snapshot_name(std::size_t k)
+{
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%06zu", k);
+  return buf;
+}
+
+// Shortest text that reads back as the same double, so XDMF times match the HDF5 attributes.
+std::string fmt_double(double v)
+{
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+// ---- HDF5 reading ------------------------------------------------------------------------------
+
+// Reads a whole dataset after checking its shape ({n} or {n, cols}) and its kind of number, so a
+// file from another program or version fails with a message instead of being misread.
+template <class T>
+void read_dataset(hid_t loc, const std::string& name, hsize_t n, hsize_t cols, std::vector<T>& out,
+                  const std::string& file)
+{
+  Handle dset(check_id(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), file,
+                       "missing dataset " + name),
+              H5Dclose);
+  Handle type(check_id(H5Dget_type(dset.get()), file, "cannot get type of " + name), H5Tclose);
+  if (H5Tget_class(type.get()) != H5Types<T>::cls() || H5Tget_size(type.get()) != sizeof(T))
+    throw std::runtime_error(file + ": dataset " + name + " has the wrong number type");
+  Handle space(check_id(H5Dget_space(dset.get()), file, "cannot get dataspace of " + name),
+               H5Sclose);
+  const int rank = H5Sget_simple_extent_ndims(space.get());
+  hsize_t dims[2] = {0, 0};
+  if (rank != (cols == 0 ? 1 : 2) || H5Sget_simple_extent_dims(space.get(), dims, nullptr) < 0 ||
+      dims[0] != n || (cols != 0 && dims[1] != cols))
+    throw std::runtime_error(file + ": dataset " + name + " has the wrong shape");
+  const hsize_t count = cols == 0 ? n : n * cols;
+  out.resize(count);
+  if (count > 0)
+    check(H5Dread(dset.get(), H5Types<T>::mem(), H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()), file,
+          "cannot read dataset " + name);
+}
+
+template <class T>
+T read_scalar_attr(hid_t obj, const std::string& name, const std::string& file)
+{
+  Handle attr(check_id(H5Aopen(obj, name.c_str(), H5P_DEFAULT), file, "missing attribute " + name),
+              H5Aclose);
+  Handle type(check_id(H5Aget_type(attr.get()), file, "cannot get type of " + name), H5Tclose);
+  if (H5Tget_class(type.get()) != H5Types<T>::cls())
+    throw std::runtime_error(file + ": attribute " + name + " has the wrong number type");
+  Handle space(check_id(H5Aget_space(attr.get()), file, "cannot get dataspace of " + name),
+               H5Sclose);
+  if (H5Sget_simple_extent_npoints(space.get()) != 1)
+    throw std::runtime_error(file + ": attribute " + name + " is not a scalar");
+  T value{};
+  check(H5Aread(attr.get(), H5Types<T>::mem(), &value), file, "cannot read attribute " + name);
+  return value;
+}
+
+void split3(const std::vector<double>& in, std::vector<double>& a, std::vector<double>& b,
+            std::vector<double>& c)
+{
+  const std::size_t n = in.size() / 3;
+  a.resize(n);
+  b.resize(n);
+  c.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    a[i] = in[3 * i];
+    b[i] = in[3 * i + 1];
+    c[i] = in[3 * i + 2];
+  }
+}
+
+}  // namespace
+
+// ---- write_text_atomic -------------------------------------------------------------------------
+
+void write_text_atomic(const std::string& path, const std::string& text)
+{
+  const std::string tmp = path + ".tmp";
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) fail_errno(path, "cannot create " + tmp, errno);
+  // Any failure from here on removes the temporary; `path` itself is only touched by the rename.
+  auto abort_with = [&](const std::string& what, int err, bool fd_open) {
+    if (fd_open) ::close(fd);
+    ::unlink(tmp.c_str());
+    fail_errno(path, what, err);
+  };
+  std::size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t w = ::write(fd, text.data() + done, text.size() - done);
+    if (w < 0) {
+      if (errno == EINTR) continue;
+      abort_with("cannot write " + tmp, errno, true);
+    }
+    done += static_cast<std::size_t>(w);
+  }
+  if (::fsync(fd) != 0) abort_with("fsync of " + tmp + " failed", errno, true);
+  // close() can report a deferred write error (e.g. on NFS), so it is checked too.
+  if (::close(fd) != 0) abort_with("cannot close " + tmp, errno, false);
+  if (std::rename(tmp.c_str(), path.c_str()) != 0)
+    abort_with("cannot rename " + tmp + " to it", errno, false);
+  fsync_parent_dir(path);
+}
+
+// ---- ResultWriter ------------------------------------------------------------------------------
+
+ResultWriter::ResultWriter(const std::string& dir) : dir_(dir.empty() ? "." : dir)
+{
+  quiet_hdf5();
+  part_path_ = (fs::path(dir_) / "result.h5.part").string();
+  final_path_ = (fs::path(dir_) / "result.h5").string();
+  xdmf_path_ = (fs::path(dir_) / "result.xdmf").string();
+
+  // The output folder is part of the run's request; create it rather than fail.
+  std::error_code ec;
+  fs::create_directories(dir_, ec);
+  if (ec) throw std::runtime_error(dir_ + ": cannot create directory: " + ec.message());
+
+  // Truncates a .part left by a crashed run; the finished result.h5 is not touched.
+  file_ = H5Fcreate(part_path_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (file_ < 0) fail(part_path_, "cannot create HDF5 file");
+  try {
+    Handle snaps(create_group(file_, "snapshots", part_path_), H5Gclose);
+    Handle series(create_group(file_, "series", part_path_), H5Gclose);
+  } catch (...) {
+    H5Fclose(file_);
+    file_ = -1;
+    ::unlink(part_path_.c_str());
+    throw;
+  }
+}
+
+ResultWriter::~ResultWriter()
+{
+  // An unfinished run keeps its .part file for inspection; errors cannot be reported here.
+  if (file_ >= 0) H5Fclose(file_);
+}
+
+void ResultWriter::require_open(const char* what) const
+{
+  if (file_ < 0)
+    throw std::runtime_error(part_path_ + ": " + what + " on a closed ResultWriter");
+}
+
+void ResultWriter::snapshot(double time, long step, const ParticleSoA& p,
+                            const std::vector<int>* coordination)
+{
+  require_open("snapshot()");
+  quiet_hdf5();
+  const std::string& file = part_path_;
+  check_sizes(p, file);
+  const Index n = p.size();
+  if (coordination && coordination->size() != static_cast<std::size_t>(n))
+    throw std::runtime_error(file + ": coordination has " + std::to_string(coordination->size()) +
+                             " entries for " + std::to_string(n) + " particles");
+
+  // Rows in id order, independent of the current (spatially sorted) array order.
+  std::vector<Index> order(static_cast<std::size_t>(n));
+  std::iota(order.begin(), order.end(), Index(0));
+  if (!std::is_sorted(p.id.begin(), p.id.end()))
+    std::stable_sort(order.begin(), order.end(), [&](Index a, Index b) {
+      return p.id[static_cast<std::size_t>(a)] < p.id[static_cast<std::size_t>(b)];
+    });
+
+  const std::string name = snapshot_name(snapshots_.size());
+  Handle group(create_group(file_, "snapshots/" + name, file), H5Gclose);
+  const hid_t g = group.get();
+  const auto un = static_cast<hsize_t>(n);
+
+  // One scratch buffer per type, reused for every dataset of this snapshot.
+  std::vector<double> d;
+  interleave3(p.x, p.y, p.z, order, d);
+  write_dataset(g, "position", d, un, 3, file);
+  interleave3(p.vx, p.vy, p.vz, order, d);
+  write_dataset(g, "velocity", d, un, 3, file);
+  interleave3(p.wx, p.wy, p.wz, order, d);
+  write_dataset(g, "angular_velocity", d, un, 3, file);
+  interleave3(p.fx, p.fy, p.fz, order, d);
+  write_dataset(g, "force", d, un, 3, file);
+  gather(p.radius, order, d);
+  write_dataset(g, "radius", d, un, 0, file);
+  std::vector<Id> ids;
+  gather(p.id, order, ids);
+  write_dataset(g, "id", ids, un, 0, file);
+  std::vector<int> ints;
+  gather(p.species, order, ints);
+  write_dataset(g, "species", ints, un, 0, file);
+  if (coordination) {
+    gather(*coordination, order, ints);
+    write_dataset(g, "coordination", ints, un, 0, file);
+  }
+  write_scalar_attr<double>(g, "time", time, file);
+  write_scalar_attr<std::int64_t>(g, "step", static_cast<std::int64_t>(step), file);
+  check(group.close(), file, "cannot close group snapshots/" + name);
+
+  // A crash later in the run still leaves every snapshot so far readable in the .part file.
+  check(H5Fflush(file_, H5F_SCOPE_LOCAL), file, "cannot flush");
+  snapshots_.push_back({time, n, coordination != nullptr});
+}
+
+void ResultWriter::series_row(double time,
+                              const std::vector<std::pair<std::string, double>>& values)
+{
+  require_open("series_row()");
+  const std::string& file = part_path_;
+  if (series_time_.empty() && series_names_.empty()) {
+    // The first row fixes the columns; each becomes the dataset /series/<name>.
+    for (const auto& value : values) {
+      const std::string& name = value.first;
+      if (name.empty() || name == "time" || name.find('/') != std::string::npos ||
+          name == "." ||
+          std::find(series_names_.begin(), series_names_.end(), name) != series_names_.end()) {
+        series_names_.clear();
+        throw std::runtime_error(file + ": series_row: invalid or duplicate series name '" + name +
+                                 "'");
+      }
+      series_names_.push_back(name);
+    }
+    series_values_.assign(series_names_.size(), {});
+  } else {
+    bool same = values.size() == series_names_.size();
+    for (std::size_t i = 0; same && i < values.size(); ++i)
+      same = values[i].first == series_names_[i];
+    if (!same)
+      throw std::runtime_error(file + ": series_row: names differ from the first row's");
+  }
+  series_time_.push_back(time);
+  for (std::size_t i = 0; i < values.size(); ++i) series_values_[i].push_back(values[i].second);
+}
+
+void ResultWriter::attribute(const std::string& name, const std::string& value)
+{
+  require_open("attribute()");
+  quiet_hdf5();
+  const std::string& file = part_path_;
+  if (name.empty()) throw std::runtime_error(file + ": attribute name is empty");
+  // Attributes cannot be overwritten in place (the size may differ): replace it.
+  const htri_t exists = H5Aexists(file_, name.c_str());
+  check(exists, file, "cannot look up attribute " + name);
+  if (exists > 0) check(H5Adelete(file_, name.c_str()), file, "cannot replace attribute " + name);
+  write_string_attr(file_, name, value, file);
+}
+
+void ResultWriter::close()
+{
+  if (closed_) return;
+  require_open("close()");
+  quiet_hdf5();
+  const std::string& file = part_path_;
+  try {
+    // Time series, buffered during the run, go into the file before it is finished.
+    {
+      Handle series(check_id(H5Gopen2(file_, "series", H5P_DEFAULT), file,
+                             "cannot open group series"),
+                    H5Gclose);
+      const auto rows = static_cast<hsize_t>(series_time_.size());
+      write_dataset(series.get(), "time", series_time_, rows, 0, file);
+      for (std::size_t i = 0; i < series_names_.size(); ++i)
+        write_dataset(series.get(), series_names_[i], series_values_[i], rows, 0, file);
+      write_scalar_attr<std::int64_t>(file_, "snapshot_count",
+                                      static_cast<std::int64_t>(snapshots_.size()), file);
+    }
+    const hid_t f = file_;
+    file_ = -1;
+    check(H5Fclose(f), file, "cannot close HDF5 file");
+  } catch (...) {
+    if (file_ >= 0) H5Fclose(file_);
+    file_ = -1;
+    throw;
+  }
+  // Only a complete file replaces an older result.h5.
+  fsync_file(part_path_);
+  rename_over(part_path_, final_path_);
+  write_text_atomic(xdmf_path_, xdmf());
+  closed_ = true;
+}
+
+std::string ResultWriter::xdmf() const
+{
+  // Paths are relative to the XDMF file, so the output folder can be moved or copied.
+  const std::string h5 = fs::path(final_path_).filename().string();
+  std::ostringstream s;
+  s << "<?xml version=\"1.0\" encoding=\"utf-8\"?>\n"
+       "<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
+       "<Xdmf Version=\"3.0\" xmlns:xi=\"http://www.w3.org/2001/XInclude\">\n"
+       "  <Domain>\n"
+       "    <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  for (std::size_t k = 0; k < snapshots_.size(); ++k) {
+    const SnapshotInfo& sn = snapshots_[k];
+    const std::string name = snapshot_name(k);
+    const std::string where = h5 + ":/snapshots/" + name + "/";
+    const std::string n = std::to_string(sn.n);
+    auto item = [&](const std::string& dims, const char* type, int precision,
+                    const std::string& dataset) {
+      s << "          <DataItem Dimensions=\"" << dims << "\" NumberType=\"" << type
+        << "\" Precision=\"" << precision << "\" Format=\"HDF\">" << where << dataset
+        << "</DataItem>\n";
+    };
+    auto attribute = [&](const char* aname, const char* atype, const std::string& dims,
+                         const char* type, int precision) {
+      s << "        <Attribute Name=\"" << aname << "\" AttributeType=\"" << atype
+        << "\" Center=\"Node\">\n";
+      item(dims, type, precision, aname);
+      s << "        </Attribute>\n";
+    };
+    s << "      <Grid Name=\"snapshot_" << name << "\" GridType=\"Uniform\">\n"
+      << "        <Time Value=\"" << fmt_double(sn.time) << "\"/>\n"
+      << "        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n
+      << "\" NodesPerElement=\"1\"/>\n"
+      << "        <Geometry GeometryType=\"XYZ\">\n";
+    item(n + " 3", "Float", 8, "position");
+    s << "        </Geometry>\n";
+    attribute("radius", "Scalar", n, "Float", 8);
+    attribute("velocity", "Vector", n + " 3", "Float", 8);
+    attribute("angular_velocity", "Vector", n + " 3", "Float", 8);
+    attribute("force", "Vector", n + " 3", "Float", 8);
+    attribute("species", "Scalar", n, "Int", 4);
+    attribute("id", "Scalar", n, "Int", 8);
+    if (sn.coordination) attribute("coordination", "Scalar", n, "Int", 4);
+    s << "      </Grid>\n";
+  }
+  s << "    </Grid>\n"
+       "  </Domain>\n"
+       "</Xdmf>\n";
+  return s.str();
+}
+
+// ---- checkpoints -------------------------------------------------------------------------------
+
+void write_checkpoint(const std::string& path, double time, long step, const ParticleSoA& p)
+{
+  quiet_hdf5();
+  check_sizes(p, path);
+  const std::string tmp = path + ".tmp";
+  const auto n = static_cast<hsize_t>(p.size());
+  const int cap = p.hist_cap();
+  const auto ucap = static_cast<hsize_t>(cap);
+  const int c = p.hist_cur;
+  if ((c != 0 && c != 1) || p.hist_n[c].size() != n || p.hist_id[c].size() != n * ucap ||
+      p.hist_sx[c].size() != n * ucap || p.hist_sy[c].size() != n * ucap ||
+      p.hist_sz[c].size() != n * ucap || p.hist_overflow.size() != n)
+    throw std::runtime_error(path + ": contact history arrays have inconsistent sizes");
+
+  const hid_t fid = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (fid < 0) fail(path, "cannot create " + tmp);
+  Handle f(fid, H5Fclose);
+  try {
+    // Array order is kept: restart must reproduce the run bit for bit, including the sort order.
+    const std::vector<Index> order = [&] {
+      std::vector<Index> o(static_cast<std::size_t>(n));
+      std::iota(o.begin(), o.end(), Index(0));
+      return o;
+    }();
+    std::vector<double> d;
+    interleave3(p.x, p.y, p.z, order, d);
+    write_dataset(fid, "position", d, n, 3, path);
+    interleave3(p.vx, p.vy, p.vz, order, d);
+    write_dataset(fid, "velocity", d, n, 3, path);
+    interleave3(p.wx, p.wy, p.wz, order, d);
+    write_dataset(fid, "angular_velocity", d, n, 3, path);
+    interleave3(p.fx, p.fy, p.fz, order, d);
+    write_dataset(fid, "force", d, n, 3, path);
+    interleave3(p.tx, p.ty, p.tz, order, d);
+    write_dataset(fid, "torque", d, n, 3, path);
+    write_dataset(fid, "radius", p.radius, n, 0, path);
+    write_dataset(fid, "mass", p.mass, n, 0, path);
+    write_dataset(fid, "inv_mass", p.inv_mass, n, 0, path);
+    write_dataset(fid, "inv_inertia", p.inv_inertia, n, 0, path);
+    write_dataset(fid, "id", p.id, n, 0, path);
+    write_dataset(fid, "species", p.species, n, 0, path);
+    write_dataset(fid, "body", p.body, n, 0, path);
+    write_dataset(fid, "hist_overflow", p.hist_overflow, n, 0, path);
+    // Only the current history buffer carries state into the next step.
+    write_dataset(fid, "hist_n", p.hist_n[c], n, 0, path);
+    write_dataset(fid, "hist_id", p.hist_id[c], n, ucap, path);
+    write_dataset(fid, "hist_sx", p.hist_sx[c], n, ucap, path);
+    write_dataset(fid, "hist_sy", p.hist_sy[c], n, ucap, path);
+    write_dataset(fid, "hist_sz", p.hist_sz[c], n, ucap, path);
+    write_scalar_attr<double>(fid, "time", time, path);
+    write_scalar_attr<std::int64_t>(fid, "step", static_cast<std::int64_t>(step), path);
+    write_scalar_attr<int>(fid, "hist_cap", cap, path);
+    write_scalar_attr<std::int64_t>(fid, "n", static_cast<std::int64_t>(n), path);
+    check(f.close(), path, "cannot close " + tmp);
+    fsync_file(tmp);
+    rename_over(tmp, path);
+  } catch (...) {
+    f.close();
+    ::unlink(tmp.c_str());
+    throw;
+  }
+}
+
+void read_checkpoint(const std::string& path, double& time, long& step, ParticleSoA& p)
+{
+  quiet_hdf5();
+  // A clear message for the common case; HDF5's own would be buried in driver details.
+  struct stat st;
+  if (::stat(path.c_str(), &st) != 0) fail_errno(path, "cannot read checkpoint", errno);
+  if (H5Fis_hdf5(path.c_str()) <= 0) {
+    H5Eclear2(H5E_DEFAULT);
+    throw std::runtime_error(path + ": not an HDF5 file (corrupt or truncated checkpoint)");
+  }
+  Handle f(check_id(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), path,
+                    "cannot open checkpoint"),
+           H5Fclose);
+  const hid_t fid = f.get();
+
+  const int cap = read_scalar_attr<int>(fid, "hist_cap", path);
+  if (cap != p.hist_cap())
+    throw std::runtime_error(path + ": checkpoint has hist_cap " + std::to_string(cap) +
+                             ", this build/case uses " + std::to_string(p.hist_cap()));
+  const auto n64 = read_scalar_attr<std::int64_t>(fid, "n", path);
+  if (n64 < 0) throw std::runtime_error(path + ": negative particle count");
+  const auto n = static_cast<hsize_t>(n64);
+  const auto ucap = static_cast<hsize_t>(cap);
+  const double t = read_scalar_attr<double>(fid, "time", path);
+  const auto s = read_scalar_attr<std::int64_t>(fid, "step", path);
+
+  // Everything goes into a fresh object first, so a failure half-way leaves p unchanged.
+  ParticleSoA q(cap);
+  std::vector<double> d;
+  read_dataset(fid, "position", n, 3, d, path);
+  split3(d, q.x, q.y, q.z);
+  read_dataset(fid, "velocity", n, 3, d, path);
+  split3(d, q.vx, q.vy, q.vz);
+  read_dataset(fid, "angular_velocity", n, 3, d, path);
+  split3(d, q.wx, q.wy, q.wz);
+  read_dataset(fid, "force", n, 3, d, path);
+  split3(d, q.fx, q.fy, q.fz);
+  read_dataset(fid, "torque", n, 3, d, path);
+  split3(d, q.tx, q.ty, q.tz);
+  read_dataset(fid, "radius", n, 0, q.radius, path);
+  read_dataset(fid, "mass", n, 0, q.mass, path);
+  read_dataset(fid, "inv_mass", n, 0, q.inv_mass, path);
+  read_dataset(fid, "inv_inertia", n, 0, q.inv_inertia, path);
+  read_dataset(fid, "id", n, 0, q.id, path);
+  read_dataset(fid, "species", n, 0, q.species, path);
+  read_dataset(fid, "body", n, 0, q.body, path);
+  read_dataset(fid, "hist_overflow", n, 0, q.hist_overflow, path);
+  read_dataset(fid, "hist_n", n, 0, q.hist_n[0], path);
+  read_dataset(fid, "hist_id", n, ucap, q.hist_id[0], path);
+  read_dataset(fid, "hist_sx", n, ucap, q.hist_sx[0], path);
+  read_dataset(fid, "hist_sy", n, ucap, q.hist_sy[0], path);
+  read_dataset(fid, "hist_sz", n, ucap, q.hist_sz[0], path);
+  check(f.close(), path, "cannot close checkpoint");
+
+  // The other buffer is written by the next force pass before it is read; empty slots as add().
+  q.hist_n[1].assign(n, 0);
+  q.hist_id[1].assign(n * ucap, Id(-1));
+  q.hist_sx[1].assign(n * ucap, 0.0);
+  q.hist_sy[1].assign(n * ucap, 0.0);
+  q.hist_sz[1].assign(n * ucap, 0.0);
+  q.hist_cur = 0;
+
+  p = std::move(q);
+  time = t;
+  step = static_cast<long>(s);
+}
+
+}  // namespace cakeflow::io

@@ -1,0 +1,29 @@
+// host/packing_metrics.hpp -- measurements of a packed bed (sec. 4.3.1.2, 4.3.3).
+#pragma once
+
+#include <vector>
+
+#include "cakeflow/params.hpp"
+#include "cakeflow/particles.hpp"
+
+namespace cakeflow {
+
+struct BedMetrics {
+  double bed_height = 0.0;          // z of the topmost particle centre [m]
+  double void_fraction_top = 0.0;   // 1 - V_p / (A H), H = bed_height (reference, sec. 4.3.1.2)
+  double void_fraction_bulk = 0.0;  // of the slab [slab_lo, slab_hi], exact sphere-slab volumes
+  double slab_lo = 0.0, slab_hi = 0.0;
+  double coordination_mean = 0.0;       // particle-particle contacts per particle, all particles
+  double coordination_mean_bulk = 0.0;  // the same for centres inside the slab
+  std::vector<long> coordination_histogram;  // [k] = number of particles with k contacts
+  double max_overlap_ratio = 0.0;
+};
+
+// Volume of a sphere (centre z, radius r) between the planes z = a and z = b.
+double sphere_slab_volume(double z, double r, double a, double b);
+
+// `margin`: thickness excluded at the bottom and below the top for the bulk slab (3 d).
+BedMetrics bed_metrics(const ParticleSoA& p, const Box& box, const std::vector<int>& coordination,
+                       const std::vector<double>& overlap_ratio, double margin);
+
+}  // namespace cakeflow

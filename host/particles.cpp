@@ -1,0 +1,158 @@
+// host/particles.cpp -- ParticleSoA storage management (host only: allocation lives here).
+#include "cakeflow/particles.hpp"
+
+#include <cmath>
+#include <utility>
+
+namespace cakeflow {
+
+namespace {
+
+template <class T>
+void permute_vec(std::vector<T>& v, const std::vector<Index>& perm, std::vector<T>& scratch)
+{
+  scratch.resize(v.size());
+  for (std::size_t k = 0; k < perm.size(); ++k) scratch[k] = v[static_cast<std::size_t>(perm[k])];
+  v.swap(scratch);
+}
+
+template <class T>
+void permute_slots(std::vector<T>& v, const std::vector<Index>& perm, int cap)
+{
+  std::vector<T> out(v.size());
+  for (std::size_t k = 0; k < perm.size(); ++k)
+    for (int s = 0; s < cap; ++s)
+      out[k * cap + s] = v[static_cast<std::size_t>(perm[k]) * cap + s];
+  v.swap(out);
+}
+
+}  // namespace
+
+void ParticleSoA::reserve(Index n)
+{
+  const auto un = static_cast<std::size_t>(n);
+  for (auto* v : {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &radius,
+                  &mass, &inv_mass, &inv_inertia})
+    v->reserve(un);
+  id.reserve(un);
+  species.reserve(un);
+  body.reserve(un);
+}
+
+void ParticleSoA::clear()
+{
+  for (auto* v : {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &radius,
+                  &mass, &inv_mass, &inv_inertia})
+    v->clear();
+  id.clear();
+  species.clear();
+  body.clear();
+  for (int b = 0; b < 2; ++b) {
+    hist_n[b].clear();
+    hist_id[b].clear();
+    hist_sx[b].clear();
+    hist_sy[b].clear();
+    hist_sz[b].clear();
+  }
+  hist_overflow.clear();
+}
+
+void ParticleSoA::add(Id pid, int sp, double px, double py, double pz, double r, double density)
+{
+  id.push_back(pid);
+  species.push_back(sp);
+  body.push_back(-1);
+  x.push_back(px);
+  y.push_back(py);
+  z.push_back(pz);
+  for (auto* v : {&vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz}) v->push_back(0.0);
+  const double m = density * (4.0 / 3.0) * M_PI * r * r * r;
+  radius.push_back(r);
+  mass.push_back(m);
+  inv_mass.push_back(1.0 / m);
+  inv_inertia.push_back(1.0 / (0.4 * m * r * r));
+  for (int b = 0; b < 2; ++b) {
+    hist_n[b].push_back(0);
+    hist_id[b].insert(hist_id[b].end(), hist_cap_, Id(-1));
+    hist_sx[b].insert(hist_sx[b].end(), hist_cap_, 0.0);
+    hist_sy[b].insert(hist_sy[b].end(), hist_cap_, 0.0);
+    hist_sz[b].insert(hist_sz[b].end(), hist_cap_, 0.0);
+  }
+  hist_overflow.push_back(0);
+}
+
+void ParticleSoA::permute(const std::vector<Index>& perm)
+{
+  std::vector<double> sd;
+  for (auto* v : {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &radius,
+                  &mass, &inv_mass, &inv_inertia})
+    permute_vec(*v, perm, sd);
+  std::vector<Id> si;
+  permute_vec(id, perm, si);
+  std::vector<int> sint;
+  permute_vec(species, perm, sint);
+  permute_vec(body, perm, sint);
+  permute_vec(hist_overflow, perm, sint);
+  // Only the current history buffer carries state between steps.
+  const int c = hist_cur;
+  permute_vec(hist_n[c], perm, sint);
+  permute_slots(hist_id[c], perm, hist_cap_);
+  permute_slots(hist_sx[c], perm, hist_cap_);
+  permute_slots(hist_sy[c], perm, hist_cap_);
+  permute_slots(hist_sz[c], perm, hist_cap_);
+}
+
+ParticleView ParticleSoA::view()
+{
+  using device::device_ptr;
+  ParticleView v;
+  v.n = size();
+  v.hist_cap = hist_cap_;
+  v.id = device_ptr(id.data());
+  v.species = device_ptr(species.data());
+  v.body = device_ptr(body.data());
+  v.x = device_ptr(x.data());
+  v.y = device_ptr(y.data());
+  v.z = device_ptr(z.data());
+  v.vx = device_ptr(vx.data());
+  v.vy = device_ptr(vy.data());
+  v.vz = device_ptr(vz.data());
+  v.wx = device_ptr(wx.data());
+  v.wy = device_ptr(wy.data());
+  v.wz = device_ptr(wz.data());
+  v.fx = device_ptr(fx.data());
+  v.fy = device_ptr(fy.data());
+  v.fz = device_ptr(fz.data());
+  v.tx = device_ptr(tx.data());
+  v.ty = device_ptr(ty.data());
+  v.tz = device_ptr(tz.data());
+  v.radius = device_ptr(radius.data());
+  v.mass = device_ptr(mass.data());
+  v.inv_mass = device_ptr(inv_mass.data());
+  v.inv_inertia = device_ptr(inv_inertia.data());
+  return v;
+}
+
+HistoryView ParticleSoA::history_view()
+{
+  using device::device_ptr;
+  const int c = hist_cur, nx = 1 - hist_cur;
+  HistoryView h;
+  h.cap = hist_cap_;
+  h.cur_n = device_ptr(hist_n[c].data());
+  h.cur_id = device_ptr(hist_id[c].data());
+  h.cur_sx = device_ptr(hist_sx[c].data());
+  h.cur_sy = device_ptr(hist_sy[c].data());
+  h.cur_sz = device_ptr(hist_sz[c].data());
+  h.next_n = device_ptr(hist_n[nx].data());
+  h.next_id = device_ptr(hist_id[nx].data());
+  h.next_sx = device_ptr(hist_sx[nx].data());
+  h.next_sy = device_ptr(hist_sy[nx].data());
+  h.next_sz = device_ptr(hist_sz[nx].data());
+  h.overflow = device_ptr(hist_overflow.data());
+  return h;
+}
+
+void ParticleSoA::swap_history() { hist_cur = 1 - hist_cur; }
+
+}  // namespace cakeflow

@@ -1,0 +1,97 @@
+// host/run.cpp -- common set-up of a DEM run and the summary.json contract (DESIGN sec. 5).
+#include "run.hpp"
+
+#include <omp.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+
+#include "materials.hpp"
+#include "output.hpp"
+
+namespace cakeflow {
+
+void setup_dem(const Case& c, DemSystem& dem)
+{
+  for (int d = 0; d < 3; ++d) {
+    dem.box.lo[d] = 0.0;
+    dem.box.hi[d] = c.size[d];
+    dem.box.len[d] = c.size[d];
+    dem.box.periodic[d] = c.periodic[d] ? 1 : 0;
+  }
+  const int wall_mat = static_cast<int>(c.species.size());
+  dem.walls.n = 0;
+  auto add_wall = [&](double oz, double nz) {
+    const int w = dem.walls.n++;
+    dem.walls.ox[w] = 0.0;
+    dem.walls.oy[w] = 0.0;
+    dem.walls.oz[w] = oz;
+    dem.walls.nx[w] = 0.0;
+    dem.walls.ny[w] = 0.0;
+    dem.walls.nz[w] = nz;
+    dem.walls.material[w] = wall_mat;
+  };
+  if (c.bottom_wall) add_wall(0.0, 1.0);
+  if (c.top_wall) add_wall(c.size[2], -1.0);
+  // Side walls where x or y is not periodic.
+  for (int d = 0; d < 2; ++d)
+    if (!c.periodic[d])
+      for (int side = 0; side < 2; ++side) {
+        const int w = dem.walls.n++;
+        dem.walls.ox[w] = dem.walls.oy[w] = dem.walls.oz[w] = 0.0;
+        dem.walls.nx[w] = dem.walls.ny[w] = dem.walls.nz[w] = 0.0;
+        (d == 0 ? dem.walls.ox : dem.walls.oy)[w] = side ? c.size[d] : 0.0;
+        (d == 0 ? dem.walls.nx : dem.walls.ny)[w] = side ? -1.0 : 1.0;
+        dem.walls.material[w] = wall_mat;
+      }
+  dem.table = build_contact_table(c);
+  dem.dt = c.dt;
+  for (int d = 0; d < 3; ++d) dem.gravity[d] = c.gravity[d];
+  double dmax = 0.0;
+  for (const auto& s : c.species) dmax = std::max(dmax, s.diameter);
+  dem.skin = c.skin * dmax;
+  dem.particles = ParticleSoA(c.contact_capacity);
+}
+
+void check_time_step(const Case& c, double v_max, bool force)
+{
+  const StepLimits s = step_limits(c, v_max);
+  if (c.dt > s.allowed() && !force) {
+    char msg[512];
+    std::snprintf(msg, sizeof msg,
+                  "%.3g s exceeds 0.4 x min(t_Rayleigh = %.3g s, t_Hertz = %.3g s at v = %.3g m/s) "
+                  "= %.3g s (Eqs. 2.68-2.70); reduce it or pass --force",
+                  c.dt, s.t_rayleigh, s.t_hertz, v_max, s.allowed());
+    throw CaseError(c.file, "time.dt", msg);
+  }
+}
+
+std::string run_case(const Case& c, const RunOptions& opt)
+{
+  if (opt.threads > 0) omp_set_num_threads(opt.threads);
+  std::filesystem::create_directories(opt.out_dir);
+  const auto t0 = std::chrono::steady_clock::now();
+  ExperimentResult r = c.kind == "collision" ? run_collision(c, opt) : run_packing(c, opt);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  JsonObject s;
+  s.set("case", c.file)
+      .set("kind", c.kind)
+      .set("n_particles", r.n_particles)
+      .set("steps", r.steps)
+      .set("sim_time", r.sim_time)
+      .set("wall_time", wall)
+      .set("threads", static_cast<long>(omp_get_max_threads()))
+      .set("particle_steps_per_second", wall > 0 ? r.particle_steps / wall : 0.0)
+      .set("dt", c.dt)
+      .set("seed", c.seed)
+      .set("version", std::string(CAKEFLOW_VERSION));
+  // Kind-specific keys after the common ones (JsonObject keeps insertion order).
+  s.merge(r.summary);
+  const std::string text = s.dump();
+  io::write_text_atomic((std::filesystem::path(opt.out_dir) / "summary.json").string(), text);
+  return text;
+}
+
+}  // namespace cakeflow

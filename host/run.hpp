@@ -1,0 +1,40 @@
+// host/run.hpp -- running a case: set-up shared by all experiments, dispatch by kind, summary.json.
+#pragma once
+
+#include <string>
+
+#include "case.hpp"
+#include "cakeflow/dem.hpp"
+#include "json.hpp"
+
+namespace cakeflow {
+
+struct RunOptions {
+  std::string out_dir = "out";
+  int threads = 0;          // 0: OpenMP default
+  bool quiet = false;       // no progress bar
+  bool force = false;       // run even if dt violates the stability criterion
+  std::string restart;      // checkpoint file to resume from (packing)
+};
+
+// What an experiment hands back: its kind-specific summary keys and the cost of the run.
+struct ExperimentResult {
+  JsonObject summary;
+  long n_particles = 0;
+  long steps = 0;
+  double sim_time = 0.0;
+  long particle_steps = 0;
+};
+
+// Box, walls, contact table, dt, gravity and skin of a case (no particles yet).
+void setup_dem(const Case& c, DemSystem& dem);
+// Refuses dt > 0.4 min(t_Ray, t_Hertz) (Eqs. 2.68-2.70) unless forced; throws CaseError.
+void check_time_step(const Case& c, double v_max, bool force);
+
+ExperimentResult run_collision(const Case& c, const RunOptions& opt);
+ExperimentResult run_packing(const Case& c, const RunOptions& opt);
+
+// Loads nothing itself: runs `c`, writes DIR/summary.json atomically, returns the summary text.
+std::string run_case(const Case& c, const RunOptions& opt);
+
+}  // namespace cakeflow

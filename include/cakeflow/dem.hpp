@@ -1,0 +1,67 @@
+// cakeflow/dem.hpp -- the host-side DEM system: owns particles, walls, the contact table, the bin
+// grid and the neighbour list, and advances them by velocity Verlet (sec. 2.4, 2.8).
+#pragma once
+
+#include <functional>
+#include <vector>
+
+#include "cakeflow/kernels.hpp"
+#include "cakeflow/particles.hpp"
+
+namespace cakeflow {
+
+struct StepStats {
+  double ke_trans = 0.0;
+  double ke_rot = 0.0;
+};
+
+class DemSystem {
+ public:
+  DemSystem() = default;
+
+  // Set-up; call finalize() once particles, walls and the table are in place.
+  ParticleSoA particles{16};
+  Box box;
+  WallSet walls;
+  ContactTable table;
+  double dt = 1e-6;
+  double gravity[3] = {0.0, 0.0, -9.81};
+  double skin = 0.0;  // neighbour skin [m]; 0: 0.25 x the largest diameter
+
+  void finalize();
+
+  // One velocity-Verlet step: kick(dt/2), drift(dt), neighbour list if needed, forces, kick(dt/2).
+  // `extra_forces`, if set, adds non-contact forces (fluid coupling) after the contact pass.
+  void step();
+  std::function<void(DemSystem&)> extra_forces;
+
+  // Diagnostics (host reductions over fixed blocks: deterministic).
+  StepStats energies();
+  // Per-particle coordination (particle-particle contacts) and max overlap ratio.
+  void contact_stats(std::vector<int>& coordination, std::vector<double>& overlap_ratio);
+  bool history_overflowed();
+
+  long steps_done() const { return steps_; }
+  double time() const { return time_; }
+  void set_time(double t, long steps) { time_ = t; steps_ = steps; }
+  long neighbor_builds() const { return builds_; }
+  // Forces the neighbour list (and the bin sort) to be rebuilt before the next force pass.
+  void invalidate() { need_build_ = true; }
+  // Computes forces for the current state (used after set-up and after external edits).
+  void compute_forces();
+
+ private:
+  void build_neighbors();
+  bool displacement_exceeds_skin();
+
+  BinGrid grid_;
+  std::vector<int> cell_of_;
+  std::vector<Index> cell_start_, order_, nb_offset_, nb_j_, nb_count_;
+  std::vector<double> x0_, y0_, z0_, blocks_a_, blocks_b_;
+  bool need_build_ = true;
+  long steps_ = 0;
+  long builds_ = 0;
+  double time_ = 0.0;
+};
+
+}  // namespace cakeflow

@@ -1,0 +1,70 @@
+// cakeflow/kernels.hpp -- kernel entry points. Kernels do no I/O and no allocation; the host owns
+// every buffer and passes views. Each kernel states its one-writer rule.
+#pragma once
+
+#include "cakeflow/params.hpp"
+#include "cakeflow/particles.hpp"
+
+namespace cakeflow {
+
+// Uniform bin grid over the box. Along periodic axes the bin count is chosen so that the colour
+// classes below never put two bins of one colour within each other's 27-bin stencil.
+struct BinGrid {
+  double lo[3] = {0, 0, 0};
+  double h[3] = {1, 1, 1};
+  double inv_h[3] = {1, 1, 1};
+  int n[3] = {1, 1, 1};
+  int periodic[3] = {0, 0, 0};
+  Index ncell() const { return static_cast<Index>(n[0]) * n[1] * n[2]; }
+  // Colour class of a bin, (i mod 3, j mod 3, k mod 3): 27 colours.
+  static int colour(int i, int j, int k) { return (i % 3) + 3 * (j % 3) + 9 * (k % 3); }
+};
+
+// Full neighbour list in CSR form: the neighbours of i are j[offset[i] .. offset[i+1]).
+struct NeighborView {
+  Index n = 0;
+  const Index* __restrict offset = nullptr;
+  const Index* __restrict j = nullptr;
+};
+
+namespace kernels {
+
+// --- binning.cpp -----------------------------------------------------------------------------
+// Bin of every particle (one writer: particle i writes cell_of[i]).
+void bin_particles(const ParticleView& p, const BinGrid& g, int* cell_of);
+// Stable counting sort by bin. Serial and deterministic; cell_start has ncell+1 entries, order[k] is
+// the old index of the particle that goes to position k. O(n + ncell).
+void counting_sort(const int* cell_of, Index n, Index ncell, Index* cell_start, Index* order);
+// Neighbour candidates within r_i + r_j + skin of particles sorted by bin (cell_start from
+// counting_sort after the permutation is applied). Pass 1 counts, pass 2 fills at `offset`.
+void neighbor_count(const ParticleView& p, const Box& box, const BinGrid& g,
+                    const Index* cell_start, double skin, Index* count);
+void neighbor_fill(const ParticleView& p, const Box& box, const BinGrid& g, const Index* cell_start,
+                   double skin, const Index* offset, Index* j_out);
+
+// --- contact.cpp -----------------------------------------------------------------------------
+// Contact forces and torques (Eqs. 2.36-2.56), gather form: particle i sums all its own contacts
+// (particles from the neighbour list, and walls) and is the only writer of f[i], t[i] and its
+// history slots. Each pair is evaluated in canonical (lower id first) orientation so both sides
+// compute bitwise the same force. Sets (does not add to) f and t.
+void contact_forces(const ParticleView& p, const HistoryView& h, const NeighborView& nl,
+                    const Box& box, const WallSet& walls, const ContactTable& tab, double dt);
+
+// Diagnostics at output time: number of particle-particle contacts of each particle and the
+// largest overlap / min(d_i, d_j) over its contacts (walls included).
+void contact_stats(const ParticleView& p, const NeighborView& nl, const Box& box,
+                   const WallSet& walls, int* coordination, double* max_overlap_ratio);
+
+// --- integrate.cpp ---------------------------------------------------------------------------
+// Velocity Verlet (kick-drift-kick). Kick: v += dt_k (f/m + g), w += dt_k t/I (sphere, Eq. 2.33
+// in the global frame). Drift: x += dt v, wrapped into the box along periodic axes.
+void kick(const ParticleView& p, double dt_k, double gx, double gy, double gz);
+void drift(const ParticleView& p, const Box& box, double dt);
+// Per-block maxima of the squared displacement since the last neighbour build (min image).
+void max_displacement2_blocks(const ParticleView& p, const Box& box, const double* x0,
+                              const double* y0, const double* z0, double* block_max);
+// Per-block translational and rotational kinetic energy.
+void kinetic_energy_blocks(const ParticleView& p, double* block_trans, double* block_rot);
+
+}  // namespace kernels
+}  // namespace cakeflow

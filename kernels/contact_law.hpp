@@ -1,0 +1,128 @@
+// kernels/contact_law.hpp -- the Hertz-Mindlin contact law of one pair, stateless (sec. 2.4.2).
+//
+// Orientation: the pair is (a, b), `n` is the unit normal from b to a (Eq. 2.42, erratum: a
+// difference of positions), `delta` the overlap (Eq. 2.36), `vr` the velocity of a's surface
+// relative to b's at the contact point, `wr` = w_a - w_b. The returned force acts on a; b receives
+// exactly its negative, so momentum is conserved to the last bit.
+//
+// Conventions (docs/physics.md):
+//  - the normal force is not clamped at zero while the spheres overlap (LIGGGHTS 3.8 convention),
+//    so the measured restitution equals the input e_n to within the integration error;
+//  - tangential damping uses G* in Eq. 2.49 (the reference prints E*; LIGGGHTS and Tsuji use the
+//    tangential stiffness 8 G* sqrt(R* delta), see docs/physics.md);
+//  - with adhesion, the load that limits sliding (Eq. 2.45) and sets the rolling torque
+//    (Eq. 2.56) is f_el + F_JKR (Thornton-Yin: the pull-off load adds to the contact load).
+#pragma once
+
+#include <cmath>
+
+#include "cakeflow/params.hpp"
+#include "cakeflow/parallel.hpp"
+
+namespace cakeflow {
+
+CAKEFLOW_KERNEL_BEGIN
+
+struct PairForce {
+  double fx, fy, fz;        // force on a
+  double tax, tay, taz;     // torque on a (tangential Eq. 2.50 + rolling Eq. 2.51)
+  double tbx, tby, tbz;     // torque on b
+  double f_normal_el;       // |elastic normal force|, for diagnostics
+};
+
+// Hertz-Mindlin with Di Renzo history, Coulomb limit, rolling resistance and JKR (Eqs. 2.36-2.56).
+// (sx, sy, sz): tangential displacement of the contact (Eq. 2.48), updated in place.
+inline PairForce hertz_mindlin(const PairLaw& law, double nx, double ny, double nz, double delta,
+                               double r_eff, double m_eff, double ra, double rb, double vrx,
+                               double vry, double vrz, double wrx, double wry, double wrz, double dt,
+                               double& sx, double& sy, double& sz)
+{
+  PairForce out;
+  const double sqrt_rd = std::sqrt(r_eff * delta);
+
+  // Normal: Hertz elastic (Eq. 2.39), viscous damping (Eq. 2.43), JKR pull (Eq. 2.54).
+  const double f_el = (4.0 / 3.0) * law.e_star * sqrt_rd * delta;
+  const double s_n = 2.0 * law.e_star * sqrt_rd;                 // dF_el/d(delta)
+  const double gamma_n = -2.0 * std::sqrt(5.0 / 6.0) * law.beta * std::sqrt(s_n * m_eff);
+  const double vn = vrx * nx + vry * ny + vrz * nz;
+  const double f_jkr = 1.5 * M_PI * r_eff * law.w_adh;
+  const double f_n = f_el - gamma_n * vn - f_jkr;
+  const double load = f_el + f_jkr;                              // f_cnwa^el of Eqs. 2.45, 2.56
+
+  // Tangential history (Eq. 2.48): rotate the stored displacement into the current tangent plane
+  // (keeping its length), then add this step's tangential slip.
+  const double vtx = vrx - vn * nx, vty = vry - vn * ny, vtz = vrz - vn * nz;
+  const double s_old2 = sx * sx + sy * sy + sz * sz;
+  const double sn = sx * nx + sy * ny + sz * nz;
+  double px = sx - sn * nx, py = sy - sn * ny, pz = sz - sn * nz;
+  const double p2 = px * px + py * py + pz * pz;
+  if (p2 > 0.0) {
+    const double scale = std::sqrt(s_old2 / p2);
+    px *= scale;
+    py *= scale;
+    pz *= scale;
+  }
+  sx = px + vtx * dt;
+  sy = py + vty * dt;
+  sz = pz + vtz * dt;
+
+  // Mindlin spring (Eq. 2.46) and dashpot (Eq. 2.49), limited by Coulomb (Eq. 2.45).
+  const double k_t = 8.0 * law.g_star * sqrt_rd;
+  const double gamma_t = -2.0 * std::sqrt(5.0 / 6.0) * law.beta * std::sqrt(k_t * m_eff);
+  double ftx = -k_t * sx - gamma_t * vtx;
+  double fty = -k_t * sy - gamma_t * vty;
+  double ftz = -k_t * sz - gamma_t * vtz;
+  const double ft2 = ftx * ftx + fty * fty + ftz * ftz;
+  const double f_crit = law.mu_s * load;
+  if (ft2 > f_crit * f_crit) {
+    // Sliding: the force sits on the Coulomb limit; the spring is reset so that it alone, with the
+    // dashpot, gives that force (Luding's truncation keeps the history consistent).
+    const double scale = f_crit / std::sqrt(ft2);
+    ftx *= scale;
+    fty *= scale;
+    ftz *= scale;
+    const double inv_kt = k_t > 0.0 ? 1.0 / k_t : 0.0;
+    sx = -(ftx + gamma_t * vtx) * inv_kt;
+    sy = -(fty + gamma_t * vty) * inv_kt;
+    sz = -(ftz + gamma_t * vtz) * inv_kt;
+  }
+
+  out.fx = f_n * nx + ftx;
+  out.fy = f_n * ny + fty;
+  out.fz = f_n * nz + ftz;
+
+  // Torque of the tangential force about each centre (Eq. 2.50 / 2.55): -R n x f_t.
+  const double cx = ny * ftz - nz * fty;
+  const double cy = nz * ftx - nx * ftz;
+  const double cz = nx * fty - ny * ftx;
+  out.tax = -ra * cx;
+  out.tay = -ra * cy;
+  out.taz = -ra * cz;
+  out.tbx = -rb * cx;
+  out.tby = -rb * cy;
+  out.tbz = -rb * cz;
+
+  // Constant-torque rolling resistance (Eqs. 2.51, 2.52, 2.56) against the relative rotation; the
+  // twisting (normal) part is removed, as in LIGGGHTS' rolling_friction cdt.
+  const double wr2 = wrx * wrx + wry * wry + wrz * wrz;
+  if (law.mu_r > 0.0 && wr2 > 0.0) {
+    const double m = law.mu_r * r_eff * std::fabs(load) / std::sqrt(wr2);
+    double mrx = -m * wrx, mry = -m * wry, mrz = -m * wrz;
+    const double mn = mrx * nx + mry * ny + mrz * nz;
+    mrx -= mn * nx;
+    mry -= mn * ny;
+    mrz -= mn * nz;
+    out.tax += mrx;
+    out.tay += mry;
+    out.taz += mrz;
+    out.tbx -= mrx;
+    out.tby -= mry;
+    out.tbz -= mrz;
+  }
+  out.f_normal_el = f_el;
+  return out;
+}
+
+CAKEFLOW_KERNEL_END
+
+}  // namespace cakeflow

@@ -1,0 +1,85 @@
+// kernels/integrate.cpp -- velocity Verlet for translation and rotation (Eqs. 2.32, 2.33).
+//
+// Spheres are integrated in the global frame, where the gyroscopic term of Eq. 2.33 vanishes.
+// One writer: particle i updates only its own state. Reductions are per fixed block.
+#include <cmath>
+
+#include "cakeflow/kernels.hpp"
+
+namespace cakeflow::kernels {
+
+void kick(const ParticleView& p, double dt_k, double gx, double gy, double gz)
+{
+  const Index n = p.n;
+  CAKEFLOW_PARALLEL_FOR
+  for (Index i = 0; i < n; ++i) {
+    // Eq. 2.32: m dV/dt = f_g + sum of contact (and later fluid) forces.
+    const double im = p.inv_mass[i];
+    p.vx[i] += dt_k * (p.fx[i] * im + gx);
+    p.vy[i] += dt_k * (p.fy[i] * im + gy);
+    p.vz[i] += dt_k * (p.fz[i] * im + gz);
+    // Eq. 2.33: I dw/dt = sum of contact torques (sphere: I isotropic).
+    const double ii = p.inv_inertia[i];
+    p.wx[i] += dt_k * p.tx[i] * ii;
+    p.wy[i] += dt_k * p.ty[i] * ii;
+    p.wz[i] += dt_k * p.tz[i] * ii;
+  }
+}
+
+void drift(const ParticleView& p, const Box& box, double dt)
+{
+  const Index n = p.n;
+  const int px = box.periodic[0], py = box.periodic[1], pz = box.periodic[2];
+  CAKEFLOW_PARALLEL_FOR
+  for (Index i = 0; i < n; ++i) {
+    double x = p.x[i] + dt * p.vx[i];
+    double y = p.y[i] + dt * p.vy[i];
+    double z = p.z[i] + dt * p.vz[i];
+    // A centre that crosses a periodic face re-enters from the opposite one (sec. 4.2.1).
+    if (px) x -= box.len[0] * std::floor((x - box.lo[0]) / box.len[0]);
+    if (py) y -= box.len[1] * std::floor((y - box.lo[1]) / box.len[1]);
+    if (pz) z -= box.len[2] * std::floor((z - box.lo[2]) / box.len[2]);
+    p.x[i] = x;
+    p.y[i] = y;
+    p.z[i] = z;
+  }
+}
+
+void max_displacement2_blocks(const ParticleView& p, const Box& box, const double* x0,
+                              const double* y0, const double* z0, double* block_max)
+{
+  const Index n = p.n;
+  const Index nb = reduction_blocks(n);
+  CAKEFLOW_PARALLEL_FOR
+  for (Index b = 0; b < nb; ++b) {
+    double m = 0.0;
+    const Index end = (b + 1) * kReductionBlock < n ? (b + 1) * kReductionBlock : n;
+    for (Index i = b * kReductionBlock; i < end; ++i) {
+      double d[3] = {p.x[i] - x0[i], p.y[i] - y0[i], p.z[i] - z0[i]};
+      for (int a = 0; a < 3; ++a)
+        if (box.periodic[a]) d[a] -= box.len[a] * std::nearbyint(d[a] / box.len[a]);
+      const double d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+      m = d2 > m ? d2 : m;
+    }
+    block_max[b] = m;
+  }
+}
+
+void kinetic_energy_blocks(const ParticleView& p, double* block_trans, double* block_rot)
+{
+  const Index n = p.n;
+  const Index nb = reduction_blocks(n);
+  CAKEFLOW_PARALLEL_FOR
+  for (Index b = 0; b < nb; ++b) {
+    double et = 0.0, er = 0.0;
+    const Index end = (b + 1) * kReductionBlock < n ? (b + 1) * kReductionBlock : n;
+    for (Index i = b * kReductionBlock; i < end; ++i) {
+      et += 0.5 * p.mass[i] * (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
+      er += 0.5 / p.inv_inertia[i] * (p.wx[i] * p.wx[i] + p.wy[i] * p.wy[i] + p.wz[i] * p.wz[i]);
+    }
+    block_trans[b] = et;
+    block_rot[b] = er;
+  }
+}
+
+}  // namespace cakeflow::kernels
