@@ -510,6 +510,17 @@ void ResultWriter::close()
       write_scalar_attr<std::int64_t>(file_, "snapshot_count",
                                       static_cast<std::int64_t>(snapshots_.size()), file);
     }
+    // ParaView's Xdmf3 reader makes no cells for a Polyvertex topology without connectivity (the
+    // default Surface view then shows nothing), so the XDMF points every snapshot at a slice of
+    // one shared 0..max_n-1 index array instead of storing connectivity per snapshot.
+    {
+      Index max_n = 0;
+      for (const SnapshotInfo& sn : snapshots_) max_n = std::max(max_n, sn.n);
+      std::vector<Id> index(static_cast<std::size_t>(max_n));
+      std::iota(index.begin(), index.end(), Id(0));
+      Handle g(create_group(file_, "xdmf", file), H5Gclose);
+      write_dataset(g.get(), "vertex_index", index, static_cast<hsize_t>(max_n), 0, file);
+    }
     const hid_t f = file_;
     file_ = -1;
     check(H5Fclose(f), file, "cannot close HDF5 file");
@@ -529,6 +540,8 @@ std::string ResultWriter::xdmf() const
 {
   // Paths are relative to the XDMF file, so the output folder can be moved or copied.
   const std::string h5 = fs::path(final_path_).filename().string();
+  Index max_n = 0;
+  for (const SnapshotInfo& sn : snapshots_) max_n = std::max(max_n, sn.n);
   std::ostringstream s;
   s << "<?xml version=\"1.0\" encoding=\"utf-8\"?>\n"
        "<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
@@ -556,7 +569,17 @@ std::string ResultWriter::xdmf() const
     s << "      <Grid Name=\"snapshot_" << name << "\" GridType=\"Uniform\">\n"
       << "        <Time Value=\"" << fmt_double(sn.time) << "\"/>\n"
       << "        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n
-      << "\" NodesPerElement=\"1\"/>\n"
+      << "\" NodesPerElement=\"1\">\n";
+    // Connectivity: elements 0..n-1 (start 0, stride 1, count n) of /xdmf/vertex_index.
+    if (sn.n > 0)
+      s << "          <DataItem ItemType=\"HyperSlab\" Type=\"HyperSlab\" Dimensions=\"" << n
+        << "\">\n"
+        << "            <DataItem Dimensions=\"3 1\" Format=\"XML\">0 1 " << n << "</DataItem>\n"
+        << "            <DataItem Dimensions=\"" << max_n
+        << "\" NumberType=\"Int\" Precision=\"8\" Format=\"HDF\">" << h5
+        << ":/xdmf/vertex_index</DataItem>\n"
+        << "          </DataItem>\n";
+    s << "        </Topology>\n"
       << "        <Geometry GeometryType=\"XYZ\">\n";
     item(n + " 3", "Float", 8, "position");
     s << "        </Geometry>\n";
