@@ -52,7 +52,8 @@ add_library(cakeflow_kernels STATIC
 target_include_directories(cakeflow_kernels PUBLIC ${CMAKE_SOURCE_DIR}/include
                                                    ${CMAKE_BINARY_DIR}/include)
 target_link_libraries(cakeflow_kernels PUBLIC OpenMP::OpenMP_CXX)
-target_compile_options(cakeflow_kernels PUBLIC ${CAKEFLOW_OFFLOAD_FLAGS} PRIVATE ${CAKEFLOW_WARNINGS})
+# -fno-math-errno: sqrt compiles to one instruction (no errno branch); results are unchanged.
+target_compile_options(cakeflow_kernels PUBLIC ${CAKEFLOW_OFFLOAD_FLAGS} PRIVATE ${CAKEFLOW_WARNINGS} -fno-math-errno)
 target_link_options(cakeflow_kernels PUBLIC ${CAKEFLOW_OFFLOAD_FLAGS})
 
 # ---- host: time loop, case files, I/O, CLI -----------------------------------------------------

@@ -51,6 +51,21 @@ void DemSystem::build_neighbors()
   nb_j_.resize(std::max<Index>(1, nb_offset_[n]));
   kernels::neighbor_fill(v, box, grid_, cell_start_.data(), skin, nb_offset_.data(), nb_j_.data());
 
+  // Colour classes of the non-empty bins for the scatter passes.
+  colour_start_.assign(28, 0);
+  colour_cells_.clear();
+  for (int c = 0; c < 27; ++c) {
+    colour_start_[c] = static_cast<Index>(colour_cells_.size());
+    for (int k = 0; k < grid_.n[2]; ++k)
+      for (int j = 0; j < grid_.n[1]; ++j)
+        for (int i = 0; i < grid_.n[0]; ++i) {
+          if (BinGrid::colour(i, j, k) != c) continue;
+          const Index cell = (static_cast<Index>(k) * grid_.n[1] + j) * grid_.n[0] + i;
+          if (cell_start_[cell + 1] > cell_start_[cell]) colour_cells_.push_back(cell);
+        }
+  }
+  colour_start_[27] = static_cast<Index>(colour_cells_.size());
+
   x0_ = particles.x;
   y0_ = particles.y;
   z0_ = particles.z;
@@ -74,7 +89,9 @@ void DemSystem::compute_forces()
 {
   if (need_build_ || displacement_exceeds_skin()) build_neighbors();
   NeighborView nl{particles.size(), nb_offset_.data(), nb_j_.data()};
-  kernels::contact_forces(particles.view(), particles.history_view(), nl, box, walls, table, dt);
+  const ParticleView v = particles.view();
+  kernels::zero_forces(v);
+  kernels::contact_forces(v, particles.history_view(), nl, colours(), box, walls, table, dt);
   particles.swap_history();
   if (extra_forces) extra_forces(*this);
 }
@@ -88,6 +105,16 @@ void DemSystem::step()
   kernels::kick(particles.view(), 0.5 * dt, gravity[0], gravity[1], gravity[2]);
   ++steps_;
   time_ = steps_ * dt;
+}
+
+ColourView DemSystem::colours() const
+{
+  ColourView c;
+  c.n_colours = 27;
+  c.start = colour_start_.data();
+  c.cells = colour_cells_.data();
+  c.cell_start = cell_start_.data();
+  return c;
 }
 
 StepStats DemSystem::energies()
@@ -112,7 +139,7 @@ void DemSystem::contact_stats(std::vector<int>& coordination, std::vector<double
   overlap_ratio.assign(n, 0.0);
   if (need_build_) build_neighbors();
   NeighborView nl{n, nb_offset_.data(), nb_j_.data()};
-  kernels::contact_stats(particles.view(), nl, box, walls, coordination.data(),
+  kernels::contact_stats(particles.view(), nl, colours(), box, walls, coordination.data(),
                          overlap_ratio.data());
 }
 

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 
 namespace cakeflow {
 
@@ -64,6 +65,24 @@ JsonObject& JsonObject::set(const std::string& key, const std::vector<long>& v)
   return raw(key, s + "]");
 }
 JsonObject& JsonObject::set(const std::string& key, const JsonObject& v) { return raw(key, v.dump(0)); }
+
+double JsonObject::number(const std::string& key) const
+{
+  for (const auto& kv : items_)
+    if (kv.first == key) {
+      char* end = nullptr;
+      const double v = std::strtod(kv.second.c_str(), &end);
+      return end != kv.second.c_str() ? v : std::nan("");
+    }
+  return std::nan("");
+}
+
+bool JsonObject::has(const std::string& key) const
+{
+  for (const auto& kv : items_)
+    if (kv.first == key) return true;
+  return false;
+}
 
 JsonObject& JsonObject::merge(const JsonObject& other)
 {

@@ -21,6 +21,9 @@ class JsonObject {
   // Appends (or replaces) every key of `other`, keeping its order.
   JsonObject& merge(const JsonObject& other);
   std::string dump(int indent = 2) const;
+  // The numeric value of `key` (NaN if absent or not a number).
+  double number(const std::string& key) const;
+  bool has(const std::string& key) const;
 
  private:
   JsonObject& raw(const std::string& key, std::string text);

@@ -16,6 +16,11 @@ PairLaw mix_pair(double e1, double nu1, double e2, double nu2, const Interaction
   p.mu_s = s.sliding_friction;
   p.mu_r = s.rolling_friction;
   p.w_adh = s.work_of_adhesion;
+  p.k_n = 4.0 / 3.0 * p.e_star;
+  p.k_t = 8.0 * p.g_star;
+  p.c_n = -2.0 * std::sqrt(5.0 / 6.0) * p.beta * std::sqrt(2.0 * p.e_star);
+  p.c_t = -2.0 * std::sqrt(5.0 / 6.0) * p.beta * std::sqrt(8.0 * p.g_star);
+  p.f_adh = 1.5 * M_PI * p.w_adh;
   return p;
 }
 

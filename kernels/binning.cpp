@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "cakeflow/kernels.hpp"
+#include "geometry.hpp"
 
 namespace cakeflow::kernels {
 
@@ -18,12 +19,6 @@ inline int clampi(int v, int lo, int hi) { return v < lo ? lo : (v > hi ? hi : v
 inline int bin_coord(double x, const BinGrid& g, int d)
 {
   return clampi(static_cast<int>(std::floor((x - g.lo[d]) * g.inv_h[d])), 0, g.n[d] - 1);
-}
-
-inline double min_image(double d, const Box& box, int axis)
-{
-  if (box.periodic[axis]) d -= box.len[axis] * std::nearbyint(d / box.len[axis]);
-  return d;
 }
 
 // Unique neighbour-bin offsets along one axis (1, 2 or 3 of them when the axis has < 3 bins).
@@ -50,6 +45,7 @@ inline void for_each_candidate(const ParticleView& p, const Box& box, const BinG
                                const Index* cell_start, double skin, Index i, Visit&& visit)
 {
   const double xi = p.x[i], yi = p.y[i], zi = p.z[i], ri = p.radius[i];
+  const Id idi = p.id[i];
   int sx[3], sy[3], sz[3];
   const int mx = axis_stencil(g, 0, bin_coord(xi, g, 0), sx);
   const int my = axis_stencil(g, 1, bin_coord(yi, g, 1), sy);
@@ -59,7 +55,7 @@ inline void for_each_candidate(const ParticleView& p, const Box& box, const BinG
       for (int a = 0; a < mx; ++a) {
         const Index cell = (static_cast<Index>(sz[c]) * g.n[1] + sy[b]) * g.n[0] + sx[a];
         for (Index j = cell_start[cell]; j < cell_start[cell + 1]; ++j) {
-          if (j == i) continue;
+          if (p.id[j] <= idi) continue;  // half list: the lower id owns the pair
           const double dx = min_image(xi - p.x[j], box, 0);
           const double dy = min_image(yi - p.y[j], box, 1);
           const double dz = min_image(zi - p.z[j], box, 2);

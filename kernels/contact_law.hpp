@@ -11,7 +11,9 @@
 //  - tangential damping uses G* in Eq. 2.49 (the reference prints E*; LIGGGHTS and Tsuji use the
 //    tangential stiffness 8 G* sqrt(R* delta), see docs/physics.md);
 //  - with adhesion, the load that limits sliding (Eq. 2.45) and sets the rolling torque
-//    (Eq. 2.56) is f_el + F_JKR (Thornton-Yin: the pull-off load adds to the contact load).
+//    (Eq. 2.56) is f_el + F_JKR (Thornton-Yin: the pull-off load adds to the contact load);
+//  - the rolling torque uses the elastic (+ adhesive) normal force, not the dashpot, as LIGGGHTS'
+//    rolling_friction cdt does.
 #pragma once
 
 #include <cmath>
@@ -27,11 +29,11 @@ struct PairForce {
   double fx, fy, fz;        // force on a
   double tax, tay, taz;     // torque on a (tangential Eq. 2.50 + rolling Eq. 2.51)
   double tbx, tby, tbz;     // torque on b
-  double f_normal_el;       // |elastic normal force|, for diagnostics
 };
 
 // Hertz-Mindlin with Di Renzo history, Coulomb limit, rolling resistance and JKR (Eqs. 2.36-2.56).
 // (sx, sy, sz): tangential displacement of the contact (Eq. 2.48), updated in place.
+// m_eff: the effective mass (Eq. 2.44).
 inline PairForce hertz_mindlin(const PairLaw& law, double nx, double ny, double nz, double delta,
                                double r_eff, double m_eff, double ra, double rb, double vrx,
                                double vry, double vrz, double wrx, double wry, double wrz, double dt,
@@ -39,43 +41,35 @@ inline PairForce hertz_mindlin(const PairLaw& law, double nx, double ny, double 
 {
   PairForce out;
   const double sqrt_rd = std::sqrt(r_eff * delta);
+  const double damp = std::sqrt(m_eff * sqrt_rd);  // sqrt(m*) (R* delta)^(1/4) of Eqs. 2.43, 2.49
 
   // Normal: Hertz elastic (Eq. 2.39), viscous damping (Eq. 2.43), JKR pull (Eq. 2.54).
-  const double f_el = (4.0 / 3.0) * law.e_star * sqrt_rd * delta;
-  const double s_n = 2.0 * law.e_star * sqrt_rd;                 // dF_el/d(delta)
-  const double gamma_n = -2.0 * std::sqrt(5.0 / 6.0) * law.beta * std::sqrt(s_n * m_eff);
+  const double f_el = law.k_n * sqrt_rd * delta;
+  const double gamma_n = law.c_n * damp;
   const double vn = vrx * nx + vry * ny + vrz * nz;
-  const double f_jkr = 1.5 * M_PI * r_eff * law.w_adh;
+  const double f_jkr = law.f_adh * r_eff;
   const double f_n = f_el - gamma_n * vn - f_jkr;
-  const double load = f_el + f_jkr;                              // f_cnwa^el of Eqs. 2.45, 2.56
+  const double load = f_el + f_jkr;  // f_cnwa^el of Eqs. 2.45, 2.56
 
-  // Tangential history (Eq. 2.48): rotate the stored displacement into the current tangent plane
-  // (keeping its length), then add this step's tangential slip.
+  // Tangential history (Eq. 2.48): project the stored displacement onto the current tangent plane
+  // (the normal turns by O(w dt) per step, so the length change is second order, as in LAMMPS'
+  // gran/hertz/history), then add this step's tangential slip.
   const double vtx = vrx - vn * nx, vty = vry - vn * ny, vtz = vrz - vn * nz;
-  const double s_old2 = sx * sx + sy * sy + sz * sz;
   const double sn = sx * nx + sy * ny + sz * nz;
-  double px = sx - sn * nx, py = sy - sn * ny, pz = sz - sn * nz;
-  const double p2 = px * px + py * py + pz * pz;
-  if (p2 > 0.0) {
-    const double scale = std::sqrt(s_old2 / p2);
-    px *= scale;
-    py *= scale;
-    pz *= scale;
-  }
-  sx = px + vtx * dt;
-  sy = py + vty * dt;
-  sz = pz + vtz * dt;
+  sx += vtx * dt - sn * nx;
+  sy += vty * dt - sn * ny;
+  sz += vtz * dt - sn * nz;
 
   // Mindlin spring (Eq. 2.46) and dashpot (Eq. 2.49), limited by Coulomb (Eq. 2.45).
-  const double k_t = 8.0 * law.g_star * sqrt_rd;
-  const double gamma_t = -2.0 * std::sqrt(5.0 / 6.0) * law.beta * std::sqrt(k_t * m_eff);
+  const double k_t = law.k_t * sqrt_rd;
+  const double gamma_t = law.c_t * damp;
   double ftx = -k_t * sx - gamma_t * vtx;
   double fty = -k_t * sy - gamma_t * vty;
   double ftz = -k_t * sz - gamma_t * vtz;
   const double ft2 = ftx * ftx + fty * fty + ftz * ftz;
   const double f_crit = law.mu_s * load;
   if (ft2 > f_crit * f_crit) {
-    // Sliding: the force sits on the Coulomb limit; the spring is reset so that it alone, with the
+    // Sliding: the force sits on the Coulomb limit; the spring is reset so that it, with the
     // dashpot, gives that force (Luding's truncation keeps the history consistent).
     const double scale = f_crit / std::sqrt(ft2);
     ftx *= scale;
@@ -119,7 +113,6 @@ inline PairForce hertz_mindlin(const PairLaw& law, double nx, double ny, double 
     out.tby -= mry;
     out.tbz -= mrz;
   }
-  out.f_normal_el = f_el;
   return out;
 }
 

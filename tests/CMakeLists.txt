@@ -1,1 +1,45 @@
+# Tests: GoogleTest executables registered with ctest under the labels
+#   unit        seconds each (ctest -L unit)
+#   validation  each < 3 min on 2 cores (ctest -L validation)
+#   long        full studies, not run in CI (ctest -L long)
+include(GoogleTest)
 
+set(CAKEFLOW_SOURCE_DIR ${CMAKE_SOURCE_DIR})
+
+# cakeflow_test(NAME LABEL src...): one GoogleTest executable, its tests discovered into ctest.
+function(cakeflow_test name label)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE cakeflow_host GTest::gtest GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE
+    CAKEFLOW_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    CAKEFLOW_BINARY="$<TARGET_FILE:cakeflow>"
+    CAKEFLOW_TEST_OUT="${CMAKE_CURRENT_BINARY_DIR}/out")
+  add_dependencies(${name} cakeflow)
+  gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+cakeflow_test(test_binning unit test_binning.cpp)
+cakeflow_test(test_case unit test_case.cpp)
+cakeflow_test(test_cli unit test_cli.cpp)
+cakeflow_test(test_collision unit test_collision.cpp)
+cakeflow_test(test_incline unit test_incline.cpp)
+cakeflow_test(test_adhesion unit test_adhesion.cpp)
+cakeflow_test(test_momentum unit test_momentum.cpp)
+cakeflow_test(test_determinism unit test_determinism.cpp)
+cakeflow_test(test_metrics unit test_metrics.cpp)
+
+# Validation: dry packings of the reference (sec. 4.3.3.6), one ctest each (see test_packing.cpp).
+add_executable(validate_packing validate_packing.cpp)
+target_link_libraries(validate_packing PRIVATE cakeflow_host GTest::gtest)
+target_compile_definitions(validate_packing PRIVATE CAKEFLOW_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+foreach(mu 0.1 0.3 0.6)
+  add_test(NAME validation.packing_dry_mu${mu}
+           COMMAND validate_packing run ${mu} ${CMAKE_CURRENT_BINARY_DIR}/out/packing_mu${mu})
+  set_tests_properties(validation.packing_dry_mu${mu} PROPERTIES LABELS validation TIMEOUT 400
+                       FIXTURES_SETUP packing_dry)
+endforeach()
+add_test(NAME validation.packing_dry_trend
+         COMMAND validate_packing trend ${CMAKE_CURRENT_BINARY_DIR}/out)
+set_tests_properties(validation.packing_dry_trend PROPERTIES LABELS validation
+                     FIXTURES_REQUIRED packing_dry)

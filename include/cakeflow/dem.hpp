@@ -38,6 +38,7 @@ class DemSystem {
   // Diagnostics (host reductions over fixed blocks: deterministic).
   StepStats energies();
   // Per-particle coordination (particle-particle contacts) and max overlap ratio.
+  const BinGrid& grid() const { return grid_; }
   void contact_stats(std::vector<int>& coordination, std::vector<double>& overlap_ratio);
   bool history_overflowed();
 
@@ -57,6 +58,8 @@ class DemSystem {
   BinGrid grid_;
   std::vector<int> cell_of_;
   std::vector<Index> cell_start_, order_, nb_offset_, nb_j_, nb_count_;
+  std::vector<Index> colour_start_, colour_cells_;  // non-empty bins by colour
+  ColourView colours() const;
   std::vector<double> x0_, y0_, z0_, blocks_a_, blocks_b_;
   bool need_build_ = true;
   long steps_ = 0;

@@ -20,11 +20,23 @@ struct BinGrid {
   static int colour(int i, int j, int k) { return (i % 3) + 3 * (j % 3) + 9 * (k % 3); }
 };
 
-// Full neighbour list in CSR form: the neighbours of i are j[offset[i] .. offset[i+1]).
+// Half neighbour list in CSR form: the partners of i are j[offset[i] .. offset[i+1]), each pair
+// listed once, with the particle of lower persistent id (which also owns the pair's history).
 struct NeighborView {
   Index n = 0;
   const Index* __restrict offset = nullptr;
   const Index* __restrict j = nullptr;
+};
+
+// Non-empty bins grouped by colour: the bins of colour c are cells[start[c] .. start[c+1]), and
+// the particles of bin b are cell_start[b] .. cell_start[b+1] (particles are sorted by bin).
+// No two bins of one colour lie within each other's 27-bin stencil, so the scatter of one colour
+// never has two writers for one particle.
+struct ColourView {
+  int n_colours = 27;
+  const Index* __restrict start = nullptr;  // n_colours + 1
+  const Index* __restrict cells = nullptr;
+  const Index* __restrict cell_start = nullptr;
 };
 
 namespace kernels {
@@ -35,25 +47,32 @@ void bin_particles(const ParticleView& p, const BinGrid& g, int* cell_of);
 // Stable counting sort by bin. Serial and deterministic; cell_start has ncell+1 entries, order[k] is
 // the old index of the particle that goes to position k. O(n + ncell).
 void counting_sort(const int* cell_of, Index n, Index ncell, Index* cell_start, Index* order);
-// Neighbour candidates within r_i + r_j + skin of particles sorted by bin (cell_start from
-// counting_sort after the permutation is applied). Pass 1 counts, pass 2 fills at `offset`.
+// Neighbour candidates j within r_i + r_j + skin with id_j > id_i (half list), for particles
+// sorted by bin (cell_start from counting_sort after the permutation is applied). Pass 1 counts,
+// pass 2 fills at `offset`.
 void neighbor_count(const ParticleView& p, const Box& box, const BinGrid& g,
                     const Index* cell_start, double skin, Index* count);
 void neighbor_fill(const ParticleView& p, const Box& box, const BinGrid& g, const Index* cell_start,
                    double skin, const Index* offset, Index* j_out);
 
 // --- contact.cpp -----------------------------------------------------------------------------
-// Contact forces and torques (Eqs. 2.36-2.56), gather form: particle i sums all its own contacts
-// (particles from the neighbour list, and walls) and is the only writer of f[i], t[i] and its
-// history slots. Each pair is evaluated in canonical (lower id first) orientation so both sides
-// compute bitwise the same force. Sets (does not add to) f and t.
+// Sets f = t = 0 (before the force passes, which add).
+void zero_forces(const ParticleView& p);
+
+// Contact forces and torques (Eqs. 2.36-2.56), coloured half-list scatter: each pair is evaluated
+// once by its lower-id particle i, which adds the force to itself and its negative to j (exactly
+// antisymmetric). Bins run colour by colour, so within a colour every particle has one writer;
+// the order of additions is fixed by (colour, bin, particle, neighbour), whatever the thread
+// count. i alone writes its history slots (pairs it owns, and its walls). Adds to f and t.
 void contact_forces(const ParticleView& p, const HistoryView& h, const NeighborView& nl,
-                    const Box& box, const WallSet& walls, const ContactTable& tab, double dt);
+                    const ColourView& col, const Box& box, const WallSet& walls,
+                    const ContactTable& tab, double dt);
 
 // Diagnostics at output time: number of particle-particle contacts of each particle and the
-// largest overlap / min(d_i, d_j) over its contacts (walls included).
-void contact_stats(const ParticleView& p, const NeighborView& nl, const Box& box,
-                   const WallSet& walls, int* coordination, double* max_overlap_ratio);
+// largest overlap / min(d_i, d_j) over its contacts (walls included). Same colouring.
+void contact_stats(const ParticleView& p, const NeighborView& nl, const ColourView& col,
+                   const Box& box, const WallSet& walls, int* coordination,
+                   double* max_overlap_ratio);
 
 // --- integrate.cpp ---------------------------------------------------------------------------
 // Velocity Verlet (kick-drift-kick). Kick: v += dt_k (f/m + g), w += dt_k t/I (sphere, Eq. 2.33

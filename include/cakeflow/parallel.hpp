@@ -48,6 +48,25 @@ inline Index reduction_blocks(Index n) { return (n + kReductionBlock - 1) / kRed
 #define CAKEFLOW_KERNEL_END
 #endif
 
+// Colour-by-colour scatter loops (atomic-free binning, DESIGN sec. 3): the colours run one after
+// another, the bins of one colour in parallel. On the host one thread team lives across all
+// colours (a barrier between colours, no fork per colour); offloaded, each colour is one kernel.
+//
+//     CAKEFLOW_COLOUR_REGION
+//     {
+//       for (int c = 0; c < n_colours; ++c) {
+//         CAKEFLOW_COLOUR_FOR
+//         for (Index k = start[c]; k < start[c + 1]; ++k) { ... }
+//       }
+//     }
+#if CAKEFLOW_OFFLOAD
+#define CAKEFLOW_COLOUR_REGION
+#define CAKEFLOW_COLOUR_FOR CAKEFLOW_PRAGMA(omp target teams distribute parallel for)
+#else
+#define CAKEFLOW_COLOUR_REGION CAKEFLOW_PRAGMA(omp parallel)
+#define CAKEFLOW_COLOUR_FOR CAKEFLOW_PRAGMA(omp for schedule(static))
+#endif
+
 // A serial loop that still runs where the data lives (device in offload builds, host otherwise).
 #if CAKEFLOW_OFFLOAD
 #define CAKEFLOW_SERIAL_ON_DEVICE CAKEFLOW_PRAGMA(omp target)

@@ -1,0 +1,26 @@
+// kernels/geometry.hpp -- small geometric helpers shared by the kernels.
+#pragma once
+
+#include "cakeflow/params.hpp"
+#include "cakeflow/parallel.hpp"
+
+namespace cakeflow {
+
+CAKEFLOW_KERNEL_BEGIN
+
+// Minimum image of a centre-to-centre difference along one axis. Centres are kept inside the box
+// (drift wraps them), so |d| < len and one conditional shift suffices; it is odd in d, so the
+// difference of a pair is exactly the negative of its reverse.
+inline double min_image(double d, const Box& box, int axis)
+{
+  if (box.periodic[axis]) {
+    const double half = 0.5 * box.len[axis];
+    if (d > half) d -= box.len[axis];
+    else if (d < -half) d += box.len[axis];
+  }
+  return d;
+}
+
+CAKEFLOW_KERNEL_END
+
+}  // namespace cakeflow
