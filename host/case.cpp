@@ -63,6 +63,14 @@ class Reader {
     return v;
   }
 
+  bool is_table(const std::string& path)
+  {
+    const bool was_used = used_.count(path) > 0;
+    const toml::value* v = find(path);
+    if (!was_used) used_.erase(path);
+    return v && v->is_table();
+  }
+
   // Presence test that does not count as reading the key.
   bool has(const std::string& path)
   {
@@ -361,9 +369,7 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
   // [interaction] defaults and [interaction.A-B] overrides
   c.interaction = read_interaction(r, "interaction", InteractionSpec{});
   for (const auto& key : r.table_keys("interaction")) {
-    if (!r.has("interaction." + key) || key == "restitution" || key == "sliding_friction" ||
-        key == "rolling_friction" || key == "work_of_adhesion" || key == "restitution_model")
-      continue;
+    if (!r.is_table("interaction." + key)) continue;  // scalars: read above, or unknown
     const auto dash = key.find('-');
     const std::string a = dash == std::string::npos ? key : key.substr(0, dash);
     const std::string b = dash == std::string::npos ? "" : key.substr(dash + 1);

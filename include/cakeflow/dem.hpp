@@ -39,6 +39,10 @@ class DemSystem {
   StepStats energies();
   // Per-particle coordination (particle-particle contacts) and max overlap ratio.
   const BinGrid& grid() const { return grid_; }
+  // The current half neighbour list and bin colours (valid after a force pass).
+  NeighborView neighbors() const { return {particles.size(), nb_offset_.data(), nb_j_.data()}; }
+  ColourView colours() const;
+  const std::vector<Index>& cell_start() const { return cell_start_; }
   void contact_stats(std::vector<int>& coordination, std::vector<double>& overlap_ratio);
   bool history_overflowed();
 
@@ -59,7 +63,6 @@ class DemSystem {
   std::vector<int> cell_of_;
   std::vector<Index> cell_start_, order_, nb_offset_, nb_j_, nb_count_;
   std::vector<Index> colour_start_, colour_cells_;  // non-empty bins by colour
-  ColourView colours() const;
   std::vector<double> x0_, y0_, z0_, blocks_a_, blocks_b_;
   bool need_build_ = true;
   long steps_ = 0;

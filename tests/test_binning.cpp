@@ -1,0 +1,125 @@
+// Binning, colour classes and the half neighbour list against O(N^2) brute force.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <random>
+#include <set>
+
+#include "cakeflow/dem.hpp"
+
+using namespace cakeflow;
+
+namespace {
+
+// A periodic x/y box with a bottom wall and `n` random spheres of two sizes (overlaps allowed:
+// only the lists are under test).
+DemSystem random_system(int n, unsigned seed)
+{
+  DemSystem dem;
+  const double L[3] = {3e-3, 2.4e-3, 4e-3};
+  for (int d = 0; d < 3; ++d) {
+    dem.box.lo[d] = 0.0;
+    dem.box.hi[d] = L[d];
+    dem.box.len[d] = L[d];
+    dem.box.periodic[d] = d < 2;
+  }
+  dem.table.n_mat = 3;
+  std::mt19937 gen(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int i = 0; i < n; ++i) {
+    const double r = i % 3 == 0 ? 150e-6 : 100e-6;
+    dem.particles.add(i, i % 3 == 0 ? 0 : 1, u(gen) * L[0], u(gen) * L[1], r + u(gen) * (L[2] - 2 * r),
+                      r, 2500.0);
+  }
+  dem.gravity[2] = 0.0;
+  dem.finalize();
+  return dem;
+}
+
+double min_image(double d, double len, bool periodic)
+{
+  if (periodic) d -= len * std::nearbyint(d / len);
+  return d;
+}
+
+}  // namespace
+
+TEST(Binning, CountingSortIsStableAndComplete)
+{
+  const int cells[] = {3, 1, 3, 0, 1, 2, 3, 0};
+  Index start[5], order[8];
+  kernels::counting_sort(cells, 8, 4, start, order);
+  const Index want_start[] = {0, 2, 4, 5, 8};
+  const Index want_order[] = {3, 7, 1, 4, 5, 0, 2, 6};  // stable inside each bin
+  for (int c = 0; c < 5; ++c) EXPECT_EQ(start[c], want_start[c]);
+  for (int k = 0; k < 8; ++k) EXPECT_EQ(order[k], want_order[k]);
+}
+
+TEST(Binning, ParticlesAreSortedByBin)
+{
+  DemSystem dem = random_system(400, 1);
+  const auto& g = dem.grid();
+  const auto& start = dem.cell_start();
+  for (Index c = 0; c < g.ncell(); ++c)
+    for (Index i = start[c]; i < start[c + 1]; ++i) {
+      const int a = std::clamp(static_cast<int>(std::floor(dem.particles.x[i] * g.inv_h[0])), 0, g.n[0] - 1);
+      const int b = std::clamp(static_cast<int>(std::floor(dem.particles.y[i] * g.inv_h[1])), 0, g.n[1] - 1);
+      const int k = std::clamp(static_cast<int>(std::floor(dem.particles.z[i] * g.inv_h[2])), 0, g.n[2] - 1);
+      EXPECT_EQ((k * g.n[1] + b) * g.n[0] + a, c);
+    }
+}
+
+TEST(Binning, SameColourBinsNeverShareAStencilParticle)
+{
+  // Bins of one colour must be >= 3 apart along some axis (with the periodic wrap), so the
+  // 27-bin stencils they write to are disjoint: the one-writer rule of the scatter kernels.
+  DemSystem dem = random_system(400, 2);
+  const auto& g = dem.grid();
+  for (int d = 0; d < 2; ++d)
+    if (g.n[d] >= 3) EXPECT_EQ(g.n[d] % 3, 0) << "periodic axis " << d;
+  const ColourView col = dem.colours();
+  auto dist = [&](int a, int b, int d) {
+    int q = std::abs(a - b);
+    if (g.periodic[d]) q = std::min(q, g.n[d] - q);
+    return q;
+  };
+  long pairs = 0;
+  for (int c = 0; c < col.n_colours; ++c)
+    for (Index u = col.start[c]; u < col.start[c + 1]; ++u)
+      for (Index v = u + 1; v < col.start[c + 1]; ++v) {
+        const Index a = col.cells[u], b = col.cells[v];
+        const int ai = a % g.n[0], aj = (a / g.n[0]) % g.n[1], ak = a / (g.n[0] * g.n[1]);
+        const int bi = b % g.n[0], bj = (b / g.n[0]) % g.n[1], bk = b / (g.n[0] * g.n[1]);
+        const int far = std::max({dist(ai, bi, 0), dist(aj, bj, 1), dist(ak, bk, 2)});
+        EXPECT_GE(far, 3) << "bins " << a << " and " << b << " of colour " << c;
+        ++pairs;
+      }
+  EXPECT_GT(pairs, 0);
+}
+
+TEST(Binning, HalfNeighbourListMatchesBruteForce)
+{
+  DemSystem dem = random_system(300, 3);
+  const ParticleSoA& p = dem.particles;
+  const NeighborView nl = dem.neighbors();
+  std::set<std::pair<Id, Id>> listed;
+  for (Index i = 0; i < p.size(); ++i)
+    for (Index k = nl.offset[i]; k < nl.offset[i + 1]; ++k) {
+      const Index j = nl.j[k];
+      EXPECT_LT(p.id[i], p.id[j]) << "the lower id owns the pair";
+      EXPECT_TRUE(listed.insert({p.id[i], p.id[j]}).second) << "pair listed twice";
+    }
+  // Brute force: every pair within r_i + r_j + skin (exact comparison, same arithmetic order).
+  std::set<std::pair<Id, Id>> want;
+  for (Index i = 0; i < p.size(); ++i)
+    for (Index j = 0; j < p.size(); ++j) {
+      if (p.id[i] >= p.id[j]) continue;
+      const double dx = min_image(p.x[i] - p.x[j], dem.box.len[0], true);
+      const double dy = min_image(p.y[i] - p.y[j], dem.box.len[1], true);
+      const double dz = p.z[i] - p.z[j];
+      const double cut = p.radius[i] + p.radius[j] + dem.skin;
+      if (dx * dx + dy * dy + dz * dz < cut * cut) want.insert({p.id[i], p.id[j]});
+    }
+  EXPECT_GT(want.size(), 100u);
+  EXPECT_EQ(listed, want);
+}

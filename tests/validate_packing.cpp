@@ -1,0 +1,85 @@
+// Validation: dry packings of 3000 glass spheres (d 250 um, rho 2500, E 0.1 GPa, nu 0.3, e_n 0.1,
+// mu_r 0.002, dt 5e-7 s, 12 d x 12 d periodic box) against the reference's dry void fractions,
+// sec. 4.3.3.6: 0.381 (mu_s 0.1), 0.403 (mu_s 0.3), 0.41 (mu_s 0.6).
+//
+//   validate_packing run MU DIR    runs cases/packing.toml with sliding_friction = MU into DIR
+//   validate_packing trend DIR     checks that both void fractions increase with mu_s
+//
+// Tolerances: +/- 0.02 on void_fraction_bulk (the acceptance; the reference quotes its own
+// seed-to-seed spread as +/- 0.001 on 35,000 particles, our 3000-particle slab is noisier, and the
+// random loose packing itself spans ~0.36-0.44 for these frictions); max overlap < 2 % of d
+// (sec. 4.3.3.2's rule of thumb).
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+
+#include "case.hpp"
+#include "run.hpp"
+
+namespace {
+
+double summary_number(const std::string& file, const std::string& key)
+{
+  std::ifstream in(file);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string s = ss.str();
+  const auto at = s.find("\"" + key + "\":");
+  if (at == std::string::npos) return std::nan("");
+  return std::strtod(s.c_str() + at + key.size() + 3, nullptr);
+}
+
+int failures = 0;
+void check(bool ok, const char* what, double got, double want, double tol)
+{
+  std::printf("%-40s %s  got %.4f, want %.4f +/- %.4f\n", what, ok ? "ok  " : "FAIL", got, want, tol);
+  if (!ok) ++failures;
+}
+
+}  // namespace
+
+int main(int argc, char** argv)
+{
+  const std::map<std::string, double> reference = {{"0.1", 0.381}, {"0.3", 0.403}, {"0.6", 0.41}};
+  if (argc == 4 && std::string(argv[1]) == "run") {
+    const std::string mu = argv[2], dir = argv[3];
+    if (!reference.count(mu)) {
+      std::fprintf(stderr, "mu must be one of 0.1, 0.3, 0.6\n");
+      return 2;
+    }
+    const cakeflow::Case c = cakeflow::load_case(std::string(CAKEFLOW_SOURCE_DIR) + "/cases/packing.toml",
+                                                 {"interaction.sliding_friction=" + mu});
+    cakeflow::RunOptions o;
+    o.out_dir = dir;
+    o.quiet = false;
+    const std::string summary = cakeflow::run_case(c, o);
+    std::fputs(summary.c_str(), stdout);
+    const std::string f = dir + "/summary.json";
+    const double bulk = summary_number(f, "void_fraction_bulk");
+    const double ovl = summary_number(f, "max_overlap_ratio");
+    check(summary_number(f, "settled") == 1.0 || summary.find("\"settled\": true") != std::string::npos,
+          "settled before time.end", 1, 1, 0);
+    check(std::fabs(bulk - reference.at(mu)) <= 0.02, ("void_fraction_bulk mu_s=" + mu).c_str(), bulk,
+          reference.at(mu), 0.02);
+    check(ovl < 0.02, "max_overlap_ratio < 0.02", ovl, 0.0, 0.02);
+    return failures ? 1 : 0;
+  }
+  if (argc == 3 && std::string(argv[1]) == "trend") {
+    const std::string dir = argv[2];
+    for (const char* key : {"void_fraction_bulk", "void_fraction_top"}) {
+      double prev = -1.0;
+      for (const char* mu : {"0.1", "0.3", "0.6"}) {
+        const double v = summary_number(dir + "/packing_mu" + mu + "/summary.json", key);
+        check(std::isfinite(v) && v > prev, (std::string(key) + " rises, mu_s=" + mu).c_str(), v, prev, 0);
+        prev = v;
+      }
+    }
+    return failures ? 1 : 0;
+  }
+  std::fprintf(stderr, "usage: validate_packing run MU DIR | trend DIR\n");
+  return 2;
+}
