@@ -69,6 +69,7 @@ add_library(cakeflow_host STATIC
   host/experiment_collision.cpp
   host/experiment_packing.cpp
   host/packing_metrics.cpp
+  host/peer_dump.cpp
   host/run.cpp)
 target_include_directories(cakeflow_host PUBLIC ${CMAKE_SOURCE_DIR}/host ${TOML11_INCLUDE_DIR}
                                                 ${HDF5_INCLUDE_DIRS})

@@ -13,13 +13,14 @@ void DemSystem::finalize()
   double dmax = 0.0;
   for (double r : particles.radius) dmax = std::max(dmax, 2.0 * r);
   if (skin <= 0.0) skin = 0.25 * dmax;
-  // Bins at least one interaction range (d_max + skin) wide; along periodic axes a multiple of 3
-  // bins when possible, so the 27 colour classes are conflict-free across the wrap.
+  // Bins at least one interaction range (d_max + skin) wide; along periodic axes a multiple of 4
+  // bins (an even number of 2-bin blocks) or at most 3, so the 8 colour classes stay
+  // conflict-free across the wrap.
   const double range = dmax + skin;
   for (int d = 0; d < 3; ++d) {
     int nb = std::max(1, static_cast<int>(std::floor(box.len[d] / std::max(range, 1e-300))));
     nb = std::min(nb, 1 << 10);
-    if (box.periodic[d] && nb >= 3) nb -= nb % 3;
+    if (box.periodic[d] && nb >= 4) nb -= nb % 4;
     grid_.n[d] = nb;
     grid_.lo[d] = box.lo[d];
     grid_.h[d] = box.len[d] / nb;
@@ -51,20 +52,29 @@ void DemSystem::build_neighbors()
   nb_j_.resize(std::max<Index>(1, nb_offset_[n]));
   kernels::neighbor_fill(v, box, grid_, cell_start_.data(), skin, nb_offset_.data(), nb_j_.data());
 
-  // Colour classes of the non-empty bins for the scatter passes.
-  colour_start_.assign(28, 0);
+  // Colour classes: non-empty 2 x 2 x 2 blocks of bins, by the parity of the block coordinates.
+  const int nbk[3] = {(grid_.n[0] + 1) / 2, (grid_.n[1] + 1) / 2, (grid_.n[2] + 1) / 2};
+  colour_start_.assign(BinGrid::kColours + 1, 0);
+  block_start_.clear();
   colour_cells_.clear();
-  for (int c = 0; c < 27; ++c) {
-    colour_start_[c] = static_cast<Index>(colour_cells_.size());
-    for (int k = 0; k < grid_.n[2]; ++k)
-      for (int j = 0; j < grid_.n[1]; ++j)
-        for (int i = 0; i < grid_.n[0]; ++i) {
-          if (BinGrid::colour(i, j, k) != c) continue;
-          const Index cell = (static_cast<Index>(k) * grid_.n[1] + j) * grid_.n[0] + i;
-          if (cell_start_[cell + 1] > cell_start_[cell]) colour_cells_.push_back(cell);
+  for (int c = 0; c < BinGrid::kColours; ++c) {
+    colour_start_[c] = static_cast<Index>(block_start_.size());
+    for (int bk = 0; bk < nbk[2]; ++bk)
+      for (int bj = 0; bj < nbk[1]; ++bj)
+        for (int bi = 0; bi < nbk[0]; ++bi) {
+          if (BinGrid::colour(bi, bj, bk) != c) continue;
+          const Index first = static_cast<Index>(colour_cells_.size());
+          for (int k = 2 * bk; k < std::min(2 * bk + 2, grid_.n[2]); ++k)
+            for (int j = 2 * bj; j < std::min(2 * bj + 2, grid_.n[1]); ++j)
+              for (int i = 2 * bi; i < std::min(2 * bi + 2, grid_.n[0]); ++i) {
+                const Index cell = (static_cast<Index>(k) * grid_.n[1] + j) * grid_.n[0] + i;
+                if (cell_start_[cell + 1] > cell_start_[cell]) colour_cells_.push_back(cell);
+              }
+          if (static_cast<Index>(colour_cells_.size()) > first) block_start_.push_back(first);
         }
   }
-  colour_start_[27] = static_cast<Index>(colour_cells_.size());
+  colour_start_[BinGrid::kColours] = static_cast<Index>(block_start_.size());
+  block_start_.push_back(static_cast<Index>(colour_cells_.size()));
 
   x0_ = particles.x;
   y0_ = particles.y;
@@ -110,8 +120,9 @@ void DemSystem::step()
 ColourView DemSystem::colours() const
 {
   ColourView c;
-  c.n_colours = 27;
+  c.n_colours = BinGrid::kColours;
   c.start = colour_start_.data();
+  c.block_start = block_start_.data();
   c.cells = colour_cells_.data();
   c.cell_start = cell_start_.data();
   return c;

@@ -2,6 +2,7 @@
 //
 //   cakeflow run CASE.toml [--out DIR] [--set key.path=value ...] [--threads N] [--quiet] [--force]
 //   cakeflow info
+//   cakeflow measure CASE.toml --liggghts-dump FILE   (a peer's bed, measured like ours)
 //
 // Exit codes: 0 success, 2 bad input (case file, CLI), 1 any other failure.
 #include <omp.h>
@@ -51,6 +52,11 @@ int main(int argc, char** argv)
   run->add_flag("--force", opt.force, "run even when dt violates the stability criterion");
   run->add_option("--restart", opt.restart, "resume a packing from DIR/checkpoint.h5");
   auto* info = app.add_subcommand("info", "version, build options, threads, devices");
+  std::string dump_file;
+  auto* measure = app.add_subcommand("measure", "measure a LIGGGHTS dump like a packing run");
+  measure->add_option("case", case_file, "case file giving the box (TOML)")->required();
+  measure->add_option("--liggghts-dump", dump_file, "LIGGGHTS 'dump custom' file (id x y z radius)")->required();
+  measure->add_option("--set", sets, "override a case key: key.path=value")->take_all();
 
   try {
     app.parse(argc, argv);
@@ -67,6 +73,10 @@ int main(int argc, char** argv)
   }
   try {
     const cakeflow::Case c = cakeflow::load_case(case_file, sets);
+    if (measure->parsed()) {
+      std::fputs(cakeflow::measure_liggghts_dump(c, dump_file).dump().c_str(), stdout);
+      return 0;
+    }
     if (run->count("--out") == 0) opt.out_dir = (std::filesystem::path("out") / c.name).string();
     const std::string summary = cakeflow::run_case(c, opt);
     std::fputs(summary.c_str(), stdout);

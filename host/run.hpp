@@ -34,6 +34,10 @@ void check_time_step(const Case& c, double v_max, bool force);
 ExperimentResult run_collision(const Case& c, const RunOptions& opt);
 ExperimentResult run_packing(const Case& c, const RunOptions& opt);
 
+// Measures a bed written by another code (LIGGGHTS `dump custom ... id type x y z radius ...`)
+// with the same metrics as a packing run: the case gives the box and walls. Throws CaseError.
+JsonObject measure_liggghts_dump(const Case& c, const std::string& dump_file);
+
 // Loads nothing itself: runs `c`, writes DIR/summary.json atomically, returns the summary text.
 std::string run_case(const Case& c, const RunOptions& opt);
 

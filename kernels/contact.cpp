@@ -2,8 +2,8 @@
 //
 // Coloured half-list scatter (DESIGN sec. 3). Each pair is listed once, under its lower-id
 // particle i, which evaluates the law once and adds +f to itself and -f to its partner j, so pair
-// forces are exactly antisymmetric. Bins run colour by colour; within a colour no two bins share a
-// particle in their stencils, so every f[k], t[k] has a single writer and no atomics are needed.
+// forces are exactly antisymmetric. Blocks of bins run colour by colour; within a colour no two
+// blocks reach a common particle, so every f[k], t[k] has a single writer and no atomics are needed.
 // i is the only writer of its own history slots (the pairs it owns and its walls, Eq. 2.48).
 #include <cmath>
 
@@ -148,11 +148,12 @@ void contact_forces(const ParticleView& p, const HistoryView& h, const NeighborV
     for (int c = 0; c < col.n_colours; ++c) {
       const Index b0 = col.start[c], b1 = col.start[c + 1];
       CAKEFLOW_COLOUR_FOR
-      for (Index b = b0; b < b1; ++b) {
-        const Index cell = col.cells[b];
-        for (Index i = col.cell_start[cell]; i < col.cell_start[cell + 1]; ++i)
-          contacts_of(p, h, nl, box, walls, tab, dt, i);
-      }
+      for (Index b = b0; b < b1; ++b)
+        for (Index q = col.block_start[b]; q < col.block_start[b + 1]; ++q) {
+          const Index cell = col.cells[q];
+          for (Index i = col.cell_start[cell]; i < col.cell_start[cell + 1]; ++i)
+            contacts_of(p, h, nl, box, walls, tab, dt, i);
+        }
     }
   }
 }
@@ -172,8 +173,9 @@ void contact_stats(const ParticleView& p, const NeighborView& nl, const ColourVi
     for (int c = 0; c < col.n_colours; ++c) {
       const Index b0 = col.start[c], b1 = col.start[c + 1];
       CAKEFLOW_COLOUR_FOR
-      for (Index b = b0; b < b1; ++b) {
-        const Index cell = col.cells[b];
+      for (Index b = b0; b < b1; ++b)
+      for (Index q = col.block_start[b]; q < col.block_start[b + 1]; ++q) {
+        const Index cell = col.cells[q];
         for (Index i = col.cell_start[cell]; i < col.cell_start[cell + 1]; ++i) {
           const double ri = p.radius[i];
           for (Index k = nl.offset[i]; k < nl.offset[i + 1]; ++k) {

@@ -69,32 +69,44 @@ TEST(Binning, ParticlesAreSortedByBin)
     }
 }
 
-TEST(Binning, SameColourBinsNeverShareAStencilParticle)
+TEST(Binning, SameColourBlocksNeverShareAStencilParticle)
 {
-  // Bins of one colour must be >= 3 apart along some axis (with the periodic wrap), so the
-  // 27-bin stencils they write to are disjoint: the one-writer rule of the scatter kernels.
-  DemSystem dem = random_system(400, 2);
-  const auto& g = dem.grid();
-  for (int d = 0; d < 2; ++d)
-    if (g.n[d] >= 3) EXPECT_EQ(g.n[d] % 3, 0) << "periodic axis " << d;
-  const ColourView col = dem.colours();
-  auto dist = [&](int a, int b, int d) {
-    int q = std::abs(a - b);
-    if (g.periodic[d]) q = std::min(q, g.n[d] - q);
-    return q;
-  };
-  long pairs = 0;
-  for (int c = 0; c < col.n_colours; ++c)
-    for (Index u = col.start[c]; u < col.start[c + 1]; ++u)
-      for (Index v = u + 1; v < col.start[c + 1]; ++v) {
-        const Index a = col.cells[u], b = col.cells[v];
-        const int ai = a % g.n[0], aj = (a / g.n[0]) % g.n[1], ak = a / (g.n[0] * g.n[1]);
-        const int bi = b % g.n[0], bj = (b / g.n[0]) % g.n[1], bk = b / (g.n[0] * g.n[1]);
-        const int far = std::max({dist(ai, bi, 0), dist(aj, bj, 1), dist(ak, bk, 2)});
-        EXPECT_GE(far, 3) << "bins " << a << " and " << b << " of colour " << c;
-        ++pairs;
+  // Any bin of one block and any bin of another block of the same colour must be >= 3 bins apart
+  // along some axis (with the periodic wrap), so the 27-bin stencils they write to are disjoint:
+  // the one-writer rule of the scatter kernels. Every non-empty bin is in exactly one block.
+  for (unsigned seed : {2u, 5u}) {
+    DemSystem dem = random_system(400, seed);
+    const auto& g = dem.grid();
+    for (int d = 0; d < 2; ++d)
+      if (g.n[d] >= 4) EXPECT_EQ(g.n[d] % 4, 0) << "periodic axis " << d;
+    const ColourView col = dem.colours();
+    auto dist = [&](Index a, Index b, int d) {
+      const int ca[3] = {int(a % g.n[0]), int((a / g.n[0]) % g.n[1]), int(a / (g.n[0] * g.n[1]))};
+      const int cb[3] = {int(b % g.n[0]), int((b / g.n[0]) % g.n[1]), int(b / (g.n[0] * g.n[1]))};
+      int q = std::abs(ca[d] - cb[d]);
+      if (g.periodic[d]) q = std::min(q, g.n[d] - q);
+      return q;
+    };
+    long pairs = 0;
+    std::set<Index> seen;
+    for (int c = 0; c < col.n_colours; ++c)
+      for (Index u = col.start[c]; u < col.start[c + 1]; ++u) {
+        for (Index q = col.block_start[u]; q < col.block_start[u + 1]; ++q)
+          EXPECT_TRUE(seen.insert(col.cells[q]).second) << "bin in two blocks";
+        for (Index v = u + 1; v < col.start[c + 1]; ++v)
+          for (Index qa = col.block_start[u]; qa < col.block_start[u + 1]; ++qa)
+            for (Index qb = col.block_start[v]; qb < col.block_start[v + 1]; ++qb) {
+              const Index a = col.cells[qa], b = col.cells[qb];
+              const int far = std::max({dist(a, b, 0), dist(a, b, 1), dist(a, b, 2)});
+              EXPECT_GE(far, 3) << "bins " << a << " and " << b << " of colour " << c;
+              ++pairs;
+            }
       }
-  EXPECT_GT(pairs, 0);
+    EXPECT_GT(pairs, 0);
+    long nonempty = 0;
+    for (Index c = 0; c < g.ncell(); ++c) nonempty += dem.cell_start()[c + 1] > dem.cell_start()[c];
+    EXPECT_EQ(static_cast<long>(seen.size()), nonempty);
+  }
 }
 
 TEST(Binning, HalfNeighbourListMatchesBruteForce)

@@ -62,7 +62,7 @@ class DemSystem {
   BinGrid grid_;
   std::vector<int> cell_of_;
   std::vector<Index> cell_start_, order_, nb_offset_, nb_j_, nb_count_;
-  std::vector<Index> colour_start_, colour_cells_;  // non-empty bins by colour
+  std::vector<Index> colour_start_, block_start_, colour_cells_;  // non-empty blocks by colour
   std::vector<double> x0_, y0_, z0_, blocks_a_, blocks_b_;
   bool need_build_ = true;
   long steps_ = 0;

@@ -7,8 +7,11 @@
 
 namespace cakeflow {
 
-// Uniform bin grid over the box. Along periodic axes the bin count is chosen so that the colour
-// classes below never put two bins of one colour within each other's 27-bin stencil.
+// Uniform bin grid over the box. Bins are grouped into blocks of 2 x 2 x 2 bins, and blocks into
+// 8 colours by the parity of their block coordinates. A block writes only to its own bins and
+// their direct neighbours (the 27-bin stencil); two blocks of one colour are one whole block apart,
+// so their write sets never meet. Along periodic axes the bin count is a multiple of 4 (an even
+// number of blocks, so the parity survives the wrap) or at most 3 (at most two blocks).
 struct BinGrid {
   double lo[3] = {0, 0, 0};
   double h[3] = {1, 1, 1};
@@ -16,8 +19,10 @@ struct BinGrid {
   int n[3] = {1, 1, 1};
   int periodic[3] = {0, 0, 0};
   Index ncell() const { return static_cast<Index>(n[0]) * n[1] * n[2]; }
-  // Colour class of a bin, (i mod 3, j mod 3, k mod 3): 27 colours.
-  static int colour(int i, int j, int k) { return (i % 3) + 3 * (j % 3) + 9 * (k % 3); }
+  static constexpr int kColours = 8;
+  // Block of a bin along one axis, and the colour of a block: parity of each block coordinate.
+  static int block(int i) { return i / 2; }
+  static int colour(int bi, int bj, int bk) { return (bi % 2) + 2 * (bj % 2) + 4 * (bk % 2); }
 };
 
 // Half neighbour list in CSR form: the partners of i are j[offset[i] .. offset[i+1]), each pair
@@ -28,13 +33,14 @@ struct NeighborView {
   const Index* __restrict j = nullptr;
 };
 
-// Non-empty bins grouped by colour: the bins of colour c are cells[start[c] .. start[c+1]), and
-// the particles of bin b are cell_start[b] .. cell_start[b+1] (particles are sorted by bin).
-// No two bins of one colour lie within each other's 27-bin stencil, so the scatter of one colour
-// never has two writers for one particle.
+// Non-empty blocks grouped by colour: the blocks of colour c are start[c] .. start[c+1]; block t
+// holds the bins cells[block_start[t] .. block_start[t+1]), and the particles of bin b are
+// cell_start[b] .. cell_start[b+1] (particles are sorted by bin). No two blocks of one colour
+// reach a common particle, so the scatter of one colour never has two writers for one particle.
 struct ColourView {
-  int n_colours = 27;
-  const Index* __restrict start = nullptr;  // n_colours + 1
+  int n_colours = BinGrid::kColours;
+  const Index* __restrict start = nullptr;        // n_colours + 1
+  const Index* __restrict block_start = nullptr;  // blocks + 1
   const Index* __restrict cells = nullptr;
   const Index* __restrict cell_start = nullptr;
 };

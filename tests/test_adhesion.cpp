@@ -1,0 +1,207 @@
+// tests/test_adhesion.cpp -- the JKR pull-off force of Eqs. 2.53-2.54: F_JKR = 3/2 pi R* W_a,
+// acting while the surfaces overlap.
+//
+// A sphere hangs from a ceiling (the top wall, inward normal -z) with gravity pulling it away.
+// It stays attached when m g < F_JKR and falls freely when m g > F_JKR.
+//
+// Material: E = 1e6 Pa (a soft, cohesive powder grain), nu = 0.3, R = 125 um, rho = 2500.
+// Why E = 1e6: W_a is fixed by the load ratio (F_JKR = 1.2 or 0.8 m g, i.e. W_a ~ 4e-4 J/m^2), so
+// the elastic force scale has to be small against it for the set-up to mean something. At the
+// start overlap 1e-4 R the Hertz force is then 4/3 E* sqrt(R) d^(3/2) = 0.057 m g, well below
+// F_JKR, and the adhesive equilibrium overlap (F_el = F_JKR - m g) is 2.3e-4 R > 1e-4 R: the
+// sphere is pulled in from the start instead of being pushed off by a stiff spring. With glass
+// stiffness (1e8 Pa) the same start overlap would store a force of 5.7 m g and the test would
+// measure the rebound, not the adhesion.
+#include <gtest/gtest.h>
+
+#include <omp.h>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "test_support.hpp"
+
+using namespace cakeflow;
+
+namespace {
+
+constexpr double kRadius = 125e-6;
+constexpr double kDensity = 2500.0;
+constexpr double kYoungs = 1e6;
+constexpr double kPoisson = 0.3;
+constexpr double kG = 9.81;
+constexpr double kDt = 1e-6;    // contact period at equilibrium ~6e-4 s: ~600 steps per period
+constexpr double kH = 10e-3;    // domain height; the ceiling is the top wall at z = kH
+constexpr double kTEnd = 20e-3;
+
+double mass() { return cftest::sphere_mass(kRadius, kDensity); }
+
+// W_a such that 3/2 pi R* W_a = ratio * m g for a sphere-wall contact (R* = R).
+double work_of_adhesion_for(double ratio) { return ratio * mass() * kG / (1.5 * cftest::kPi * kRadius); }
+
+class Adhesion : public ::testing::Test {
+ protected:
+  // One or two spheres: threads only add overhead (and spin at 27 colour barriers per step on a
+  // loaded machine).
+  void SetUp() override
+  {
+    saved_threads_ = omp_get_max_threads();
+    omp_set_num_threads(1);
+  }
+  void TearDown() override { omp_set_num_threads(saved_threads_); }
+  int saved_threads_ = 1;
+};
+
+struct Hanging {
+  double gap;      // surface gap to the ceiling (< 0: in contact)
+  double vz;
+  double max_gap;  // largest gap over the run
+  std::vector<double> t, gaps, vzs;
+};
+
+Hanging hang_from_ceiling(double w_adh)
+{
+  DemSystem dem;
+  cftest::set_box(dem, 2e-3, 2e-3, kH, 1, 1, 0);
+  cftest::add_wall(dem, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1);  // floor, far below
+  cftest::add_wall(dem, 0.0, 0.0, kH, 0.0, 0.0, -1.0, 1);  // ceiling
+  cftest::single_material_table(dem, kYoungs, kPoisson, cftest::interaction(0.5, 0.3, 0.002, w_adh));
+  dem.dt = kDt;
+  dem.gravity[0] = dem.gravity[1] = 0.0;
+  dem.gravity[2] = -kG;
+  const double d0 = 1e-4 * kRadius;
+  dem.particles.add(0, 0, 1e-3, 1e-3, kH - kRadius + d0, kRadius, kDensity);
+  dem.finalize();
+  Hanging h{};
+  h.max_gap = -1.0;
+  const long n = static_cast<long>(std::lround(kTEnd / kDt));
+  for (long k = 0; k < n; ++k) {
+    dem.step();
+    const double gap = kH - dem.particles.z[0] - kRadius;
+    h.max_gap = std::max(h.max_gap, gap);
+    h.t.push_back(dem.time());
+    h.gaps.push_back(gap);
+    h.vzs.push_back(dem.particles.vz[0]);
+  }
+  h.gap = h.gaps.back();
+  h.vz = h.vzs.back();
+  return h;
+}
+
+}  // namespace
+
+// (e) F_JKR = 1.2 m g: the sphere stays on the ceiling, at rest, at the overlap where
+// F_el = F_JKR - m g.
+TEST_F(Adhesion, SphereStaysOnCeilingWhenPullOffExceedsWeight)
+{
+  const double w_adh = work_of_adhesion_for(1.2);
+  const Hanging h = hang_from_ceiling(w_adh);
+  const double es = cftest::e_star_same(kYoungs, kPoisson);
+  const double d_eq =
+      std::pow(0.2 * mass() * kG / (4.0 / 3.0 * es * std::sqrt(kRadius)), 2.0 / 3.0);
+  std::printf("W_a = %.4e J/m^2 (F_JKR = 1.2 m g): after %.0f ms gap %.4e m (equilibrium %.4e m), "
+              "v_z %.3e m/s, largest gap %.3e m\n",
+              w_adh, kTEnd * 1e3, h.gap, -d_eq, h.vz, h.max_gap);
+  RecordProperty("attached_overlap_over_equilibrium", std::to_string(-h.gap / d_eq));
+  // Still in contact, and it never left the ceiling.
+  EXPECT_LE(h.gap, 0.0);
+  EXPECT_LE(h.max_gap, 0.0);
+  // At rest: the contact oscillation (period ~6e-4 s, e_n = 0.5) has decayed over 33 periods by
+  // many orders of magnitude; 1e-6 m/s is 5e-6 of the free-fall speed g t it would otherwise have.
+  EXPECT_LT(std::fabs(h.vz), 1e-6);
+  // Sitting at the adhesive equilibrium (Hertz static overlap, fully damped): 1e-3 relative.
+  EXPECT_NEAR(-h.gap / d_eq, 1.0, 1e-3);
+}
+
+// (e) F_JKR = 0.8 m g: it detaches and falls freely, v_z = -g t.
+TEST_F(Adhesion, SphereFallsFromCeilingWhenWeightExceedsPullOff)
+{
+  const double w_adh = work_of_adhesion_for(0.8);
+  const Hanging h = hang_from_ceiling(w_adh);
+  // Time of detachment and the gap's growth afterwards.
+  double t_detach = -1.0;
+  for (std::size_t k = 0; k < h.t.size(); ++k)
+    if (h.gaps[k] > 0.0) {
+      t_detach = h.t[k];
+      break;
+    }
+  std::printf("W_a = %.4e J/m^2 (F_JKR = 0.8 m g): detached at %.3e s; after %.0f ms gap %.4e m, "
+              "v_z %.5e m/s (-g t = %.5e)\n",
+              w_adh, t_detach, kTEnd * 1e3, h.gap, h.vz, -kG * kTEnd);
+  RecordProperty("fall_velocity_over_gt", std::to_string(h.vz / (-kG * kTEnd)));
+  ASSERT_GT(t_detach, 0.0) << "the sphere never left the ceiling";
+  // It leaves at once: the net force is >= 0.2 m g away from the wall from the first step.
+  EXPECT_LT(t_detach, 1e-3);
+  EXPECT_GT(h.gap, 0.0);
+  // The gap keeps growing once detached.
+  for (std::size_t k = 1; k < h.t.size(); ++k) {
+    if (h.t[k] > t_detach + 1e-4) {
+      ASSERT_GT(h.gaps[k], h.gaps[k - 1]) << "at t = " << h.t[k];
+    }
+  }
+  // Once detached, only gravity acts: the fitted dv_z/dt is -g (velocity Verlet is exact for a
+  // constant force; 1e-9 relative leaves room for the round-off of the fit).
+  std::vector<double> ts, vs;
+  for (std::size_t k = 0; k < h.t.size(); ++k)
+    if (h.t[k] > t_detach + 1e-4) {
+      ts.push_back(h.t[k]);
+      vs.push_back(h.vzs[k]);
+    }
+  const cftest::LineFit f = cftest::fit_line(ts, vs);
+  std::printf("free fall after detachment: dv_z/dt = %.9f m/s^2 (-g = %.9f)\n", f.slope, -kG);
+  EXPECT_NEAR(f.slope / -kG, 1.0, 1e-9);
+  // v_z = -g t up to what the contact took during its t_detach: while attached the net force
+  // still points away from the ceiling (>= 0.2 m g), so the deficit is below g t_detach (0.5 %).
+  EXPECT_NEAR(h.vz, -kG * kTEnd, kG * t_detach);
+  EXPECT_NEAR(h.gap, 0.5 * kG * kTEnd * kTEnd, kG * t_detach * kTEnd);
+}
+
+// (e) Two adhesive spheres touching at rest without gravity stay together, at the overlap where
+// F_el = F_JKR; without adhesion the same start pushes them apart (control).
+TEST_F(Adhesion, AdhesivePairAtRestStaysTogether)
+{
+  const double w_adh = work_of_adhesion_for(1.2);
+  const double r_eff = 0.5 * kRadius;  // Eq. 2.41
+  const double es = cftest::e_star_same(kYoungs, kPoisson);
+  const double f_jkr = 1.5 * cftest::kPi * r_eff * w_adh;
+  const double d_eq = std::pow(f_jkr / (4.0 / 3.0 * es * std::sqrt(r_eff)), 2.0 / 3.0);
+  for (const double w : {w_adh, 0.0}) {
+    DemSystem dem;
+    cftest::set_box(dem, 2e-3, 2e-3, 2e-3, 1, 1, 1);
+    cftest::single_material_table(dem, kYoungs, kPoisson, cftest::interaction(0.5, 0.3, 0.002, w));
+    dem.dt = kDt;
+    dem.gravity[0] = dem.gravity[1] = dem.gravity[2] = 0.0;
+    const double d0 = 1e-4 * r_eff;
+    const double half = 0.5 * (2.0 * kRadius - d0);
+    dem.particles.add(0, 0, 1e-3 - half, 1e-3, 1e-3, kRadius, kDensity);
+    dem.particles.add(1, 0, 1e-3 + half, 1e-3, 1e-3, kRadius, kDensity);
+    dem.finalize();
+    double max_gap = -1.0, gap = 0.0, vrel = 0.0;
+    for (long k = 0; k < static_cast<long>(std::lround(kTEnd / kDt)); ++k) {
+      dem.step();
+      const ParticleSoA& p = dem.particles;
+      const Index a = cftest::find_id(p, 0), b = cftest::find_id(p, 1);
+      const double dx = p.x[b] - p.x[a], dy = p.y[b] - p.y[a], dz = p.z[b] - p.z[a];
+      gap = std::sqrt(dx * dx + dy * dy + dz * dz) - 2.0 * kRadius;
+      vrel = std::sqrt(std::pow(p.vx[b] - p.vx[a], 2) + std::pow(p.vy[b] - p.vy[a], 2) +
+                       std::pow(p.vz[b] - p.vz[a], 2));
+      max_gap = std::max(max_gap, gap);
+    }
+    std::printf("pair W_a = %.4e J/m^2: after %.0f ms gap %.4e m (adhesive equilibrium %.4e m), "
+                "|v_rel| %.3e m/s, largest gap %.3e m\n",
+                w, kTEnd * 1e3, gap, -d_eq, vrel, max_gap);
+    if (w > 0.0) {
+      RecordProperty("pair_overlap_over_equilibrium", std::to_string(-gap / d_eq));
+      // Together throughout, at rest (same decay argument as on the ceiling: 1e-6 m/s).
+      EXPECT_LE(max_gap, 0.0);
+      EXPECT_LT(vrel, 1e-6);
+      // At the overlap where the Hertz force balances F_JKR: 1e-3 relative.
+      EXPECT_NEAR(-gap / d_eq, 1.0, 1e-3);
+    } else {
+      // Control: without adhesion the start overlap's elastic force separates them.
+      EXPECT_GT(gap, 0.0);
+    }
+  }
+}
