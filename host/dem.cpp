@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <utility>
 #include <stdexcept>
 
 namespace cakeflow {
@@ -27,6 +29,24 @@ void DemSystem::finalize()
     grid_.inv_h[d] = 1.0 / grid_.h[d];
     grid_.periodic[d] = box.periodic[d];
   }
+  // Morton order of the bins: interleave the bits of (i, j, k) and rank the codes.
+  const Index nc = grid_.ncell();
+  std::vector<std::pair<std::uint64_t, int>> codes(static_cast<std::size_t>(nc));
+  for (int k = 0; k < grid_.n[2]; ++k)
+    for (int j = 0; j < grid_.n[1]; ++j)
+      for (int i = 0; i < grid_.n[0]; ++i) {
+        std::uint64_t code = 0;
+        for (int b = 0; b < 21; ++b)
+          code |= ((std::uint64_t(i) >> b & 1) << (3 * b)) | ((std::uint64_t(j) >> b & 1) << (3 * b + 1)) |
+                  ((std::uint64_t(k) >> b & 1) << (3 * b + 2));
+        const int row = (k * grid_.n[1] + j) * grid_.n[0] + i;
+        codes[row] = {code, row};
+      }
+  std::sort(codes.begin(), codes.end());
+  cell_rank_.assign(static_cast<std::size_t>(nc), 0);
+  for (Index r = 0; r < nc; ++r) cell_rank_[codes[r].second] = static_cast<int>(r);
+  grid_.rank = cell_rank_.data();
+
   need_build_ = true;
   compute_forces();
 }
@@ -67,7 +87,7 @@ void DemSystem::build_neighbors()
           for (int k = 2 * bk; k < std::min(2 * bk + 2, grid_.n[2]); ++k)
             for (int j = 2 * bj; j < std::min(2 * bj + 2, grid_.n[1]); ++j)
               for (int i = 2 * bi; i < std::min(2 * bi + 2, grid_.n[0]); ++i) {
-                const Index cell = (static_cast<Index>(k) * grid_.n[1] + j) * grid_.n[0] + i;
+                const Index cell = grid_.bin(i, j, k);
                 if (cell_start_[cell + 1] > cell_start_[cell]) colour_cells_.push_back(cell);
               }
           if (static_cast<Index>(colour_cells_.size()) > first) block_start_.push_back(first);

@@ -53,7 +53,7 @@ inline void for_each_candidate(const ParticleView& p, const Box& box, const BinG
   for (int c = 0; c < mz; ++c)
     for (int b = 0; b < my; ++b)
       for (int a = 0; a < mx; ++a) {
-        const Index cell = (static_cast<Index>(sz[c]) * g.n[1] + sy[b]) * g.n[0] + sx[a];
+        const Index cell = g.bin(sx[a], sy[b], sz[c]);
         for (Index j = cell_start[cell]; j < cell_start[cell + 1]; ++j) {
           if (p.id[j] <= idi) continue;  // half list: the lower id owns the pair
           const double dx = min_image(xi - p.x[j], box, 0);
@@ -74,7 +74,7 @@ void bin_particles(const ParticleView& p, const BinGrid& g, int* cell_of)
   CAKEFLOW_PARALLEL_FOR
   for (Index i = 0; i < n; ++i) {
     const int a = bin_coord(p.x[i], g, 0), b = bin_coord(p.y[i], g, 1), c = bin_coord(p.z[i], g, 2);
-    cell_of[i] = (c * g.n[1] + b) * g.n[0] + a;
+    cell_of[i] = g.bin(a, b, c);
   }
 }
 

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <random>
 #include <set>
 
@@ -65,7 +66,7 @@ TEST(Binning, ParticlesAreSortedByBin)
       const int a = std::clamp(static_cast<int>(std::floor(dem.particles.x[i] * g.inv_h[0])), 0, g.n[0] - 1);
       const int b = std::clamp(static_cast<int>(std::floor(dem.particles.y[i] * g.inv_h[1])), 0, g.n[1] - 1);
       const int k = std::clamp(static_cast<int>(std::floor(dem.particles.z[i] * g.inv_h[2])), 0, g.n[2] - 1);
-      EXPECT_EQ((k * g.n[1] + b) * g.n[0] + a, c);
+      EXPECT_EQ(g.bin(a, b, k), c);
     }
 }
 
@@ -80,9 +81,14 @@ TEST(Binning, SameColourBlocksNeverShareAStencilParticle)
     for (int d = 0; d < 2; ++d)
       if (g.n[d] >= 4) EXPECT_EQ(g.n[d] % 4, 0) << "periodic axis " << d;
     const ColourView col = dem.colours();
+    // Bin storage index -> (i, j, k), inverting the Morton rank.
+    std::vector<std::array<int, 3>> where(g.ncell());
+    for (int k = 0; k < g.n[2]; ++k)
+      for (int j = 0; j < g.n[1]; ++j)
+        for (int i = 0; i < g.n[0]; ++i) where[g.bin(i, j, k)] = {i, j, k};
     auto dist = [&](Index a, Index b, int d) {
-      const int ca[3] = {int(a % g.n[0]), int((a / g.n[0]) % g.n[1]), int(a / (g.n[0] * g.n[1]))};
-      const int cb[3] = {int(b % g.n[0]), int((b / g.n[0]) % g.n[1]), int(b / (g.n[0] * g.n[1]))};
+      const auto& ca = where[a];
+      const auto& cb = where[b];
       int q = std::abs(ca[d] - cb[d]);
       if (g.periodic[d]) q = std::min(q, g.n[d] - q);
       return q;
@@ -107,6 +113,21 @@ TEST(Binning, SameColourBlocksNeverShareAStencilParticle)
     for (Index c = 0; c < g.ncell(); ++c) nonempty += dem.cell_start()[c + 1] > dem.cell_start()[c];
     EXPECT_EQ(static_cast<long>(seen.size()), nonempty);
   }
+}
+
+TEST(Binning, MortonRankIsAPermutation)
+{
+  DemSystem dem = random_system(50, 4);
+  const auto& g = dem.grid();
+  std::set<int> ranks;
+  for (int k = 0; k < g.n[2]; ++k)
+    for (int j = 0; j < g.n[1]; ++j)
+      for (int i = 0; i < g.n[0]; ++i) ranks.insert(g.bin(i, j, k));
+  EXPECT_EQ(static_cast<Index>(ranks.size()), g.ncell());
+  EXPECT_EQ(*ranks.begin(), 0);
+  EXPECT_EQ(*ranks.rbegin(), g.ncell() - 1);
+  EXPECT_EQ(g.bin(0, 0, 0), 0);
+  EXPECT_EQ(g.bin(1, 1, 1), 7);  // the first 2 x 2 x 2 octant comes first
 }
 
 TEST(Binning, HalfNeighbourListMatchesBruteForce)

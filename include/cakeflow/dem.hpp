@@ -60,6 +60,7 @@ class DemSystem {
   bool displacement_exceeds_skin();
 
   BinGrid grid_;
+  std::vector<int> cell_rank_;  // Morton order of the bins (grid_.rank)
   std::vector<int> cell_of_;
   std::vector<Index> cell_start_, order_, nb_offset_, nb_j_, nb_count_;
   std::vector<Index> colour_start_, block_start_, colour_cells_;  // non-empty blocks by colour

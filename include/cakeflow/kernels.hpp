@@ -18,7 +18,11 @@ struct BinGrid {
   double inv_h[3] = {1, 1, 1};
   int n[3] = {1, 1, 1};
   int periodic[3] = {0, 0, 0};
+  // Storage order of the bins: rank[(k n1 + j) n0 + i] is the position of bin (i, j, k) along a
+  // Morton (Z-order) curve, so bins that touch in space sit close in memory in every direction.
+  const int* __restrict rank = nullptr;
   Index ncell() const { return static_cast<Index>(n[0]) * n[1] * n[2]; }
+  int bin(int i, int j, int k) const { return rank[(static_cast<Index>(k) * n[1] + j) * n[0] + i]; }
   static constexpr int kColours = 8;
   // Block of a bin along one axis, and the colour of a block: parity of each block coordinate.
   static int block(int i) { return i / 2; }
