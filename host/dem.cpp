@@ -51,9 +51,36 @@ void DemSystem::finalize()
   compute_forces();
 }
 
+kernels::PairView DemSystem::pair_view()
+{
+  using device::device_ptr;
+  kernels::PairView v;
+  v.n = particles.size();
+  v.offset = device_ptr(nb_offset_.data());
+  v.j = device_ptr(nb_j_.data());
+  v.rev_offset = device_ptr(rev_offset_.data());
+  v.rev_k = device_ptr(rev_k_.data());
+  v.rec = device_ptr(pair_rec_.data());
+  return v;
+}
+
+kernels::WallHistoryView DemSystem::wall_history_view()
+{
+  using device::device_ptr;
+  return {device_ptr(wall_sx_.data()), device_ptr(wall_sy_.data()), device_ptr(wall_sz_.data())};
+}
+
+void DemSystem::pack_history()
+{
+  if (have_list_)
+    kernels::history_pack(particles.view(), pair_view(), wall_history_view(), walls.n, particles.slot_view());
+}
+
 void DemSystem::build_neighbors()
 {
   const Index n = particles.size();
+  // The live history goes into the particles' slots, which move with them through the re-sort.
+  pack_history();
   // Counting sort into bins (deterministic), then reorder every array for locality.
   cell_of_.resize(n);
   order_.resize(n);
@@ -69,8 +96,25 @@ void DemSystem::build_neighbors()
   nb_offset_.resize(n + 1);
   nb_offset_[0] = 0;
   for (Index i = 0; i < n; ++i) nb_offset_[i + 1] = nb_offset_[i] + nb_count_[i];
-  nb_j_.resize(std::max<Index>(1, nb_offset_[n]));
+  const Index entries = nb_offset_[n];
+  nb_j_.resize(std::max<Index>(1, entries));
   kernels::neighbor_fill(v, box, grid_, cell_start_.data(), skin, nb_offset_.data(), nb_j_.data());
+
+  // Reverse list: the entries in which each particle is the partner, in entry order (a stable
+  // counting sort by partner: deterministic).
+  rev_offset_.assign(n + 1, 0);
+  for (Index k = 0; k < entries; ++k) ++rev_offset_[nb_j_[k] + 1];
+  for (Index i = 0; i < n; ++i) rev_offset_[i + 1] += rev_offset_[i];
+  rev_k_.resize(std::max<Index>(1, entries));
+  {
+    std::vector<Index> cursor(rev_offset_.begin(), rev_offset_.end() - 1);
+    for (Index k = 0; k < entries; ++k) rev_k_[cursor[nb_j_[k]]++] = k;
+  }
+  pair_rec_.assign(std::max<Index>(1, entries) * kernels::kPairRecord, 0.0);
+  for (auto* a : {&wall_sx_, &wall_sy_, &wall_sz_}) a->assign(n * kMaxWalls, 0.0);
+  // The new list picks its history up from the slots by partner id.
+  kernels::history_unpack(v, pair_view(), wall_history_view(), walls.n, particles.slot_view());
+  have_list_ = true;
 
   // Colour classes: non-empty 2 x 2 x 2 blocks of bins, by the parity of the block coordinates.
   const int nbk[3] = {(grid_.n[0] + 1) / 2, (grid_.n[1] + 1) / 2, (grid_.n[2] + 1) / 2};
@@ -118,11 +162,10 @@ bool DemSystem::displacement_exceeds_skin()
 void DemSystem::compute_forces()
 {
   if (need_build_ || displacement_exceeds_skin()) build_neighbors();
-  NeighborView nl{particles.size(), nb_offset_.data(), nb_j_.data()};
   const ParticleView v = particles.view();
-  kernels::zero_forces(v);
-  kernels::contact_forces(v, particles.history_view(), nl, colours(), box, walls, table, dt);
-  particles.swap_history();
+  const kernels::PairView pv = pair_view();
+  kernels::owner_forces(v, pv, wall_history_view(), box, walls, table, dt);
+  kernels::partner_forces(v, pv);
   if (extra_forces) extra_forces(*this);
 }
 
@@ -169,8 +212,7 @@ void DemSystem::contact_stats(std::vector<int>& coordination, std::vector<double
   coordination.assign(n, 0);
   overlap_ratio.assign(n, 0.0);
   if (need_build_) build_neighbors();
-  NeighborView nl{n, nb_offset_.data(), nb_j_.data()};
-  kernels::contact_stats(particles.view(), nl, colours(), box, walls, coordination.data(),
+  kernels::contact_stats(particles.view(), pair_view(), box, walls, coordination.data(),
                          overlap_ratio.data());
 }
 

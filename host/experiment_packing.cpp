@@ -91,7 +91,10 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
       dem.contact_stats(coord, ovl);
       out.snapshot(dem.time(), k, p, &coord);
     }
-    if (k % ckpt_every == 0) io::write_checkpoint(ckpt, dem.time(), k, p);
+    if (k % ckpt_every == 0) {
+      dem.pack_history();
+      io::write_checkpoint(ckpt, dem.time(), k, p);
+    }
     bar.update(dem.time(), info);
   }
   bar.finish(settled ? "settled" : "NOT settled by time.end");
@@ -99,6 +102,7 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
   dem.contact_stats(coord, ovl);
   out.snapshot(dem.time(), dem.steps_done(), p, &coord);
   out.close();
+  dem.pack_history();
   io::write_checkpoint(ckpt, dem.time(), dem.steps_done(), p);
 
   double dmax = 0.0;

@@ -133,26 +133,19 @@ ParticleView ParticleSoA::view()
   return v;
 }
 
-HistoryView ParticleSoA::history_view()
+SlotView ParticleSoA::slot_view()
 {
   using device::device_ptr;
-  const int c = hist_cur, nx = 1 - hist_cur;
-  HistoryView h;
+  const int c = hist_cur;
+  SlotView h;
   h.cap = hist_cap_;
-  h.cur_n = device_ptr(hist_n[c].data());
-  h.cur_id = device_ptr(hist_id[c].data());
-  h.cur_sx = device_ptr(hist_sx[c].data());
-  h.cur_sy = device_ptr(hist_sy[c].data());
-  h.cur_sz = device_ptr(hist_sz[c].data());
-  h.next_n = device_ptr(hist_n[nx].data());
-  h.next_id = device_ptr(hist_id[nx].data());
-  h.next_sx = device_ptr(hist_sx[nx].data());
-  h.next_sy = device_ptr(hist_sy[nx].data());
-  h.next_sz = device_ptr(hist_sz[nx].data());
+  h.n = device_ptr(hist_n[c].data());
+  h.id = device_ptr(hist_id[c].data());
+  h.sx = device_ptr(hist_sx[c].data());
+  h.sy = device_ptr(hist_sy[c].data());
+  h.sz = device_ptr(hist_sz[c].data());
   h.overflow = device_ptr(hist_overflow.data());
   return h;
 }
-
-void ParticleSoA::swap_history() { hist_cur = 1 - hist_cur; }
 
 }  // namespace cakeflow

@@ -109,15 +109,20 @@ Momentum momentum(const ParticleSoA& p)
   return m;
 }
 
-// The particle-particle contacts in the current history slots, as (owner id, partner id).
-std::set<std::pair<Id, Id>> contact_pairs(const ParticleSoA& p)
+// The touching particle-particle pairs (overlap > 0) of the half neighbour list, as (owner id,
+// partner id); the list holds every pair within r_i + r_j + skin, so no contact is missed.
+std::set<std::pair<Id, Id>> contact_pairs(const DemSystem& dem)
 {
   std::set<std::pair<Id, Id>> out;
-  const int c = p.hist_cur, cap = p.hist_cap();
-  for (Index k = 0; k < p.size(); ++k)
-    for (int s = 0; s < p.hist_n[c][k]; ++s) {
-      const Id partner = p.hist_id[c][k * cap + s];
-      if (partner >= 0) out.emplace(p.id[k], partner);  // walls have negative ids (none here)
+  const ParticleSoA& p = dem.particles;
+  const NeighborView nl = dem.neighbors();
+  auto img = [&](double d, int a) { return d - dem.box.len[a] * std::nearbyint(d / dem.box.len[a]); };
+  for (Index i = 0; i < p.size(); ++i)
+    for (Index k = nl.offset[i]; k < nl.offset[i + 1]; ++k) {
+      const Index j = nl.j[k];
+      const double dx = img(p.x[i] - p.x[j], 0), dy = img(p.y[i] - p.y[j], 1), dz = img(p.z[i] - p.z[j], 2);
+      const double rs = p.radius[i] + p.radius[j];
+      if (dx * dx + dy * dy + dz * dz < rs * rs) out.emplace(p.id[i], p.id[j]);
     }
   return out;
 }
@@ -142,13 +147,12 @@ RunResult run_gas(int threads)
   r.start = momentum(dem.particles);
   StepStats e0 = dem.energies();
   r.ke_start = e0.ke_trans + e0.ke_rot;
-  // Active contacts are the particle-particle history slots (each pair is stored once, by its
-  // owner); a pair absent from the previous step's set is a new collision.
+  // A touching pair absent from the previous step's set is a new collision.
   const auto t0 = std::chrono::steady_clock::now();
-  std::set<std::pair<Id, Id>> active = contact_pairs(dem.particles), now;
+  std::set<std::pair<Id, Id>> active = contact_pairs(dem), now;
   for (long k = 0; k < kSteps; ++k) {
     dem.step();
-    now = contact_pairs(dem.particles);
+    now = contact_pairs(dem);
     for (const auto& pr : now)
       if (!active.count(pr)) ++r.collisions;
     r.max_active = std::max(r.max_active, static_cast<long>(now.size()));

@@ -42,6 +42,8 @@ class DemSystem {
   // The current half neighbour list and bin colours (valid after a force pass).
   NeighborView neighbors() const { return {particles.size(), nb_offset_.data(), nb_j_.data()}; }
   ColourView colours() const;
+  // Copies the live contact history into the particles' slots (before a checkpoint is written).
+  void pack_history();
   const std::vector<Index>& cell_start() const { return cell_start_; }
   void contact_stats(std::vector<int>& coordination, std::vector<double>& overlap_ratio);
   bool history_overflowed();
@@ -62,7 +64,14 @@ class DemSystem {
   BinGrid grid_;
   std::vector<int> cell_rank_;  // Morton order of the bins (grid_.rank)
   std::vector<int> cell_of_;
-  std::vector<Index> cell_start_, order_, nb_offset_, nb_j_, nb_count_;
+  kernels::PairView pair_view();
+  kernels::WallHistoryView wall_history_view();
+
+  std::vector<Index> cell_start_, order_, nb_offset_, nb_j_, nb_count_, rev_offset_, rev_k_;
+  // Per neighbour-list entry: tangential history and the pass-1 pair results (kernels/contact.cpp).
+  std::vector<double> pair_rec_;
+  std::vector<double> wall_sx_, wall_sy_, wall_sz_;  // [i * kMaxWalls + w]
+  bool have_list_ = false;
   std::vector<Index> colour_start_, block_start_, colour_cells_;  // non-empty blocks by colour
   std::vector<double> x0_, y0_, z0_, blocks_a_, blocks_b_;
   bool need_build_ = true;

@@ -66,23 +66,52 @@ void neighbor_fill(const ParticleView& p, const Box& box, const BinGrid& g, cons
                    double skin, const Index* offset, Index* j_out);
 
 // --- contact.cpp -----------------------------------------------------------------------------
-// Sets f = t = 0 (before the force passes, which add).
-void zero_forces(const ParticleView& p);
+// The half neighbour list with its per-entry state. Entry k (owner i, partner j[k]) carries a
+// record rec[k * kPairRecord ...] = tangential displacement (Eq. 2.48) and, after pass 1, the pair
+// force on the owner and the torque on the partner (one record per pair: one or two cache lines
+// for the gather of pass 2). rev_k[rev_offset[j] .. rev_offset[j+1]) lists the entries in which j
+// is the partner.
+inline constexpr int kPairRecord = 9;
+enum PairField { kSx = 0, kSy, kSz, kFx, kFy, kFz, kTbx, kTby, kTbz };
 
-// Contact forces and torques (Eqs. 2.36-2.56), coloured half-list scatter: each pair is evaluated
-// once by its lower-id particle i, which adds the force to itself and its negative to j (exactly
-// antisymmetric). Bins run colour by colour, so within a colour every particle has one writer;
-// the order of additions is fixed by (colour, bin, particle, neighbour), whatever the thread
-// count. i alone writes its history slots (pairs it owns, and its walls). Adds to f and t.
-void contact_forces(const ParticleView& p, const HistoryView& h, const NeighborView& nl,
-                    const ColourView& col, const Box& box, const WallSet& walls,
-                    const ContactTable& tab, double dt);
+struct PairView {
+  Index n = 0;
+  const Index* __restrict offset = nullptr;
+  const Index* __restrict j = nullptr;
+  const Index* __restrict rev_offset = nullptr;
+  const Index* __restrict rev_k = nullptr;
+  double* __restrict rec = nullptr;
+};
+
+// Tangential displacement of particle i's wall contacts: [i * kMaxWalls + w].
+struct WallHistoryView {
+  double* __restrict sx = nullptr;
+  double* __restrict sy = nullptr;
+  double* __restrict sz = nullptr;
+};
+
+// Contact forces (Eqs. 2.36-2.56) in two passes, atomic-free and barrier-free:
+//  pass 1 (owner_forces): particle i evaluates each pair it owns once, stores the pair's force and
+//    partner torque in the entry's record, adds its walls, and sets f[i], t[i] to its own sum;
+//  pass 2 (partner_forces): particle j adds -f and the torque of every entry where it is the
+//    partner (reverse list), in a fixed order.
+// Pair forces are exactly antisymmetric and every sum has a fixed order: bitwise identical results
+// for any thread count.
+void owner_forces(const ParticleView& p, const PairView& pv, const WallHistoryView& wh,
+                  const Box& box, const WallSet& walls, const ContactTable& tab, double dt);
+void partner_forces(const ParticleView& p, const PairView& pv);
+
+// History across a rebuild: pack the touching entries and wall contacts of each particle into its
+// slots (before the particles are re-sorted), unpack them by partner id into the new list.
+void history_pack(const ParticleView& p, const PairView& pv, const WallHistoryView& wh, int n_walls,
+                  const SlotView& slots);
+void history_unpack(const ParticleView& p, const PairView& pv, const WallHistoryView& wh,
+                    int n_walls, const SlotView& slots);
 
 // Diagnostics at output time: number of particle-particle contacts of each particle and the
-// largest overlap / min(d_i, d_j) over its contacts (walls included). Same colouring.
-void contact_stats(const ParticleView& p, const NeighborView& nl, const ColourView& col,
-                   const Box& box, const WallSet& walls, int* coordination,
-                   double* max_overlap_ratio);
+// largest overlap / min(d_i, d_j) over its contacts (walls included). Gather form.
+void contact_stats(const ParticleView& p, const PairView& pv, const Box& box, const WallSet& walls,
+                   int* coordination, double* max_overlap_ratio);
 
 // --- integrate.cpp ---------------------------------------------------------------------------
 // Velocity Verlet (kick-drift-kick). Kick: v += dt_k (f/m + g), w += dt_k t/I (sphere, Eq. 2.33

@@ -4,10 +4,12 @@
 // ParticleView: a POD of raw pointers, passed by value into (target) regions, so no kernel captures
 // `this` and the same view works on the host and on a device.
 //
-// Contact history (Eq. 2.48): each particle owns `hist_cap` fixed slots holding the partner's
-// persistent id and the tangential displacement vector of that contact. Partners are particles
-// (id >= 0) or walls (id = -1 - wall_index). The slots are double-buffered: a force pass reads the
-// previous step's slots and writes the next step's, each particle only its own slots (one writer).
+// Contact history (Eq. 2.48): between neighbour-list rebuilds the tangential displacement lives
+// beside each neighbour-list entry (DemSystem); across a rebuild it is carried in per-particle slots
+// here: `hist_cap` fixed slots holding the partner's persistent id (particles id >= 0, walls
+// id = -1 - wall_index) and the displacement vector. Slots move with their particle when the
+// particles are re-sorted, and the new list picks them up by id. Buffer hist_cur (0) is the one in
+// use; the second buffer is kept for the checkpoint format.
 #pragma once
 
 #include <cstdint>
@@ -49,19 +51,15 @@ struct ParticleView {
   const double* __restrict inv_inertia = nullptr;  // 1 / (2/5 m R^2) for a solid sphere
 };
 
-// Contact-history view: `cur` is read by the force pass, `next` is written by it.
-struct HistoryView {
+// Per-particle contact-history slots: the state that survives a neighbour-list rebuild. Slot s of
+// particle i holds the partner id and the tangential displacement of one contact that i owns.
+struct SlotView {
   int cap = 0;
-  const int* __restrict cur_n = nullptr;
-  const Id* __restrict cur_id = nullptr;
-  const double* __restrict cur_sx = nullptr;
-  const double* __restrict cur_sy = nullptr;
-  const double* __restrict cur_sz = nullptr;
-  int* __restrict next_n = nullptr;
-  Id* __restrict next_id = nullptr;
-  double* __restrict next_sx = nullptr;
-  double* __restrict next_sy = nullptr;
-  double* __restrict next_sz = nullptr;
+  int* __restrict n = nullptr;
+  Id* __restrict id = nullptr;
+  double* __restrict sx = nullptr;
+  double* __restrict sy = nullptr;
+  double* __restrict sz = nullptr;
   int* __restrict overflow = nullptr;  // per particle: 1 when more contacts than slots were needed
 };
 
@@ -81,9 +79,7 @@ class ParticleSoA {
   void permute(const std::vector<Index>& perm);
 
   ParticleView view();
-  HistoryView history_view();
-  // Makes the slots written by the last force pass the current ones.
-  void swap_history();
+  SlotView slot_view();
 
   // Calls f(pointer, count) for every array, so device residency is managed in one place:
   // device_enter() after (re)allocation, device_exit() before it, to_host()/to_device() around
