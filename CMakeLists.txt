@@ -45,7 +45,9 @@ configure_file(include/cakeflow/config.hpp.in ${CMAKE_BINARY_DIR}/include/cakefl
 set(CAKEFLOW_WARNINGS -Wall -Wextra -Wno-unknown-pragmas)
 
 # ---- kernels: OpenMP loops, no I/O -------------------------------------------------------------
-add_library(cakeflow_kernels STATIC
+# Object libraries: GCC's offload linker must see the objects' offload sections directly (from a
+# static archive the offload tables come out empty and the link fails).
+add_library(cakeflow_kernels OBJECT
   kernels/binning.cpp
   kernels/contact.cpp
   kernels/integrate.cpp)
@@ -54,10 +56,11 @@ target_include_directories(cakeflow_kernels PUBLIC ${CMAKE_SOURCE_DIR}/include
 target_link_libraries(cakeflow_kernels PUBLIC OpenMP::OpenMP_CXX)
 # -fno-math-errno: sqrt compiles to one instruction (no errno branch); results are unchanged.
 target_compile_options(cakeflow_kernels PUBLIC ${CAKEFLOW_OFFLOAD_FLAGS} PRIVATE ${CAKEFLOW_WARNINGS} -fno-math-errno)
-target_link_options(cakeflow_kernels PUBLIC ${CAKEFLOW_OFFLOAD_FLAGS})
+# -fopenmp at link time brings in the offload tables (crtoffloadbegin/end).
+target_link_options(cakeflow_kernels PUBLIC ${CAKEFLOW_OFFLOAD_FLAGS} $<$<BOOL:${CAKEFLOW_OFFLOAD_FLAG}>:-fopenmp>)
 
 # ---- host: time loop, case files, I/O, CLI -----------------------------------------------------
-add_library(cakeflow_host STATIC
+add_library(cakeflow_host OBJECT
   host/particles.cpp
   host/dem.cpp
   host/case.cpp
@@ -77,8 +80,11 @@ target_link_libraries(cakeflow_host PUBLIC cakeflow_kernels Eigen3::Eigen ${HDF5
 target_compile_definitions(cakeflow_host PUBLIC ${HDF5_DEFINITIONS})
 target_compile_options(cakeflow_host PRIVATE ${CAKEFLOW_WARNINGS})
 
+# What every executable links: the object libraries (objects do not propagate transitively).
+set(CAKEFLOW_LIBS cakeflow_host cakeflow_kernels)
+
 add_executable(cakeflow host/main.cpp)
-target_link_libraries(cakeflow PRIVATE cakeflow_host CLI11::CLI11)
+target_link_libraries(cakeflow PRIVATE ${CAKEFLOW_LIBS} CLI11::CLI11)
 target_compile_options(cakeflow PRIVATE ${CAKEFLOW_WARNINGS})
 
 # ---- tests and benchmarks ----------------------------------------------------------------------

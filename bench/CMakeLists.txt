@@ -1,5 +1,5 @@
 # Google Benchmark throughput benchmarks (items = particle-steps). See bench/scaling.sh.
 add_executable(bench_dem bench_dem.cpp)
-target_link_libraries(bench_dem PRIVATE cakeflow_host benchmark::benchmark)
+target_link_libraries(bench_dem PRIVATE ${CAKEFLOW_LIBS} benchmark::benchmark)
 target_compile_definitions(bench_dem PRIVATE CAKEFLOW_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                                              CAKEFLOW_BENCH_DIR="${CMAKE_BINARY_DIR}/bench_data")

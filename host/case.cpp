@@ -418,6 +418,7 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
   c.initial_gap = r.positive("experiment.initial_gap", c.initial_gap);
   c.release_height = r.nonnegative("experiment.release_height", 0.0);
   c.settle_velocity = r.positive("experiment.settle_velocity", c.settle_velocity);
+  c.settle_rotation = r.boolean("experiment.settle_rotation", c.settle_rotation);
   c.check_interval = r.positive("experiment.check_interval", c.check_interval);
   c.min_time = r.number("experiment.min_time", -1.0);
   if (c.kind == "collision" && c.impact_velocity <= 0.0 && c.release_height <= 0.0)

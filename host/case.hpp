@@ -109,6 +109,7 @@ struct Case {
   double release_height = 0.0;       // m, used by the liquid collision case
   // [experiment] packing
   double settle_velocity = 1e-4;     // settled when KE < N 1/2 m v^2 with this v [m/s]
+  bool settle_rotation = false;      // include the rotational KE in the settling criterion
   double check_interval = 5e-3;      // s between settling checks
   double min_time = -1.0;            // s; -1: free-fall time across the domain
 

@@ -41,7 +41,10 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
   const Index n = p.size();
   double mass_sum = 0.0;
   for (Index i = 0; i < n; ++i) mass_sum += p.mass[i];
-  // Settled when the total kinetic energy is below that of all particles moving at settle_velocity.
+  // Settled when the kinetic energy is below that of all particles moving at settle_velocity. By
+  // default the translational energy: the model has no twisting resistance (Eq. 2.51 acts on the
+  // rolling part), so a lone sphere on the wall may keep spinning about the normal forever without
+  // changing the bed; experiment.settle_rotation = true counts the rotational energy too.
   const double ke_threshold = 0.5 * mass_sum * c.settle_velocity * c.settle_velocity;
   const double min_time = c.min_time >= 0 ? c.min_time : (g > 0 ? std::sqrt(2.0 * c.size[2] / g) : 0.0);
 
@@ -64,13 +67,15 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
   Progress bar("packing", c.end, !opt.quiet);
   bool settled = false;
   double ke = 0.0;
+  StepStats last_e;
   char info[128] = "";
   while (dem.time() < c.end - 0.5 * c.dt) {
     dem.step();
     const long k = dem.steps_done();
     if (k % series_every == 0 || k % check_every == 0) {
       const StepStats e = dem.energies();
-      ke = e.ke_trans + e.ke_rot;
+      last_e = e;
+      ke = e.ke_trans + (c.settle_rotation ? e.ke_rot : 0.0);
       double zmax = 0.0;
       for (Index i = 0; i < n; ++i) zmax = std::max(zmax, p.z[i]);
       if (k % series_every == 0)
@@ -115,7 +120,8 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
   r.sim_time = dem.time();
   r.particle_steps = r.steps * n;
   r.summary.set("settled", settled)
-      .set("kinetic_energy", ke)
+      .set("kinetic_energy", last_e.ke_trans)
+      .set("rotational_energy", last_e.ke_rot)
       .set("bed_height", m.bed_height)
       .set("void_fraction_top", m.void_fraction_top)
       .set("void_fraction_bulk", m.void_fraction_bulk)

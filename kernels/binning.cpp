@@ -71,11 +71,10 @@ CAKEFLOW_KERNEL_END
 void bin_particles(const ParticleView& p, const BinGrid& g, int* cell_of)
 {
   const Index n = p.n;
-  CAKEFLOW_PARALLEL_FOR
-  for (Index i = 0; i < n; ++i) {
+  parallel_for(n, [=](Index i) {
     const int a = bin_coord(p.x[i], g, 0), b = bin_coord(p.y[i], g, 1), c = bin_coord(p.z[i], g, 2);
     cell_of[i] = g.bin(a, b, c);
-  }
+  });
 }
 
 void counting_sort(const int* cell_of, Index n, Index ncell, Index* cell_start, Index* order)
@@ -94,23 +93,21 @@ void neighbor_count(const ParticleView& p, const Box& box, const BinGrid& g,
                     const Index* cell_start, double skin, Index* count)
 {
   const Index n = p.n;
-  CAKEFLOW_PARALLEL_FOR
-  for (Index i = 0; i < n; ++i) {
+  parallel_for(n, [=](Index i) {
     Index m = 0;
     for_each_candidate(p, box, g, cell_start, skin, i, [&](Index) { ++m; });
     count[i] = m;
-  }
+  });
 }
 
 void neighbor_fill(const ParticleView& p, const Box& box, const BinGrid& g, const Index* cell_start,
                    double skin, const Index* offset, Index* j_out)
 {
   const Index n = p.n;
-  CAKEFLOW_PARALLEL_FOR
-  for (Index i = 0; i < n; ++i) {
+  parallel_for(n, [=](Index i) {
     Index k = offset[i];
     for_each_candidate(p, box, g, cell_start, skin, i, [&](Index j) { j_out[k++] = j; });
-  }
+  });
 }
 
 }  // namespace cakeflow::kernels

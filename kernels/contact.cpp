@@ -20,8 +20,7 @@ void owner_forces(const ParticleView& p, const PairView& pv, const WallHistoryVi
                   const Box& box, const WallSet& walls, const ContactTable& tab, double dt)
 {
   const Index n = p.n;
-  CAKEFLOW_PARALLEL_FOR
-  for (Index i = 0; i < n; ++i) {
+  parallel_for(n, [=](Index i) {
     const double xi = p.x[i], yi = p.y[i], zi = p.z[i], ri = p.radius[i];
     const double vxi = p.vx[i], vyi = p.vy[i], vzi = p.vz[i];
     const double wxi = p.wx[i], wyi = p.wy[i], wzi = p.wz[i];
@@ -91,14 +90,13 @@ void owner_forces(const ParticleView& p, const PairView& pv, const WallHistoryVi
     }
     p.fx[i] = fxi; p.fy[i] = fyi; p.fz[i] = fzi;
     p.tx[i] = txi; p.ty[i] = tyi; p.tz[i] = tzi;
-  }
+  });
 }
 
 void partner_forces(const ParticleView& p, const PairView& pv)
 {
   const Index n = p.n;
-  CAKEFLOW_PARALLEL_FOR
-  for (Index i = 0; i < n; ++i) {
+  parallel_for(n, [=](Index i) {
     // Newton's third law: -f of every pair where i is the partner, and that pair's torque on i.
     double fxi = 0, fyi = 0, fzi = 0, txi = 0, tyi = 0, tzi = 0;
     for (Index m = pv.rev_offset[i]; m < pv.rev_offset[i + 1]; ++m) {
@@ -108,15 +106,14 @@ void partner_forces(const ParticleView& p, const PairView& pv)
     }
     p.fx[i] += fxi; p.fy[i] += fyi; p.fz[i] += fzi;
     p.tx[i] += txi; p.ty[i] += tyi; p.tz[i] += tzi;
-  }
+  });
 }
 
 void history_pack(const ParticleView& p, const PairView& pv, const WallHistoryView& wh, int n_walls,
                   const SlotView& slots)
 {
   const Index n = p.n;
-  CAKEFLOW_PARALLEL_FOR
-  for (Index i = 0; i < n; ++i) {
+  parallel_for(n, [=](Index i) {
     int m = 0;
     const Index base = i * slots.cap;
     auto keep = [&](Id partner, double sx, double sy, double sz) {
@@ -140,15 +137,14 @@ void history_pack(const ParticleView& p, const PairView& pv, const WallHistoryVi
       keep(wall_partner_id(w), wh.sx[s], wh.sy[s], wh.sz[s]);
     }
     slots.n[i] = m;
-  }
+  });
 }
 
 void history_unpack(const ParticleView& p, const PairView& pv, const WallHistoryView& wh,
                     int n_walls, const SlotView& slots)
 {
   const Index n = p.n;
-  CAKEFLOW_PARALLEL_FOR
-  for (Index i = 0; i < n; ++i) {
+  parallel_for(n, [=](Index i) {
     const Index base = i * slots.cap;
     const int m = slots.n[i];
     auto find = [&](Id partner, double& sx, double& sy, double& sz) {
@@ -170,15 +166,14 @@ void history_unpack(const ParticleView& p, const PairView& pv, const WallHistory
       if (w < n_walls) find(wall_partner_id(w), wh.sx[s], wh.sy[s], wh.sz[s]);
       else wh.sx[s] = wh.sy[s] = wh.sz[s] = 0.0;
     }
-  }
+  });
 }
 
 void contact_stats(const ParticleView& p, const PairView& pv, const Box& box, const WallSet& walls,
                    int* coordination, double* max_overlap_ratio)
 {
   const Index n = p.n;
-  CAKEFLOW_PARALLEL_FOR
-  for (Index i = 0; i < n; ++i) {
+  parallel_for(n, [=](Index i) {
     int c = 0;
     double worst = 0.0;
     const double ri = p.radius[i];
@@ -212,7 +207,7 @@ void contact_stats(const ParticleView& p, const PairView& pv, const Box& box, co
     }
     coordination[i] = c;
     max_overlap_ratio[i] = worst;
-  }
+  });
 }
 
 }  // namespace cakeflow::kernels

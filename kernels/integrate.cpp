@@ -11,8 +11,7 @@ namespace cakeflow::kernels {
 void kick(const ParticleView& p, double dt_k, double gx, double gy, double gz)
 {
   const Index n = p.n;
-  CAKEFLOW_PARALLEL_FOR
-  for (Index i = 0; i < n; ++i) {
+  parallel_for(n, [=](Index i) {
     // Eq. 2.32: m dV/dt = f_g + sum of contact (and later fluid) forces.
     const double im = p.inv_mass[i];
     p.vx[i] += dt_k * (p.fx[i] * im + gx);
@@ -23,15 +22,14 @@ void kick(const ParticleView& p, double dt_k, double gx, double gy, double gz)
     p.wx[i] += dt_k * p.tx[i] * ii;
     p.wy[i] += dt_k * p.ty[i] * ii;
     p.wz[i] += dt_k * p.tz[i] * ii;
-  }
+  });
 }
 
 void drift(const ParticleView& p, const Box& box, double dt)
 {
   const Index n = p.n;
   const int px = box.periodic[0], py = box.periodic[1], pz = box.periodic[2];
-  CAKEFLOW_PARALLEL_FOR
-  for (Index i = 0; i < n; ++i) {
+  parallel_for(n, [=](Index i) {
     double x = p.x[i] + dt * p.vx[i];
     double y = p.y[i] + dt * p.vy[i];
     double z = p.z[i] + dt * p.vz[i];
@@ -42,7 +40,7 @@ void drift(const ParticleView& p, const Box& box, double dt)
     p.x[i] = x;
     p.y[i] = y;
     p.z[i] = z;
-  }
+  });
 }
 
 void max_displacement2_blocks(const ParticleView& p, const Box& box, const double* x0,
@@ -50,8 +48,7 @@ void max_displacement2_blocks(const ParticleView& p, const Box& box, const doubl
 {
   const Index n = p.n;
   const Index nb = reduction_blocks(n);
-  CAKEFLOW_PARALLEL_FOR
-  for (Index b = 0; b < nb; ++b) {
+  parallel_for(nb, [=](Index b) {
     double m = 0.0;
     const Index end = (b + 1) * kReductionBlock < n ? (b + 1) * kReductionBlock : n;
     for (Index i = b * kReductionBlock; i < end; ++i) {
@@ -62,15 +59,14 @@ void max_displacement2_blocks(const ParticleView& p, const Box& box, const doubl
       m = d2 > m ? d2 : m;
     }
     block_max[b] = m;
-  }
+  });
 }
 
 void kinetic_energy_blocks(const ParticleView& p, double* block_trans, double* block_rot)
 {
   const Index n = p.n;
   const Index nb = reduction_blocks(n);
-  CAKEFLOW_PARALLEL_FOR
-  for (Index b = 0; b < nb; ++b) {
+  parallel_for(nb, [=](Index b) {
     double et = 0.0, er = 0.0;
     const Index end = (b + 1) * kReductionBlock < n ? (b + 1) * kReductionBlock : n;
     for (Index i = b * kReductionBlock; i < end; ++i) {
@@ -79,7 +75,7 @@ void kinetic_energy_blocks(const ParticleView& p, double* block_trans, double* b
     }
     block_trans[b] = et;
     block_rot[b] = er;
-  }
+  });
 }
 
 }  // namespace cakeflow::kernels

@@ -9,7 +9,7 @@ set(CAKEFLOW_SOURCE_DIR ${CMAKE_SOURCE_DIR})
 # cakeflow_test(NAME LABEL src...): one GoogleTest executable, its tests discovered into ctest.
 function(cakeflow_test name label)
   add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE cakeflow_host GTest::gtest GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE ${CAKEFLOW_LIBS} GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     CAKEFLOW_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
@@ -28,10 +28,11 @@ cakeflow_test(test_adhesion unit test_adhesion.cpp)
 cakeflow_test(test_momentum unit test_momentum.cpp)
 cakeflow_test(test_determinism unit test_determinism.cpp)
 cakeflow_test(test_metrics unit test_metrics.cpp)
+cakeflow_test(test_insertion unit test_insertion.cpp)
 
 # Validation: dry packings of the reference (sec. 4.3.3.6), one ctest each (see test_packing.cpp).
 add_executable(validate_packing validate_packing.cpp)
-target_link_libraries(validate_packing PRIVATE cakeflow_host)
+target_link_libraries(validate_packing PRIVATE ${CAKEFLOW_LIBS})
 target_compile_definitions(validate_packing PRIVATE CAKEFLOW_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 foreach(mu 0.1 0.3 0.6)
   add_test(NAME validation.packing_dry_mu${mu}

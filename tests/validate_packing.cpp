@@ -61,8 +61,8 @@ int main(int argc, char** argv)
     const std::string f = dir + "/summary.json";
     const double bulk = summary_number(f, "void_fraction_bulk");
     const double ovl = summary_number(f, "max_overlap_ratio");
-    check(summary_number(f, "settled") == 1.0 || summary.find("\"settled\": true") != std::string::npos,
-          "settled before time.end", 1, 1, 0);
+    const bool settled = summary.find("\"settled\": true") != std::string::npos;
+    check(settled, "settled before time.end", settled, 1, 0);
     check(std::fabs(bulk - reference.at(mu)) <= 0.02, ("void_fraction_bulk mu_s=" + mu).c_str(), bulk,
           reference.at(mu), 0.02);
     check(ovl < 0.02, "max_overlap_ratio < 0.02", ovl, 0.0, 0.02);

@@ -1,26 +1,31 @@
-// cakeflow/parallel.hpp -- the single macro layer between kernels and the parallel back end.
+// cakeflow/parallel.hpp -- the single layer between kernels and the parallel back end.
 //
-// Every kernel loop is written once:
+// Every kernel loop is written once, as a loop body over an index:
 //
-//     CAKEFLOW_PARALLEL_FOR
-//     for (Index i = 0; i < n; ++i) { ... }
+//     parallel_for(n, [=](Index i) { ... });
 //
 // Host build:    `#pragma omp parallel for schedule(static)` (OpenMP threads).
-// Offload build: `#pragma omp target teams distribute parallel for` (CAKEFLOW_OFFLOAD, GCC nvptx).
-//                Arrays must already be resident on the device (see cakeflow::device below): the
-//                loop bodies take raw pointers, which OpenMP 5 maps as zero-length array sections
-//                attached to the storage entered with `target enter data`.
+// Offload build: `#pragma omp target teams distribute parallel for` (CAKEFLOW_OFFLOAD, GCC nvptx)
+//                when a device is present (device::active()); without one the same body runs in
+//                the host loop above (GCC's host fallback of a target region costs milliseconds a
+//                launch, which a DEM step of a few microseconds cannot afford). Arrays must be
+//                resident on the device (device::enter); kernel views hold device addresses
+//                (device::device_ptr), so the body captured by value is valid where it runs.
 //
 // Functions called from kernels are wrapped in CAKEFLOW_KERNEL_BEGIN / CAKEFLOW_KERNEL_END so that
 // they are compiled for the device as well (`omp declare target`).
 //
 // Rules (DESIGN section 3): no omp atomic, no critical sections, no locks in kernels. Reductions go
-// through fixed-size blocks (CAKEFLOW_BLOCK) whose partial results are combined on the host in a
+// through fixed-size blocks (kReductionBlock) whose partial results are combined on the host in a
 // fixed order, so results are bitwise identical for any thread count.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
+#include <cstdlib>
+#include <string>
+
+#include <omp.h>
 
 #include "cakeflow/config.hpp"
 
@@ -39,49 +44,36 @@ inline Index reduction_blocks(Index n) { return (n + kReductionBlock - 1) / kRed
 #define CAKEFLOW_PRAGMA(x) _Pragma(#x)
 
 #if CAKEFLOW_OFFLOAD
-#define CAKEFLOW_PARALLEL_FOR CAKEFLOW_PRAGMA(omp target teams distribute parallel for)
 #define CAKEFLOW_KERNEL_BEGIN CAKEFLOW_PRAGMA(omp declare target)
 #define CAKEFLOW_KERNEL_END CAKEFLOW_PRAGMA(omp end declare target)
 #else
-#define CAKEFLOW_PARALLEL_FOR CAKEFLOW_PRAGMA(omp parallel for schedule(static))
 #define CAKEFLOW_KERNEL_BEGIN
 #define CAKEFLOW_KERNEL_END
 #endif
 
-// Colour-by-colour scatter loops (atomic-free binning, DESIGN sec. 3): the colours run one after
-// another, the bins of one colour in parallel. On the host one thread team lives across all
-// colours (a barrier between colours, no fork per colour); offloaded, each colour is one kernel.
-//
-//     CAKEFLOW_COLOUR_REGION
-//     {
-//       for (int c = 0; c < n_colours; ++c) {
-//         CAKEFLOW_COLOUR_FOR
-//         for (Index k = start[c]; k < start[c + 1]; ++k) { ... }
-//       }
-//     }
-#if CAKEFLOW_OFFLOAD
-#define CAKEFLOW_COLOUR_REGION
-#define CAKEFLOW_COLOUR_FOR CAKEFLOW_PRAGMA(omp target teams distribute parallel for)
-#else
-#define CAKEFLOW_COLOUR_REGION CAKEFLOW_PRAGMA(omp parallel)
-#define CAKEFLOW_COLOUR_FOR CAKEFLOW_PRAGMA(omp for schedule(static))
-#endif
-
-// A serial loop that still runs where the data lives (device in offload builds, host otherwise).
-#if CAKEFLOW_OFFLOAD
-#define CAKEFLOW_SERIAL_ON_DEVICE CAKEFLOW_PRAGMA(omp target)
-#else
-#define CAKEFLOW_SERIAL_ON_DEVICE
-#endif
-
 namespace cakeflow::device {
+
+// True when kernels run on an offload device: an offload build, a device present, and not turned
+// off with CAKEFLOW_DEVICE=host. Always false in a host build.
+inline bool active()
+{
+#if CAKEFLOW_OFFLOAD
+  static const bool on = [] {
+    const char* e = std::getenv("CAKEFLOW_DEVICE");
+    return omp_get_num_devices() > 0 && !(e && std::string(e) == "host");
+  }();
+  return on;
+#else
+  return false;
+#endif
+}
 
 // Persistent device residency for one array. In a host build these are no-ops.
 template <class T>
 inline void enter(T* p, Index n)
 {
 #if CAKEFLOW_OFFLOAD
-  if (n > 0) {
+  if (n > 0 && active()) {
     CAKEFLOW_PRAGMA(omp target enter data map(to : p[0:n]))
   }
 #else
@@ -94,7 +86,7 @@ template <class T>
 inline void exit(T* p, Index n)
 {
 #if CAKEFLOW_OFFLOAD
-  if (n > 0) {
+  if (n > 0 && active()) {
     CAKEFLOW_PRAGMA(omp target exit data map(delete : p[0:n]))
   }
 #else
@@ -107,7 +99,7 @@ template <class T>
 inline void to_device(T* p, Index n)
 {
 #if CAKEFLOW_OFFLOAD
-  if (n > 0) {
+  if (n > 0 && active()) {
     CAKEFLOW_PRAGMA(omp target update to(p[0:n]))
   }
 #else
@@ -120,7 +112,7 @@ template <class T>
 inline void to_host(T* p, Index n)
 {
 #if CAKEFLOW_OFFLOAD
-  if (n > 0) {
+  if (n > 0 && active()) {
     CAKEFLOW_PRAGMA(omp target update from(p[0:n]))
   }
 #else
@@ -137,7 +129,7 @@ inline T* device_ptr(T* p)
 {
 #if CAKEFLOW_OFFLOAD
   T* d = p;
-  if (p) {
+  if (p && active()) {
     CAKEFLOW_PRAGMA(omp target data use_device_ptr(d))
     {
       p = d;
@@ -150,3 +142,23 @@ inline T* device_ptr(T* p)
 }
 
 }  // namespace cakeflow::device
+
+namespace cakeflow {
+
+// The one loop of every kernel (see the top of this file). `body(i)` must only write data that
+// index i owns.
+template <class Body>
+inline void parallel_for(Index n, Body body)
+{
+#if CAKEFLOW_OFFLOAD
+  if (device::active()) {
+    CAKEFLOW_PRAGMA(omp target teams distribute parallel for)
+    for (Index i = 0; i < n; ++i) body(i);
+    return;
+  }
+#endif
+  CAKEFLOW_PRAGMA(omp parallel for schedule(static))
+  for (Index i = 0; i < n; ++i) body(i);
+}
+
+}  // namespace cakeflow
