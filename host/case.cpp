@@ -422,7 +422,7 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
   c.check_interval = r.positive("experiment.check_interval", c.check_interval);
   c.min_time = r.number("experiment.min_time", -1.0);
   if (c.kind == "collision" && c.impact_velocity <= 0.0 && c.release_height <= 0.0)
-    r.fail("experiment.impact_velocity", "must be > 0 for a dry collision");
+    r.fail("experiment.impact_velocity", "must be > 0, or give experiment.release_height > 0");
 
   r.check_unused();
   if (c.kind != "collision" && c.kind != "packing")

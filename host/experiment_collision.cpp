@@ -1,6 +1,7 @@
 // host/experiment_collision.cpp -- a binary collision: sphere-wall or sphere-sphere, head-on or
-// oblique. Measures the normal restitution (ratio of normal relative velocities after/before),
-// the contact duration (gap crossings interpolated inside the step) and writes the trajectory.
+// oblique, launched or (onto the wall) released from rest. Measures the normal restitution (ratio
+// of the normal relative velocities just after and just before the contact), the contact duration
+// (gap crossings interpolated inside the step) and writes the trajectory.
 #include <cmath>
 #include <filesystem>
 
@@ -38,12 +39,18 @@ ExperimentResult run_collision(const Case& c, const RunOptions& opt)
   ParticleSoA& p = dem.particles;
   if (wall) {
     // Approach along -z onto the bottom wall; the oblique part along +x.
-    if (r0 + c.initial_gap + r0 > c.size[2]) throw CaseError(c.file, "domain.size", "too small for the sphere");
-    p.add(0, 0, cx, cy, r0 + c.initial_gap, r0, s0.density);
+    // Launched at impact_velocity from initial_gap, or released from rest at release_height (the
+    // case's gravity then sets the impact speed).
+    const bool release = v <= 0.0;
+    const double gap = release ? c.release_height : c.initial_gap;
+    if (r0 + gap + r0 > c.size[2]) throw CaseError(c.file, "experiment.release_height", "above the domain");
+    p.add(0, 0, cx, cy, r0 + gap, r0, s0.density);
     p.vx[0] = v * std::sin(th);
     p.vz[0] = -v * std::cos(th);
   } else {
     // Two spheres on the x axis approaching each other with relative speed v.
+    if (v <= 0.0)
+      throw CaseError(c.file, "experiment.impact_velocity", "a sphere-sphere collision needs an impact velocity > 0");
     const double half = 0.5 * (r0 + r1 + c.initial_gap);
     if (2 * half + r0 + r1 > c.size[0]) throw CaseError(c.file, "domain.size", "too small for two spheres");
     p.add(0, 0, cx - half, cy, cz, r0, s0.density);
@@ -56,7 +63,12 @@ ExperimentResult run_collision(const Case& c, const RunOptions& opt)
     p.vx[1] = -f1 * v * std::cos(th);
     p.vy[1] = -f1 * v * std::sin(th);
   }
-  check_time_step(c, std::max(v, 1e-12), opt.force);
+  const double g = std::sqrt(c.gravity[0] * c.gravity[0] + c.gravity[1] * c.gravity[1] +
+                             c.gravity[2] * c.gravity[2]);
+  const double v_impact = v > 0.0 ? v : std::sqrt(2.0 * g * c.release_height);
+  if (!(v_impact > 0.0))
+    throw CaseError(c.file, "experiment.release_height", "a release from rest needs gravity and a height > 0");
+  check_time_step(c, v_impact, opt.force);
   dem.finalize();
 
   auto state = [&]() {
@@ -90,7 +102,7 @@ ExperimentResult run_collision(const Case& c, const RunOptions& opt)
 
   Progress bar("collision", c.end, !opt.quiet);
   PairState prev = state();
-  const PairState first = prev;
+  PairState before{}, after{};  // the states just before the first overlap and just after parting
   double t_start = -1.0, t_end = -1.0, max_overlap = 0.0;
   long after_steps = 0;
   while (dem.time() < c.end) {
@@ -99,9 +111,14 @@ ExperimentResult run_collision(const Case& c, const RunOptions& opt)
     const PairState st = state();
     const double t = dem.time();
     // Gap zero crossings, interpolated linearly within the step.
-    if (t_start < 0 && prev.gap > 0 && st.gap <= 0) t_start = t_prev + c.dt * prev.gap / (prev.gap - st.gap);
-    if (t_start >= 0 && t_end < 0 && prev.gap <= 0 && st.gap > 0)
+    if (t_start < 0 && prev.gap > 0 && st.gap <= 0) {
+      t_start = t_prev + c.dt * prev.gap / (prev.gap - st.gap);
+      before = prev;
+    }
+    if (t_start >= 0 && t_end < 0 && prev.gap <= 0 && st.gap > 0) {
       t_end = t_prev + c.dt * (-prev.gap) / (st.gap - prev.gap);
+      after = st;
+    }
     max_overlap = std::max(max_overlap, -st.gap);
     out.series_row(t, {{"gap", st.gap}, {"normal_velocity", st.vn}, {"tangential_velocity", st.vt},
                        {"angular_velocity", st.w}});
@@ -115,23 +132,22 @@ ExperimentResult run_collision(const Case& c, const RunOptions& opt)
   if (t_end < 0)
     throw CaseError(c.file, "time.end", "the collision did not finish before time.end; increase it");
 
-  const PairState last = state();
   ExperimentResult r;
   r.n_particles = p.size();
   r.steps = dem.steps_done();
   r.sim_time = dem.time();
   r.particle_steps = r.steps * r.n_particles;
-  const double vn_in = std::fabs(first.vn);
+  const double vn_in = std::fabs(before.vn);
   const double m_eff = wall ? p.mass[0] : p.mass[0] * p.mass[1] / (p.mass[0] + p.mass[1]);
   const double r_eff = wall ? r0 : r0 * r1 / (r0 + r1);
   const double e_star = dem.table.at(0, wall ? static_cast<int>(c.species.size()) : static_cast<int>(c.species.size()) - 1).e_star;
   r.summary.set("target", c.target)
-      .set("impact_velocity", v)
+      .set("impact_velocity", vn_in)
       .set("impact_angle", c.impact_angle)
-      .set("restitution", -last.vn / first.vn)
-      .set("rebound_velocity", std::fabs(last.vn))
-      .set("tangential_restitution", first.vt != 0.0 ? last.vt / first.vt : 0.0)
-      .set("rebound_angular_velocity", last.w)
+      .set("restitution", -after.vn / before.vn)
+      .set("rebound_velocity", std::fabs(after.vn))
+      .set("tangential_restitution", before.vt != 0.0 ? after.vt / before.vt : 0.0)
+      .set("rebound_angular_velocity", after.w)
       .set("contact_duration", t_end - t_start)
       .set("hertz_duration", hertz_time(m_eff, r_eff, e_star, vn_in))
       .set("max_overlap_ratio", max_overlap / (2.0 * std::min(r0, wall ? r0 : r1)));

@@ -44,3 +44,12 @@ add_test(NAME validation.packing_dry_trend
          COMMAND validate_packing trend ${CMAKE_CURRENT_BINARY_DIR}/out)
 set_tests_properties(validation.packing_dry_trend PROPERTIES LABELS validation
                      FIXTURES_REQUIRED packing_dry)
+
+# Long: the side-by-side pour against LIGGGHTS 3.8 (needs ./setup --peers), not run in CI.
+find_program(LIGGGHTS_EXE liggghts)
+if(LIGGGHTS_EXE)
+  add_test(NAME long.liggghts_pour_side_by_side
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/peer/liggghts_pour.sh $<TARGET_FILE:cakeflow>
+                   ${CMAKE_CURRENT_BINARY_DIR}/out/liggghts_pour)
+  set_tests_properties(long.liggghts_pour_side_by_side PROPERTIES LABELS long TIMEOUT 1800)
+endif()

@@ -62,8 +62,7 @@ ExperimentResult collide(const std::string& target, double e_n, double v, const 
   return run_collision(c, o);
 }
 
-// One or two spheres: threads only add overhead (and spin at 27 colour barriers per step on a
-// loaded machine).
+// One or two spheres: threads only add overhead.
 class Collision : public ::testing::Test {
  protected:
   void SetUp() override
@@ -181,4 +180,23 @@ TEST_F(Collision, ElasticContactDurationMatchesHertz)
       EXPECT_NEAR(r.summary.number("restitution"), 1.0, 1e-3) << target << " v=" << v;
     }
   }
+}
+
+// A sphere released from rest at a gap h above the wall: gravity sets the impact speed sqrt(2 g h),
+// and the restitution is still the input e_n.
+TEST_F(Collision, ReleaseFromRestHitsAtFreeFallSpeed)
+{
+  const double h = 2e-4;  // m: v = sqrt(2 g h) = 0.0626 m/s
+  const Case c = load_case(std::string(CAKEFLOW_SOURCE_DIR) + "/cases/collision.toml",
+                           {"experiment.impact_velocity=0", "experiment.release_height=2e-4",
+                            "domain.gravity=[0,0,-9.81]", "time.end=0.02", "interaction.restitution=0.5"});
+  RunOptions o;
+  o.out_dir = cftest::out_dir("release");
+  o.quiet = true;
+  const ExperimentResult r = run_collision(c, o);
+  // Velocity Verlet integrates free fall exactly; the speed is sampled at the last step before
+  // contact, g dt / v = 4e-6 short of the touch-down speed: 1e-4 relative.
+  EXPECT_NEAR(r.summary.number("impact_velocity"), std::sqrt(2 * 9.81 * h), 1e-4 * std::sqrt(2 * 9.81 * h));
+  // Gravity acts during the ~20 us contact too (g t_c / v ~ 3e-3 of the rebound): within 1 %.
+  EXPECT_NEAR(r.summary.number("restitution"), 0.5, 5e-3);
 }

@@ -53,14 +53,17 @@ inline Index reduction_blocks(Index n) { return (n + kReductionBlock - 1) / kRed
 
 namespace cakeflow::device {
 
-// True when kernels run on an offload device: an offload build, a device present, and not turned
-// off with CAKEFLOW_DEVICE=host. Always false in a host build.
+// True when kernels run on an offload device: an offload build, a device present, and the device
+// asked for with CAKEFLOW_DEVICE=gpu. Opt-in for now: the per-step kernels and their data views are
+// device-ready, but the host time loop does not yet keep every array resident across the host-side
+// steps (re-sort, output), and no GPU run has been verified (docs/performance.md). Always false in
+// a host build.
 inline bool active()
 {
 #if CAKEFLOW_OFFLOAD
   static const bool on = [] {
     const char* e = std::getenv("CAKEFLOW_DEVICE");
-    return omp_get_num_devices() > 0 && !(e && std::string(e) == "host");
+    return omp_get_num_devices() > 0 && e && std::string(e) == "gpu";
   }();
   return on;
 #else
