@@ -41,18 +41,7 @@ double mass() { return cftest::sphere_mass(kRadius, kDensity); }
 // W_a such that 3/2 pi R* W_a = ratio * m g for a sphere-wall contact (R* = R).
 double work_of_adhesion_for(double ratio) { return ratio * mass() * kG / (1.5 * cftest::kPi * kRadius); }
 
-class Adhesion : public ::testing::Test {
- protected:
-  // One or two spheres: threads only add overhead (and spin at 27 colour barriers per step on a
-  // loaded machine).
-  void SetUp() override
-  {
-    saved_threads_ = omp_get_max_threads();
-    omp_set_num_threads(1);
-  }
-  void TearDown() override { omp_set_num_threads(saved_threads_); }
-  int saved_threads_ = 1;
-};
+using Adhesion = cftest::SingleThreadTest;
 
 struct Hanging {
   double gap;      // surface gap to the ceiling (< 0: in contact)

@@ -62,17 +62,7 @@ ExperimentResult collide(const std::string& target, double e_n, double v, const 
   return run_collision(c, o);
 }
 
-// One or two spheres: threads only add overhead.
-class Collision : public ::testing::Test {
- protected:
-  void SetUp() override
-  {
-    saved_threads_ = omp_get_max_threads();
-    omp_set_num_threads(1);
-  }
-  void TearDown() override { omp_set_num_threads(saved_threads_); }
-  int saved_threads_ = 1;
-};
+using Collision = cftest::SingleThreadTest;
 
 }  // namespace
 

@@ -89,18 +89,7 @@ cftest::LineFit fit_window(const std::vector<double>& t, const std::vector<doubl
   return cftest::fit_line(xs, ys);
 }
 
-class Incline : public ::testing::Test {
- protected:
-  // One sphere: threads only add overhead (and spin at 27 colour barriers per step on a loaded
-  // machine).
-  void SetUp() override
-  {
-    saved_threads_ = omp_get_max_threads();
-    omp_set_num_threads(1);
-  }
-  void TearDown() override { omp_set_num_threads(saved_threads_); }
-  int saved_threads_ = 1;
-};
+using Incline = cftest::SingleThreadTest;
 
 struct InclineCase {
   double tan_theta, mu_s, mu_r;

@@ -212,7 +212,7 @@ TEST(Momentum, LinearMomentumConservedAndThreadCountIndependent)
     EXPECT_FALSE(r->overflow);
   }
 
-  // Bitwise identical final states (the colour scatter and fixed-block reductions are
+  // Bitwise identical final states (the fixed-order owner/partner sums and fixed-block reductions are
   // independent of the thread count): no tolerance.
   ASSERT_EQ(r1.state.size(), r2.state.size());
   long differing = 0;

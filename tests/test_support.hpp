@@ -15,6 +15,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include "cakeflow/dem.hpp"
 #include "cakeflow/params.hpp"
@@ -43,6 +44,21 @@ inline double hertz_duration(double m_eff, double r_eff, double e_star, double v
 {
   return 2.868 * std::pow(m_eff * m_eff / (r_eff * e_star * e_star * v), 0.2);
 }
+
+// Fixture for tests of one or two spheres: they run on one thread (more threads only add
+// overhead), and the thread count is restored afterwards.
+class SingleThreadTest : public ::testing::Test {
+ protected:
+  void SetUp() override
+  {
+    saved_threads_ = omp_get_max_threads();
+    omp_set_num_threads(1);
+  }
+  void TearDown() override { omp_set_num_threads(saved_threads_); }
+
+ private:
+  int saved_threads_ = 1;
+};
 
 // Scratch output folder of one test.
 inline std::string out_dir(const std::string& name)
