@@ -74,6 +74,28 @@ void DemSystem::pack_history()
 {
   if (have_list_)
     kernels::history_pack(particles.view(), pair_view(), wall_history_view(), walls.n, particles.slot_view());
+  sync_host();
+}
+
+void DemSystem::map_to_device(bool enter)
+{
+  if (!device::present()) return;
+  auto op = [enter](auto& v) {
+    if (enter) device::enter(v.data(), static_cast<Index>(v.size()));
+    else device::exit(v.data(), static_cast<Index>(v.size()));
+  };
+  if (enter) particles.device_enter();
+  else particles.device_exit();
+  op(nb_offset_), op(nb_j_), op(rev_offset_), op(rev_k_), op(pair_rec_);
+  op(wall_sx_), op(wall_sy_), op(wall_sz_), op(x0_), op(y0_), op(z0_), op(blocks_a_), op(blocks_b_);
+}
+
+void DemSystem::sync_host()
+{
+  if (!device::present()) return;
+  particles.to_host();
+  for (auto* v : {&pair_rec_, &wall_sx_, &wall_sy_, &wall_sz_})
+    device::to_host(v->data(), static_cast<Index>(v->size()));
 }
 
 void DemSystem::build_neighbors()
@@ -81,6 +103,10 @@ void DemSystem::build_neighbors()
   const Index n = particles.size();
   // The live history goes into the particles' slots, which move with them through the re-sort.
   pack_history();
+  // Offload runs: the re-sort and the list building happen on the host copies (pack_history
+  // brought them up to date), then every array goes back to the device with its new size.
+  map_to_device(false);
+  device::HostScope on_host;
   // Counting sort into bins (deterministic), then reorder every array for locality.
   cell_of_.resize(n);
   order_.resize(n);
@@ -143,17 +169,21 @@ void DemSystem::build_neighbors()
   x0_ = particles.x;
   y0_ = particles.y;
   z0_ = particles.z;
+  blocks_a_.assign(reduction_blocks(n), 0.0);
+  blocks_b_.assign(reduction_blocks(n), 0.0);
   need_build_ = false;
   ++builds_;
+  map_to_device(true);
 }
 
 bool DemSystem::displacement_exceeds_skin()
 {
   const Index n = particles.size();
   if (n == 0) return false;
-  blocks_a_.resize(reduction_blocks(n));
-  kernels::max_displacement2_blocks(particles.view(), box, x0_.data(), y0_.data(), z0_.data(),
-                                    blocks_a_.data());
+  kernels::max_displacement2_blocks(particles.view(), box, device::device_ptr(x0_.data()),
+                                    device::device_ptr(y0_.data()), device::device_ptr(z0_.data()),
+                                    device::device_ptr(blocks_a_.data()));
+  device::to_host(blocks_a_.data(), static_cast<Index>(blocks_a_.size()));
   double m = 0.0;
   for (double b : blocks_a_) m = std::max(m, b);
   return 4.0 * m > skin * skin;  // moved more than skin / 2
@@ -196,9 +226,11 @@ StepStats DemSystem::energies()
   const Index n = particles.size();
   StepStats s;
   if (n == 0) return s;
-  blocks_a_.resize(reduction_blocks(n));
-  blocks_b_.resize(reduction_blocks(n));
-  kernels::kinetic_energy_blocks(particles.view(), blocks_a_.data(), blocks_b_.data());
+  if (need_build_) build_neighbors();  // sizes the block arrays
+  kernels::kinetic_energy_blocks(particles.view(), device::device_ptr(blocks_a_.data()),
+                                 device::device_ptr(blocks_b_.data()));
+  device::to_host(blocks_a_.data(), static_cast<Index>(blocks_a_.size()));
+  device::to_host(blocks_b_.data(), static_cast<Index>(blocks_b_.size()));
   for (std::size_t b = 0; b < blocks_a_.size(); ++b) {
     s.ke_trans += blocks_a_[b];
     s.ke_rot += blocks_b_[b];
@@ -212,12 +244,15 @@ void DemSystem::contact_stats(std::vector<int>& coordination, std::vector<double
   coordination.assign(n, 0);
   overlap_ratio.assign(n, 0.0);
   if (need_build_) build_neighbors();
+  sync_host();
+  device::HostScope on_host;  // diagnostics at output time: on the host copies
   kernels::contact_stats(particles.view(), pair_view(), box, walls, coordination.data(),
                          overlap_ratio.data());
 }
 
 bool DemSystem::history_overflowed()
 {
+  device::to_host(particles.hist_overflow.data(), particles.size());
   for (int o : particles.hist_overflow)
     if (o) return true;
   return false;

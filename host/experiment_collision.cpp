@@ -72,6 +72,7 @@ ExperimentResult run_collision(const Case& c, const RunOptions& opt)
   dem.finalize();
 
   auto state = [&]() {
+    dem.sync_host();
     PairState st{};
     const Index a = p.id[0] == 0 ? 0 : 1;  // the sort may have reordered the two
     if (wall) {

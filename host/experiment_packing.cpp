@@ -76,6 +76,7 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
       const StepStats e = dem.energies();
       last_e = e;
       ke = e.ke_trans + (c.settle_rotation ? e.ke_rot : 0.0);
+      dem.sync_host();
       double zmax = 0.0;
       for (Index i = 0; i < n; ++i) zmax = std::max(zmax, p.z[i]);
       if (k % series_every == 0)

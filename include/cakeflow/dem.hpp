@@ -44,6 +44,9 @@ class DemSystem {
   ColourView colours() const;
   // Copies the live contact history into the particles' slots (before a checkpoint is written).
   void pack_history();
+  // Makes the host copies of the particle arrays current (offload runs keep them on the device
+  // between neighbour-list rebuilds); call before reading particles on the host. No-op otherwise.
+  void sync_host();
   const std::vector<Index>& cell_start() const { return cell_start_; }
   void contact_stats(std::vector<int>& coordination, std::vector<double>& overlap_ratio);
   bool history_overflowed();
@@ -59,6 +62,8 @@ class DemSystem {
 
  private:
   void build_neighbors();
+  // Device residency (offload builds with a device): enter or leave every array kernels use.
+  void map_to_device(bool enter);
   bool displacement_exceeds_skin();
 
   BinGrid grid_;

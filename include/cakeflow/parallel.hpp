@@ -53,12 +53,11 @@ inline Index reduction_blocks(Index n) { return (n + kReductionBlock - 1) / kRed
 
 namespace cakeflow::device {
 
-// True when kernels run on an offload device: an offload build, a device present, and the device
-// asked for with CAKEFLOW_DEVICE=gpu. Opt-in for now: the per-step kernels and their data views are
-// device-ready, but the host time loop does not yet keep every array resident across the host-side
-// steps (re-sort, output), and no GPU run has been verified (docs/performance.md). Always false in
-// a host build.
-inline bool active()
+// True in an offload build when a device is present and asked for with CAKEFLOW_DEVICE=gpu.
+// Opt-in for now: the device path (kernels on the device, arrays resident between rebuilds) has
+// not run on a GPU yet (no device was lent to the sessions so far; docs/performance.md). Always
+// false in a host build.
+inline bool present()
 {
 #if CAKEFLOW_OFFLOAD
   static const bool on = [] {
@@ -71,12 +70,28 @@ inline bool active()
 #endif
 }
 
-// Persistent device residency for one array. In a host build these are no-ops.
+// Host-side stretches of work on resident data (re-sort, list building, diagnostics) run inside a
+// HostScope: kernels called there run on the host threads over the host copies.
+inline int& host_scope_depth()
+{
+  static int depth = 0;
+  return depth;
+}
+struct HostScope {
+  HostScope() { ++host_scope_depth(); }
+  ~HostScope() { --host_scope_depth(); }
+  HostScope(const HostScope&) = delete;
+  HostScope& operator=(const HostScope&) = delete;
+};
+
+// True when a kernel called now runs on the device.
+inline bool active() { return present() && host_scope_depth() == 0; }
+
 template <class T>
 inline void enter(T* p, Index n)
 {
 #if CAKEFLOW_OFFLOAD
-  if (n > 0 && active()) {
+  if (n > 0 && present()) {
     CAKEFLOW_PRAGMA(omp target enter data map(to : p[0:n]))
   }
 #else
@@ -89,7 +104,7 @@ template <class T>
 inline void exit(T* p, Index n)
 {
 #if CAKEFLOW_OFFLOAD
-  if (n > 0 && active()) {
+  if (n > 0 && present()) {
     CAKEFLOW_PRAGMA(omp target exit data map(delete : p[0:n]))
   }
 #else
@@ -102,7 +117,7 @@ template <class T>
 inline void to_device(T* p, Index n)
 {
 #if CAKEFLOW_OFFLOAD
-  if (n > 0 && active()) {
+  if (n > 0 && present()) {
     CAKEFLOW_PRAGMA(omp target update to(p[0:n]))
   }
 #else
@@ -115,7 +130,7 @@ template <class T>
 inline void to_host(T* p, Index n)
 {
 #if CAKEFLOW_OFFLOAD
-  if (n > 0 && active()) {
+  if (n > 0 && present()) {
     CAKEFLOW_PRAGMA(omp target update from(p[0:n]))
   }
 #else
