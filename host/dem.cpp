@@ -6,7 +6,6 @@
 #include <cmath>
 #include <cstdint>
 #include <utility>
-#include <stdexcept>
 
 namespace cakeflow {
 
@@ -24,8 +23,21 @@ void DemSystem::finalize()
     nb = std::min(nb, 1 << 10);
     if (box.periodic[d] && nb >= 4) nb -= nb % 4;
     grid_.n[d] = nb;
+  }
+  // A sparse system in a large box would get more bins than particles: coarsen (bins only need to
+  // be at least one range wide) until there are at most max(2^20, 4 n) of them.
+  const Index max_cells = std::max<Index>(Index(1) << 20, 4 * particles.size());
+  while (grid_.ncell() > max_cells) {
+    int widest = 0;
+    for (int d = 1; d < 3; ++d)
+      if (grid_.n[d] > grid_.n[widest]) widest = d;
+    int nb = std::max(1, grid_.n[widest] / 2);
+    if (box.periodic[widest] && nb >= 4) nb -= nb % 4;
+    grid_.n[widest] = nb;
+  }
+  for (int d = 0; d < 3; ++d) {
     grid_.lo[d] = box.lo[d];
-    grid_.h[d] = box.len[d] / nb;
+    grid_.h[d] = box.len[d] / grid_.n[d];
     grid_.inv_h[d] = 1.0 / grid_.h[d];
     grid_.periodic[d] = box.periodic[d];
   }

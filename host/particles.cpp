@@ -107,7 +107,6 @@ ParticleView ParticleSoA::view()
   using device::device_ptr;
   ParticleView v;
   v.n = size();
-  v.hist_cap = hist_cap_;
   v.id = device_ptr(id.data());
   v.species = device_ptr(species.data());
   v.body = device_ptr(body.data());

@@ -15,7 +15,7 @@
 // Functions called from kernels are wrapped in CAKEFLOW_KERNEL_BEGIN / CAKEFLOW_KERNEL_END so that
 // they are compiled for the device as well (`omp declare target`).
 //
-// Rules (DESIGN section 3): no omp atomic, no critical sections, no locks in kernels. Reductions go
+// Rules (DESIGN section 3): no atomic updates, no critical sections, no locks in kernels. Reductions go
 // through fixed-size blocks (kReductionBlock) whose partial results are combined on the host in a
 // fixed order, so results are bitwise identical for any thread count.
 #pragma once

@@ -26,7 +26,6 @@ inline constexpr Id wall_partner_id(int wall) { return -1 - static_cast<Id>(wall
 
 struct ParticleView {
   Index n = 0;
-  int hist_cap = 0;
   const Id* __restrict id = nullptr;
   const int* __restrict species = nullptr;
   const int* __restrict body = nullptr;
