@@ -9,7 +9,7 @@
 
 namespace cakeflow {
 
-void DemSystem::finalize()
+void DemSystem::finalize(bool forces_known)
 {
   double dmax = 0.0;
   for (double r : particles.radius) dmax = std::max(dmax, 2.0 * r);
@@ -60,7 +60,8 @@ void DemSystem::finalize()
   grid_.rank = cell_rank_.data();
 
   need_build_ = true;
-  compute_forces();
+  if (forces_known) build_neighbors();
+  else compute_forces();
 }
 
 kernels::PairView DemSystem::pair_view()

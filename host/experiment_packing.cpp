@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <stdexcept>
 
 #include "insertion.hpp"
 #include "output.hpp"
@@ -24,7 +25,12 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
   double t0 = 0.0;
   long s0 = 0;
   if (!opt.restart.empty()) {
-    io::read_checkpoint(opt.restart, t0, s0, p);
+    try {
+      io::read_checkpoint(opt.restart, t0, s0, p);
+    } catch (const std::runtime_error& e) {
+      // A bad restart file is bad input (exit code 2), like a bad case file.
+      throw CaseError(opt.restart, "--restart", e.what());
+    }
   } else {
     insert_particles(c, dem.box, p);
   }
@@ -36,7 +42,7 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
   const double v_max = c.max_velocity > 0 ? c.max_velocity : std::sqrt(2.0 * g * c.size[2]);
   check_time_step(c, std::max(v_max, 1e-6), opt.force);
   dem.set_time(t0, s0);
-  dem.finalize();
+  dem.finalize(/*forces_known=*/!opt.restart.empty());
 
   const Index n = p.size();
   double mass_sum = 0.0;

@@ -61,6 +61,7 @@ TEST(Cli, BadInputExitsWithTwoAndOneMessage)
       {"run " + c + " --no-such-flag", "command line"},
       {"run", "command line"},
       {"run " + c + " --quiet --set time.dt=1e-5", "time.dt: 1e-05 s exceeds 0.4 x min"},
+      {"run " + src("cases/packing.toml") + " --quiet --restart " + c, "--restart"},
   };
   for (const auto& k : cases) {
     const Result r = run(k.args + " --out " + out("cli_bad"));

@@ -3,7 +3,9 @@
 
 #include <omp.h>
 
+#include <cmath>
 #include <cstring>
+#include <map>
 
 #include "output.hpp"
 #include "run.hpp"
@@ -46,4 +48,60 @@ TEST(Determinism, PackingIsBitwiseIdenticalForOneAndTwoThreads)
   }
   EXPECT_GT(contacts, 800) << "the test must exercise contacts";
   omp_set_num_threads(2);
+}
+
+TEST(Restart, ResumesFromTheCheckpointWhereTheRunStopped)
+{
+  // A 20 ms pour, then restarts from its checkpoint: one more step moves no sphere by more than
+  // |v| dt (so the state is the stored one, not a new insertion), and a 10 ms continuation runs
+  // only the remaining steps and ends at time.end.
+  const std::string dir = std::string(CAKEFLOW_TEST_OUT) + "/restart";
+  const std::string pack = std::string(CAKEFLOW_SOURCE_DIR) + "/cases/packing.toml";
+  std::vector<std::string> sets = {"species.particle.count=500", "domain.size=[2e-3,2e-3,6e-3]",
+                                   "insertion.region_max=[2e-3,2e-3,5.9e-3]", "time.end=0.02",
+                                   "output.snapshot_interval=0.01", "experiment.min_time=1.0"};
+  RunOptions o;
+  o.quiet = true;
+  o.out_dir = dir + "/first";
+  run_packing(load_case(pack, sets), o);
+  ParticleSoA before(16);
+  double t1;
+  long s1;
+  io::read_checkpoint(o.out_dir + "/checkpoint.h5", t1, s1, before);
+  EXPECT_NEAR(t1, 0.02, 1e-12);
+  EXPECT_EQ(s1, 40000);
+  std::map<Id, Index> at;
+  double vmax = 0.0;
+  for (Index i = 0; i < before.size(); ++i) {
+    at[before.id[i]] = i;
+    vmax = std::max(vmax, std::sqrt(before.vx[i] * before.vx[i] + before.vy[i] * before.vy[i] +
+                                    before.vz[i] * before.vz[i]));
+  }
+
+  RunOptions r = o;
+  r.restart = o.out_dir + "/checkpoint.h5";
+  sets[3] = "time.end=0.0200005";  // one step of 5e-7 s
+  r.out_dir = dir + "/one_step";
+  EXPECT_EQ(run_packing(load_case(pack, sets), r).steps, 1);
+  ParticleSoA after(16);
+  double t2;
+  long s2;
+  io::read_checkpoint(r.out_dir + "/checkpoint.h5", t2, s2, after);
+  ASSERT_EQ(after.size(), before.size());
+  // One step moves a sphere by at most (|v| + g dt) dt; 2x for the contact forces of that step.
+  const double bound = 2.0 * (vmax + 9.81 * 5e-7) * 5e-7;
+  for (Index i = 0; i < after.size(); ++i) {
+    const Index b = at.at(after.id[i]);
+    EXPECT_LE(std::fabs(after.z[i] - before.z[b]), bound) << after.id[i];
+    double dx = after.x[i] - before.x[b];
+    dx -= 2e-3 * std::nearbyint(dx / 2e-3);  // x is periodic (2 mm): a sphere may wrap
+    EXPECT_LE(std::fabs(dx), bound) << after.id[i];
+  }
+
+  sets[3] = "time.end=0.03";
+  r.out_dir = dir + "/resumed";
+  const ExperimentResult res = run_packing(load_case(pack, sets), r);
+  EXPECT_EQ(res.steps, 20000);  // only the remaining 10 ms were run
+  EXPECT_NEAR(res.sim_time, 0.03, 1e-12);
+  EXPECT_EQ(res.n_particles, before.size());
 }

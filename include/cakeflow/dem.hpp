@@ -19,7 +19,9 @@ class DemSystem {
  public:
   DemSystem() = default;
 
-  // Set-up; call finalize() once particles, walls and the table are in place.
+  // Set-up; call finalize() once particles, walls and the table are in place. A run resumed from
+  // a checkpoint passes forces_known = true: the stored forces and history are the state after the
+  // last force pass, and a new pass would advance the tangential history a second time.
   ParticleSoA particles{16};
   Box box;
   WallSet walls;
@@ -28,7 +30,7 @@ class DemSystem {
   double gravity[3] = {0.0, 0.0, -9.81};
   double skin = 0.0;  // neighbour skin [m]; 0: 0.25 x the largest diameter
 
-  void finalize();
+  void finalize(bool forces_known = false);
 
   // One velocity-Verlet step: kick(dt/2), drift(dt), neighbour list if needed, forces, kick(dt/2).
   // `extra_forces`, if set, adds non-contact forces (fluid coupling) after the contact pass.
