@@ -50,6 +50,9 @@ set(CAKEFLOW_WARNINGS -Wall -Wextra -Wno-unknown-pragmas)
 add_library(cakeflow_kernels OBJECT
   kernels/binning.cpp
   kernels/contact.cpp
+  kernels/drag.cpp
+  kernels/fluid.cpp
+  kernels/voidfraction.cpp
   kernels/integrate.cpp)
 target_include_directories(cakeflow_kernels PUBLIC ${CMAKE_SOURCE_DIR}/include
                                                    ${CMAKE_BINARY_DIR}/include)
@@ -63,6 +66,9 @@ target_link_options(cakeflow_kernels PUBLIC ${CAKEFLOW_OFFLOAD_FLAGS} $<$<BOOL:$
 add_library(cakeflow_host OBJECT
   host/particles.cpp
   host/dem.cpp
+  host/fluid.cpp
+  host/projection.cpp
+  host/coupling.cpp
   host/case.cpp
   host/materials.cpp
   host/insertion.cpp
@@ -71,6 +77,8 @@ add_library(cakeflow_host OBJECT
   host/progress.cpp
   host/experiment_collision.cpp
   host/experiment_packing.cpp
+  host/experiment_fixed_bed.cpp
+  host/experiment_settling.cpp
   host/packing_metrics.cpp
   host/peer_dump.cpp
   host/run.cpp)

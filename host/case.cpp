@@ -260,6 +260,51 @@ int species_index(const Case& c, const std::string& name)
   return -1;
 }
 
+// Boundary settings and the fluid grid (Table 4.1; issue 3 bad input). Throws CaseError.
+void check_fluid(Case& c, const std::string& file)
+{
+  if (!c.periodic[0] || !c.periodic[1])
+    throw CaseError(file, "domain.periodic",
+                    "the fluid phase needs periodic x and y (Table 4.1, vertical sides)");
+  if (c.periodic[2])
+    throw CaseError(file, "domain.periodic",
+                    "z must not be periodic with the fluid phase (Table 4.1: top and bottom boundaries)");
+  if (c.fluid_boundary == "sedimentation" && c.inlet_velocity != 0.0)
+    throw CaseError(file, "fluid.inlet_velocity",
+                    "is " + fmt(c.inlet_velocity) + " m/s but fluid.boundary = \"sedimentation\" has "
+                    "no inlet (top outlet, bottom wall); use \"consolidation\" or set it to 0");
+  if (c.fluid_boundary == "consolidation" && !(c.inlet_velocity > 0.0))
+    throw CaseError(file, "fluid.inlet_velocity",
+                    "must be > 0 with fluid.boundary = \"consolidation\" (the superficial velocity "
+                    "entering at the top, m/s)");
+  if ((c.kind == "fixed_bed" || c.kind == "consolidation") && c.fluid_boundary != "consolidation")
+    throw CaseError(file, "fluid.boundary",
+                    "a " + c.kind + " case pushes fluid through the bed: it needs \"consolidation\"");
+  // Grid: domain.cell_size must divide every extent; default about 3 d_p (sec. 4.3.1).
+  double dmax = 0.0;
+  for (const auto& s : c.species) dmax = std::max(dmax, s.diameter);
+  for (int d = 0; d < 3; ++d) {
+    int n;
+    if (c.cell_size > 0.0) {
+      const double ratio = c.size[d] / c.cell_size;
+      n = static_cast<int>(std::lround(ratio));
+      if (n < 1 || std::fabs(ratio - n) > 1e-6 * ratio)
+        throw CaseError(file, "domain.cell_size",
+                        fmt(c.cell_size) + " m does not divide domain.size[" + std::to_string(d) +
+                        "] = " + fmt(c.size[d]) + " m (ratio " + fmt(ratio) + ")");
+    } else {
+      n = std::max(1, static_cast<int>(std::lround(c.size[d] / (3.0 * dmax))));
+    }
+    c.fluid_cells[d] = n;
+    c.fluid_h[d] = c.size[d] / n;
+  }
+  if (c.fluid_cells[2] < 2)
+    throw CaseError(file, "domain.cell_size", "the fluid grid needs at least 2 cells along z");
+  const long long cells = 1LL * c.fluid_cells[0] * c.fluid_cells[1] * c.fluid_cells[2];
+  if (cells > 400000000LL)
+    throw CaseError(file, "domain.cell_size", "gives " + std::to_string(cells) + " fluid cells (limit 4e8)");
+}
+
 Case load_case(const std::string& file, const std::vector<std::string>& sets)
 {
   if (!std::filesystem::is_regular_file(file)) throw CaseError(file, "", "cannot read the case file (no such file)");
@@ -309,9 +354,15 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
   c.fluid_density = r.positive("fluid.density", c.fluid_density);
   c.fluid_viscosity = r.positive("fluid.viscosity", c.fluid_viscosity);
   c.inlet_velocity = r.number("fluid.inlet_velocity", 0.0);
-  if (c.fluid_enabled)
-    r.fail("fluid.enabled", "this build has the dry DEM engine only; the fluid phase (issue 3) is "
-                            "not part of it yet, set fluid.enabled = false");
+  const bool through_flow = c.kind == "fixed_bed" || c.kind == "consolidation";
+  c.fluid_boundary = r.string("fluid.boundary", through_flow ? "consolidation" : "sedimentation",
+                              {"sedimentation", "consolidation"});
+  c.preconditioner = r.string("fluid.preconditioner", c.preconditioner, {"multigrid", "jacobi"});
+  c.cg_tolerance = r.in_range("fluid.cg_tolerance", c.cg_tolerance, 0.0, 1.0, true);
+  c.cg_max_iterations = r.integer("fluid.cg_max_iterations", c.cg_max_iterations);
+  if (c.cg_max_iterations < 1) r.fail("fluid.cg_max_iterations", "must be >= 1");
+  c.upwind = r.in_range("fluid.upwind", c.upwind, 0.0, 1.0, false);
+  c.courant = r.in_range("fluid.courant", c.courant, 0.0, 1.0, true);
 
   // [species.NAME]
   const auto names = r.table_keys("species");
@@ -391,7 +442,33 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
     r.fail("lubrication.enabled", "lubrication needs the fluid phase, which this build does not "
                                   "have yet; set lubrication.enabled = false");
   c.drag_model = r.string("drag.model", c.drag_model,
-                          {"beetstra", "ergun_fand", "di_felice", "gidaspow", "lu_wei_wei"});
+                          {"beetstra", "ergun", "ergun_fand", "di_felice", "gidaspow", "lu_wei_wei"});
+  c.ergun_viscous = r.positive("drag.viscous_coefficient", c.ergun_viscous);
+  c.ergun_inertial = r.positive("drag.inertial_coefficient", c.ergun_inertial);
+  if ((r.has("drag.viscous_coefficient") || r.has("drag.inertial_coefficient")) &&
+      c.drag_model != "ergun")
+    r.fail(r.has("drag.viscous_coefficient") ? "drag.viscous_coefficient" : "drag.inertial_coefficient",
+           "only used by drag.model = \"ergun\" (model is \"" + c.drag_model + "\")");
+  if (c.drag_model == "lu_wei_wei")
+    r.fail("drag.model", "lu_wei_wei is the non-spherical (multisphere) drag, not in this build yet");
+
+  // [bed] (fixed_bed with a prescribed void fraction)
+  if (c.kind == "fixed_bed") c.bed_source = r.string("bed.source", c.bed_source, {"prescribed", "packing"});
+  if (c.kind == "fixed_bed" && c.bed_source == "packing") {
+    c.steady_tolerance = r.positive("experiment.steady_tolerance", c.steady_tolerance);
+    if (r.has("bed.void_fraction") || r.has("bed.height"))
+      r.fail(r.has("bed.void_fraction") ? "bed.void_fraction" : "bed.height",
+             "is set by the DEM-poured bed with bed.source = \"packing\"; remove it");
+  } else if (c.kind == "fixed_bed") {
+    if (!r.has("bed.void_fraction")) r.fail("bed.void_fraction", "missing (the bed's uniform void fraction)");
+    c.bed_void_fraction = r.in_range("bed.void_fraction", 0.0, 0.0, 1.0, false);
+    if (!(c.bed_void_fraction > 0.2 && c.bed_void_fraction < 1.0))
+      r.fail("bed.void_fraction", "must lie in (0.2, 1)");
+    c.bed_height = r.positive("bed.height", c.size[2]);
+    if (c.bed_height > c.size[2] * (1 + 1e-12))
+      r.fail("bed.height", "exceeds the domain height " + fmt(c.size[2]) + " m");
+    c.steady_tolerance = r.positive("experiment.steady_tolerance", c.steady_tolerance);
+  }
 
   // [output], [random]
   c.snapshot_interval = r.positive("output.snapshot_interval", c.snapshot_interval);
@@ -425,9 +502,25 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
     r.fail("experiment.impact_velocity", "must be > 0, or give experiment.release_height > 0");
 
   r.check_unused();
-  if (c.kind != "collision" && c.kind != "packing")
+
+  // Which kinds this build runs, and what the fluid ones need.
+  if (c.kind == "consolidation" || c.kind == "suspension")
     throw CaseError(file, "experiment.kind",
-                    "'" + c.kind + "' needs the fluid phase; this build runs 'collision' and 'packing'");
+                    "'" + c.kind + "' is not in this build yet; it runs 'collision', 'packing' (dry), "
+                    "'fixed_bed' and 'settling'");
+  if (c.kind == "settling" && !c.fluid_enabled)
+    throw CaseError(file, "fluid.enabled", "a settling case needs fluid.enabled = true");
+  if (c.fluid_enabled && (c.kind == "collision" || c.kind == "packing"))
+    throw CaseError(file, "fluid.enabled",
+                    "a " + c.kind + " in liquid needs the coupled DEM-CFD solver, not in this build "
+                    "yet; set fluid.enabled = false");
+  if (c.lubrication_enabled)
+    throw CaseError(file, "lubrication.enabled",
+                    "lubrication needs the coupled DEM-CFD solver, not in this build yet; set "
+                    "lubrication.enabled = false");
+  if (c.kind == "fixed_bed" && !c.fluid_enabled)
+    throw CaseError(file, "fluid.enabled", "a fixed_bed case needs fluid.enabled = true");
+  if (c.fluid_enabled) check_fluid(c, file);
   return c;
 }
 

@@ -65,7 +65,15 @@ struct Case {
   bool fluid_enabled = false;
   double fluid_density = 1000.0;
   double fluid_viscosity = 1e-3;
-  double inlet_velocity = 0.0;
+  double inlet_velocity = 0.0;      // superficial velocity entering at the top inlet [m/s]
+  std::string fluid_boundary;       // sedimentation | consolidation (Table 4.1)
+  std::string preconditioner = "multigrid";
+  double cg_tolerance = 1e-10;      // relative residual of the pressure CG
+  long cg_max_iterations = 500;
+  double upwind = 1.0;              // 0 central ... 1 hybrid upwind advection
+  double courant = 0.5;             // CFL number limit of the fluid step (Eq. 2.66)
+  int fluid_cells[3] = {0, 0, 0};   // grid: cells per axis (from domain.cell_size)
+  double fluid_h[3] = {0, 0, 0};    // cell size per axis [m]
 
   // [species.NAME], [particles]
   std::vector<SpeciesSpec> species;
@@ -87,6 +95,14 @@ struct Case {
 
   // [drag]
   std::string drag_model = "beetstra";
+  double ergun_viscous = 150.0;  // Ergun coefficients for drag.model = "ergun" (Eq. 2.31)
+  double ergun_inertial = 1.75;
+
+  // [bed] prescribed bed of a fixed_bed case: uniform void fraction up to bed.height
+  std::string bed_source = "prescribed";  // prescribed | packing (a DEM-poured bed, then frozen)
+  double bed_void_fraction = 0.0;
+  double bed_height = 0.0;
+  double steady_tolerance = 1e-8;  // fixed_bed: steady when dp/H changes less than this per step
 
   // [output]
   double snapshot_interval = 0.01;

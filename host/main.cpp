@@ -80,8 +80,8 @@ int main(int argc, char** argv)
     if (run->count("--out") == 0) opt.out_dir = (std::filesystem::path("out") / c.name).string();
     const std::string summary = cakeflow::run_case(c, opt);
     std::fputs(summary.c_str(), stdout);
-    std::fprintf(stderr, "cakeflow: results in %s/ (summary.json, result.h5, result.xdmf)\n",
-                 opt.out_dir.c_str());
+    std::fprintf(stderr, "cakeflow: results in %s/ (summary.json, result.h5, result.xdmf%s)\n",
+                 opt.out_dir.c_str(), c.fluid_enabled ? ", fluid.h5, fluid.xdmf" : "");
     return 0;
   } catch (const cakeflow::CaseError& e) {
     std::fprintf(stderr, "cakeflow: error: %s\n", e.what());

@@ -730,4 +730,66 @@ void read_checkpoint(const std::string& path, double& time, long& step, Particle
   step = static_cast<long>(s);
 }
 
+// ---- fluid fields -------------------------------------------------------------------------------
+
+void write_fluid_fields(const std::string& dir, double time, const int n[3], const double h[3],
+                        const double origin[3], const std::vector<FluidField>& fields)
+{
+  quiet_hdf5();
+  fs::create_directories(dir);
+  const std::string path = dir + "/fluid.h5", tmp = path + ".tmp";
+  const hsize_t count = static_cast<hsize_t>(n[0]) * n[1] * n[2];
+  const hid_t fid = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (fid < 0) fail(path, "cannot create " + tmp);
+  Handle f(fid, H5Fclose);
+  try {
+    for (const FluidField& fld : fields) {
+      if (fld.values.size() != count)
+        throw std::runtime_error(path + ": field " + fld.name + " has the wrong size");
+      const hsize_t dims[3] = {static_cast<hsize_t>(n[2]), static_cast<hsize_t>(n[1]),
+                               static_cast<hsize_t>(n[0])};
+      Handle space(check_id(H5Screate_simple(3, dims, nullptr), path, "cannot create dataspace"),
+                   H5Sclose);
+      Handle dset(check_id(H5Dcreate2(fid, fld.name.c_str(), H5T_IEEE_F64LE, space.get(),
+                                      H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                           path, "cannot create dataset " + fld.name),
+                  H5Dclose);
+      check(H5Dwrite(dset.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT,
+                     fld.values.data()),
+            path, "cannot write dataset " + fld.name);
+      check(dset.close(), path, "cannot close dataset " + fld.name);
+    }
+    write_scalar_attr<double>(fid, "time", time, path);
+    for (int d = 0; d < 3; ++d) {
+      write_scalar_attr<double>(fid, std::string("spacing_") + "xyz"[d], h[d], path);
+      write_scalar_attr<double>(fid, std::string("origin_") + "xyz"[d], origin[d], path);
+    }
+    check(f.close(), path, "cannot close " + tmp);
+    fsync_file(tmp);
+    rename_over(tmp, path);
+  } catch (...) {
+    f.close();
+    ::unlink(tmp.c_str());
+    throw;
+  }
+  // XDMF: node counts and spacing in z, y, x order (XDMF's ORIGIN_DXDYDZ convention).
+  std::string x = "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n  <Grid Name=\"fluid\">\n";
+  x += "   <Time Value=\"" + fmt_double(time) + "\"/>\n";
+  const std::string dims = std::to_string(n[2] + 1) + " " + std::to_string(n[1] + 1) + " " +
+                           std::to_string(n[0] + 1);
+  x += "   <Topology TopologyType=\"3DCoRectMesh\" Dimensions=\"" + dims + "\"/>\n";
+  x += "   <Geometry GeometryType=\"ORIGIN_DXDYDZ\">\n";
+  x += "    <DataItem Format=\"XML\" Dimensions=\"3\">" + fmt_double(origin[2]) + " " +
+       fmt_double(origin[1]) + " " + fmt_double(origin[0]) + "</DataItem>\n";
+  x += "    <DataItem Format=\"XML\" Dimensions=\"3\">" + fmt_double(h[2]) + " " + fmt_double(h[1]) +
+       " " + fmt_double(h[0]) + "</DataItem>\n   </Geometry>\n";
+  const std::string cdims = std::to_string(n[2]) + " " + std::to_string(n[1]) + " " + std::to_string(n[0]);
+  for (const FluidField& fld : fields)
+    x += "   <Attribute Name=\"" + fld.name + "\" Center=\"Cell\" AttributeType=\"Scalar\">\n"
+         "    <DataItem Format=\"HDF\" NumberType=\"Float\" Precision=\"8\" Dimensions=\"" + cdims +
+         "\">fluid.h5:/" + fld.name + "</DataItem>\n   </Attribute>\n";
+  x += "  </Grid>\n </Domain>\n</Xdmf>\n";
+  write_text_atomic(dir + "/fluid.xdmf", x);
+}
+
 }  // namespace cakeflow::io

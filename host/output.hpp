@@ -86,4 +86,14 @@ void write_checkpoint(const std::string& path, double time, long step, const Par
 // p.hist_cap(); p is left unchanged then.
 void read_checkpoint(const std::string& path, double& time, long& step, ParticleSoA& p);
 
+// Cell-centred fluid fields of one moment: DIR/fluid.h5 (datasets NAME of shape nz x ny x nx,
+// x fastest, attributes origin, spacing, time) and DIR/fluid.xdmf (a 3DCoRectMesh with the fields
+// as cell data, for ParaView). Both written atomically (temporary name, then rename).
+struct FluidField {
+  std::string name;
+  std::vector<double> values;  // nx ny nz values, x fastest
+};
+void write_fluid_fields(const std::string& dir, double time, const int n[3], const double h[3],
+                        const double origin[3], const std::vector<FluidField>& fields);
+
 }  // namespace cakeflow::io

@@ -67,12 +67,51 @@ void check_time_step(const Case& c, double v_max, bool force)
   }
 }
 
+void write_fluid_output(const std::string& dir, double time, FluidSolver& fs)
+{
+  const FluidGrid& g = fs.grid;
+  const Index nc = g.ncell();
+  std::vector<double> cu[3], gp[3];
+  for (int a = 0; a < 3; ++a) {
+    cu[a].assign(nc, 0.0);
+    gp[a].assign(nc, 0.0);
+  }
+  {
+    device::HostScope host;
+    kernels::cell_fields(fs.view(), fs.props, cu[0].data(), cu[1].data(), cu[2].data(),
+                         gp[0].data(), gp[1].data(), gp[2].data());
+  }
+  const std::vector<io::FluidField> fields = {
+      {"pressure", fs.p},      {"void_fraction", fs.eps}, {"drag_coefficient", fs.beta},
+      {"velocity_x", cu[0]},   {"velocity_y", cu[1]},     {"velocity_z", cu[2]}};
+  const int n[3] = {g.nx, g.ny, g.nz};
+  io::write_fluid_fields(dir, time, n, g.h, g.lo, fields);
+}
+
+DragParams drag_params(const Case& c)
+{
+  DragParams d;
+  d.rho = c.fluid_density;
+  d.mu = c.fluid_viscosity;
+  d.ergun_a = c.ergun_viscous;
+  d.ergun_b = c.ergun_inertial;
+  d.law = c.drag_model == "beetstra"     ? DragLaw::Beetstra
+          : c.drag_model == "ergun"      ? DragLaw::Ergun
+          : c.drag_model == "ergun_fand" ? DragLaw::ErgunFand
+          : c.drag_model == "di_felice"  ? DragLaw::DiFelice
+                                         : DragLaw::Gidaspow;
+  return d;
+}
+
 std::string run_case(const Case& c, const RunOptions& opt)
 {
   if (opt.threads > 0) omp_set_num_threads(opt.threads);
   std::filesystem::create_directories(opt.out_dir);
   const auto t0 = std::chrono::steady_clock::now();
-  ExperimentResult r = c.kind == "collision" ? run_collision(c, opt) : run_packing(c, opt);
+  ExperimentResult r = c.kind == "collision" ? run_collision(c, opt)
+                       : c.kind == "fixed_bed" ? run_fixed_bed(c, opt)
+                       : c.kind == "settling"  ? run_settling(c, opt)
+                                               : run_packing(c, opt);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   JsonObject s;

@@ -4,7 +4,9 @@
 #include <string>
 
 #include "case.hpp"
+#include "cakeflow/coupling_kernels.hpp"
 #include "cakeflow/dem.hpp"
+#include "cakeflow/fluid.hpp"
 #include "json.hpp"
 
 namespace cakeflow {
@@ -33,6 +35,15 @@ void check_time_step(const Case& c, double v_max, bool force);
 
 ExperimentResult run_collision(const Case& c, const RunOptions& opt);
 ExperimentResult run_packing(const Case& c, const RunOptions& opt);
+ExperimentResult run_fixed_bed(const Case& c, const RunOptions& opt);
+ExperimentResult run_settling(const Case& c, const RunOptions& opt);
+// DIR/fluid.h5 + DIR/fluid.xdmf: pressure, void fraction, drag coefficient and the cell-centred
+// velocity of the fluid's current state.
+void write_fluid_output(const std::string& dir, double time, FluidSolver& fluid);
+// The drag closure and fluid properties of a case ([drag], [fluid]).
+DragParams drag_params(const Case& c);
+// Eqs. 3.4-3.5 (Turton and Clark): terminal velocity of a sphere [m/s].
+double turton_clark_velocity(double d, double rho_p, double rho_f, double mu, double g);
 
 // Measures a bed written by another code (LIGGGHTS `dump custom ... id type x y z radius ...`)
 // with the same metrics as a packing run: the case gives the box and walls. Throws CaseError.

@@ -53,3 +53,38 @@ if(LIGGGHTS_EXE)
                    ${CMAKE_CURRENT_BINARY_DIR}/out/liggghts_pour)
   set_tests_properties(long.liggghts_pour_side_by_side PROPERTIES LABELS long TIMEOUT 1800)
 endif()
+
+# Fluid phase (issue 3).
+cakeflow_test(test_fluid_operator unit test_fluid_operator.cpp)
+
+# Validation (f): CG iteration counts on 32^3 .. 128^3, Jacobi vs multigrid preconditioning.
+add_executable(validate_cg_scaling validate_cg_scaling.cpp)
+target_link_libraries(validate_cg_scaling PRIVATE ${CAKEFLOW_LIBS})
+add_test(NAME validation.cg_iteration_scaling
+         COMMAND validate_cg_scaling ${CMAKE_CURRENT_BINARY_DIR}/out/cg_scaling.md)
+set_tests_properties(validation.cg_iteration_scaling PROPERTIES LABELS validation TIMEOUT 300)
+cakeflow_test(test_fluid_flows unit test_fluid_flows.cpp)
+cakeflow_test(test_fixed_bed unit test_fixed_bed.cpp)
+cakeflow_test(test_lubrication unit test_lubrication.cpp)
+
+# Validation (issue 4 (a), (b)): one settling sphere against Turton-Clark; the h/d_p sweep is `long`.
+add_executable(validate_settling validate_settling.cpp)
+target_link_libraries(validate_settling PRIVATE ${CAKEFLOW_LIBS})
+target_compile_definitions(validate_settling PRIVATE CAKEFLOW_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+foreach(study zro2_ethanol zro2_water)
+  add_test(NAME validation.settling_${study}
+           COMMAND validate_settling ${study} ${CMAKE_CURRENT_BINARY_DIR}/out)
+  set_tests_properties(validation.settling_${study} PROPERTIES LABELS validation TIMEOUT 400)
+endforeach()
+add_test(NAME long.settling_cell_size_sweep
+         COMMAND validate_settling sweep ${CMAKE_CURRENT_BINARY_DIR}/out)
+set_tests_properties(long.settling_cell_size_sweep PROPERTIES LABELS long TIMEOUT 3600)
+
+# Validation (issue 4 (c), (e)): flow through a DEM-made bed; the h/d_p table is `long`.
+add_executable(validate_fixed_bed validate_fixed_bed.cpp)
+target_link_libraries(validate_fixed_bed PRIVATE ${CAKEFLOW_LIBS})
+target_compile_definitions(validate_fixed_bed PRIVATE CAKEFLOW_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+add_test(NAME validation.fixed_bed_dem COMMAND validate_fixed_bed dem ${CMAKE_CURRENT_BINARY_DIR}/out)
+set_tests_properties(validation.fixed_bed_dem PROPERTIES LABELS validation TIMEOUT 400)
+add_test(NAME long.fixed_bed_cell_size_sweep COMMAND validate_fixed_bed sweep ${CMAKE_CURRENT_BINARY_DIR}/out)
+set_tests_properties(long.fixed_bed_cell_size_sweep PROPERTIES LABELS long TIMEOUT 7200)

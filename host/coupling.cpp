@@ -1,0 +1,139 @@
+// host/coupling.cpp -- the coupling schedule of host/coupling.hpp.
+#include "coupling.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace cakeflow {
+
+Coupling::Coupling(DemSystem& dem, FluidSolver& fluid, const DragParams& d, int big)
+    : drag(d), big_species(big), dem_(dem), fluid_(fluid)
+{
+  const Index n = dem.particles.size();
+  Id max_id = -1;
+  for (Id id : dem.particles.id) max_id = std::max(max_id, id);
+  const std::size_t nid = static_cast<std::size_t>(max_id + 1);
+  for (auto* a : {&ux, &uy, &uz, &fx, &fy, &fz, &beta}) a->assign(nid, 0.0);
+  eps.assign(nid, 1.0);
+  dmean.assign(nid, 0.0);
+  const Index nc = fluid.grid.ncell();
+  for (auto* a : {&solid, &solid_big, &mass, &mass_over_d, &cell_dmean, &beta_sum, &beta_v[0],
+                  &beta_v[1], &beta_v[2], &cux_, &cuy_, &cuz_, &gpx_, &gpy_, &gpz_})
+    a->assign(nc, 0.0);
+  cell_of_.assign(n, 0);
+  cell_start_.assign(nc + 1, 0);
+  order_.assign(n, 0);
+  // The 29 points must stay within the neighbouring cells: R < h on every axis.
+  double rmax = 0.0;
+  for (double r : dem.particles.radius) rmax = std::max(rmax, r);
+  for (int a = 0; a < 3; ++a)
+    if (rmax >= fluid.grid.h[a])
+      throw std::runtime_error("fluid cell size " + std::to_string(fluid.grid.h[a]) +
+                               " m is not larger than the largest particle radius");
+  dem.extra_forces = [this](DemSystem& s) {
+    kernels::add_fluid_forces(s.particles.view(), particle_view(), drag);
+  };
+}
+
+ParticleFluidView Coupling::particle_view()
+{
+  ParticleFluidView v;
+  v.ux = ux.data();
+  v.uy = uy.data();
+  v.uz = uz.data();
+  v.eps = eps.data();
+  v.dmean = dmean.data();
+  v.fx = fx.data();
+  v.fy = fy.data();
+  v.fz = fz.data();
+  v.beta = beta.data();
+  return v;
+}
+
+void Coupling::sort_by_cell()
+{
+  const ParticleSoA& p = dem_.particles;
+  const FluidGrid& g = fluid_.grid;
+  const Index n = p.size();
+  for (Index i = 0; i < n; ++i) {
+    int ci = static_cast<int>(std::floor((p.x[i] - g.lo[0]) / g.h[0]));
+    int cj = static_cast<int>(std::floor((p.y[i] - g.lo[1]) / g.h[1]));
+    int ck = static_cast<int>(std::floor((p.z[i] - g.lo[2]) / g.h[2]));
+    ci = std::clamp(ci, 0, g.nx - 1);
+    cj = std::clamp(cj, 0, g.ny - 1);
+    ck = std::clamp(ck, 0, g.nz - 1);
+    cell_of_[i] = static_cast<int>(g.cell(ci, cj, ck));
+  }
+  kernels::counting_sort(cell_of_.data(), n, g.ncell(), cell_start_.data(), order_.data());
+}
+
+void Coupling::deposit()
+{
+  device::HostScope host;
+  dem_.sync_host();
+  const FluidGrid& g = fluid_.grid;
+  const Index nc = g.ncell();
+  sort_by_cell();
+  const CellParticles cp{cell_start_.data(), order_.data()};
+  ParticleView pv = dem_.particles.view();
+  // Eqs. 2.71-2.73 and 2.15: void fraction and <d> per cell.
+  kernels::deposit_volume(pv, g, cp, big_species, solid.data(), solid_big.data(), mass.data(),
+                          mass_over_d.data());
+  const double vcell = g.volume();
+  fluid_.eps_old = fluid_.eps;
+  for (Index c = 0; c < nc; ++c) {
+    fluid_.eps[c] = std::max(1.0 - solid[c] / vcell, drag.eps_min);
+    cell_dmean[c] = mass_over_d[c] > 0.0 ? mass[c] / mass_over_d[c] : 0.0;
+  }
+  if (first_) {
+    fluid_.eps_old = fluid_.eps;
+    first_ = false;
+  }
+  // Drag coefficients at the fluid as it is now, then Eq. 2.75's cell coefficient and <V>.
+  kernels::cell_fields(fluid_.view(), fluid_.props, cux_.data(), cuy_.data(), cuz_.data(),
+                       gpx_.data(), gpy_.data(), gpz_.data());
+  kernels::sample_fluid(pv, g, cux_.data(), cuy_.data(), cuz_.data(), fluid_.eps.data(),
+                        cell_dmean.data(), gpx_.data(), gpy_.data(), gpz_.data(), particle_view());
+  kernels::drag_coefficients(pv, particle_view(), drag);
+  kernels::deposit_drag(pv, particle_view(), g, cp, beta_sum.data(), beta_v[0].data(),
+                        beta_v[1].data(), beta_v[2].data());
+  for (Index c = 0; c < nc; ++c) {
+    const double b = beta_sum[c];
+    fluid_.beta[c] = b / vcell;
+    fluid_.upx[c] = b > 0.0 ? beta_v[0][c] / b : 0.0;
+    fluid_.upy[c] = b > 0.0 ? beta_v[1][c] / b : 0.0;
+    fluid_.upz[c] = b > 0.0 ? beta_v[2][c] / b : 0.0;
+  }
+}
+
+void Coupling::sample()
+{
+  device::HostScope host;
+  kernels::cell_fields(fluid_.view(), fluid_.props, cux_.data(), cuy_.data(), cuz_.data(),
+                       gpx_.data(), gpy_.data(), gpz_.data());
+  kernels::sample_fluid(dem_.particles.view(), fluid_.grid, cux_.data(), cuy_.data(), cuz_.data(),
+                        fluid_.eps.data(), cell_dmean.data(), gpx_.data(), gpy_.data(), gpz_.data(),
+                        particle_view());
+}
+
+void Coupling::fluid_step(double dt_f)
+{
+  deposit();
+  fluid_.step(dt_f);
+  sample();
+}
+
+void Coupling::total_fluid_force(double out[3])
+{
+  out[0] = out[1] = out[2] = 0.0;
+  const ParticleSoA& p = dem_.particles;
+  for (Index i = 0; i < p.size(); ++i) {
+    const Id id = p.id[i];
+    const double b = beta[id];
+    out[0] += b * (ux[id] - p.vx[i]) + fx[id];
+    out[1] += b * (uy[id] - p.vy[i]) + fy[id];
+    out[2] += b * (uz[id] - p.vz[i]) + fz[id];
+  }
+}
+
+}  // namespace cakeflow

@@ -1,0 +1,55 @@
+// host/coupling.hpp -- the two-way DEM-CFD coupling schedule (sec. 2.3, 2.5, 2.6; DESIGN sec. 4).
+//
+// One coupling interval = one fluid step of length N_c dt (Eq. 2.65):
+//  1. sort the particles by fluid cell and deposit their volume (29-point divided method,
+//     Eqs. 2.71-2.73) -> eps^{n+1};
+//  2. sample the fluid at the particles, evaluate each particle's drag coefficient, and deposit
+//     sum beta_p and sum beta_p v_p -> the implicit coefficient and the mean particle velocity of
+//     each cell (Eq. 2.75 split);
+//  3. advance the fluid (FluidSolver::step);
+//  4. sample the new fluid (velocity, void fraction, <d>, grad p - div tau) at the particles and
+//     freeze it for the N_c DEM steps that follow, in which DemSystem::extra_forces adds the drag
+//     (re-evaluated at every DEM step) and the pressure / stress force (Eqs. 2.8-2.10).
+// The fluid receives -sum(drag) through the same coefficients the particles use.
+#pragma once
+
+#include <vector>
+
+#include "cakeflow/coupling_kernels.hpp"
+#include "cakeflow/dem.hpp"
+#include "cakeflow/fluid.hpp"
+
+namespace cakeflow {
+
+class Coupling {
+ public:
+  Coupling(DemSystem& dem, FluidSolver& fluid, const DragParams& drag, int big_species);
+
+  // Steps 1-4 above for a fluid step dt_f; call before the N_c DEM steps of the interval.
+  void fluid_step(double dt_f);
+  // Steps 1-2 only (void fraction and drag coefficients), e.g. before the first fluid step.
+  void deposit();
+  // Step 4 only: sample the current fluid at the particles.
+  void sample();
+
+  DragParams drag;
+  int big_species = 0;
+  // Per-particle state by id (see ParticleFluidView).
+  std::vector<double> ux, uy, uz, eps, dmean, fx, fy, fz, beta;
+  // Per-cell deposition results.
+  std::vector<double> solid, solid_big, mass, mass_over_d, cell_dmean, beta_v[3], beta_sum;
+  ParticleFluidView particle_view();
+  // Total drag force on the particles at the current state [N] (diagnostic, host sum by id order).
+  void total_fluid_force(double out[3]);
+
+ private:
+  void sort_by_cell();
+  DemSystem& dem_;
+  FluidSolver& fluid_;
+  std::vector<int> cell_of_;
+  std::vector<Index> cell_start_, order_;
+  std::vector<double> cux_, cuy_, cuz_, gpx_, gpy_, gpz_;
+  bool first_ = true;
+};
+
+}  // namespace cakeflow

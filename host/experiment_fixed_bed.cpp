@@ -1,0 +1,376 @@
+// host/experiment_fixed_bed.cpp -- case kind `fixed_bed`: liquid pushed through a frozen bed
+// (sec. 4.3.1.2, second stage; Table 4.1 consolidation boundaries: top inlet, bottom p = 0 outlet).
+//
+// This version prescribes the bed: a uniform void fraction bed.void_fraction up to bed.height (the
+// cell that the bed top cuts gets the volume-weighted value), particles at rest, the drag
+// coefficient of each cell from drag.model with the cell's interstitial slip (Eqs. 2.10-2.16, 2.31).
+// The fluid is marched in time until the pressure drop is steady, and reported as the gradient of
+// the modified pressure P = p - rho g.x over the bed (the Ergun quantity of Eq. 4.1).
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <sstream>
+
+#include "cakeflow/fluid.hpp"
+#include "coupling.hpp"
+#include "../kernels/drag_law.hpp"
+#include "output.hpp"
+#include "progress.hpp"
+#include "run.hpp"
+
+namespace cakeflow {
+
+namespace {
+
+// beta = (1 - eps) k [kg/(m^3 s)] of a cell with void fraction eps and interstitial slip
+// (particles at rest; k per unit particle volume, kernels/drag_law.hpp).
+double cell_drag(const Case& c, double eps, double d, double slip)
+{
+  if (eps >= 1.0) return 0.0;
+  const double mu = c.fluid_viscosity, rho = c.fluid_density;
+  double k;
+  if (c.drag_model == "beetstra") {
+    k = drag::beetstra_mono(eps, d, mu, rho, slip);
+  } else if (c.drag_model == "ergun") {
+    k = drag::ergun(eps, d, mu, rho, slip, c.ergun_viscous, c.ergun_inertial);
+  } else if (c.drag_model == "ergun_fand") {
+    double A, B;
+    drag::fand_coefficients(drag::reynolds(eps, rho, slip, d, mu), A, B);
+    k = drag::ergun(eps, d, mu, rho, slip, A, B);
+  } else if (c.drag_model == "di_felice") {
+    k = drag::di_felice(eps, d, mu, rho, slip);
+  } else {
+    k = drag::gidaspow(eps, d, mu, rho, slip);
+  }
+  return (1.0 - eps) * k;
+}
+
+// Least-squares slope of the layer-mean modified pressure over the layers inside the bed.
+double bed_pressure_gradient(const FluidSolver& fs, const Case& c, int layers)
+{
+  const FluidGrid& g = fs.grid;
+  double sz = 0, sp = 0, szz = 0, szp = 0;
+  for (int k = 0; k < layers; ++k) {
+    const double z = (k + 0.5) * g.h[2];
+    double pm = 0.0;
+    for (int j = 0; j < g.ny; ++j)
+      for (int i = 0; i < g.nx; ++i) {
+        const double x = (i + 0.5) * g.h[0], y = (j + 0.5) * g.h[1];
+        pm += fs.p[g.cell(i, j, k)] - c.fluid_density * (c.gravity[0] * x + c.gravity[1] * y + c.gravity[2] * z);
+      }
+    pm /= static_cast<double>(g.nx) * g.ny;
+    sz += z;
+    sp += pm;
+    szz += z * z;
+    szp += z * pm;
+  }
+  const double n = layers;
+  return (n * szp - sz * sp) / (n * szz - sz * sz);
+}
+
+}  // namespace
+
+ExperimentResult run_fixed_bed_packed(const Case& c, const RunOptions& opt);
+
+ExperimentResult run_fixed_bed(const Case& c, const RunOptions& opt)
+{
+  if (c.bed_source == "packing") return run_fixed_bed_packed(c, opt);
+  if (c.species.size() != 1)
+    throw CaseError(c.file, "species", "a fixed_bed with a prescribed void fraction takes one species (its diameter sets the drag)");
+  const double d = c.species.front().diameter;
+  FluidGrid g;
+  g.nx = c.fluid_cells[0];
+  g.ny = c.fluid_cells[1];
+  g.nz = c.fluid_cells[2];
+  for (int a = 0; a < 3; ++a) g.h[a] = c.fluid_h[a];
+  g.bottom = ZBoundary::Outlet;
+  g.top = ZBoundary::Inlet;
+  FluidProps pr;
+  pr.rho = c.fluid_density;
+  pr.mu = c.fluid_viscosity;
+  for (int a = 0; a < 3; ++a) pr.g[a] = c.gravity[a];
+  pr.inlet_velocity = c.inlet_velocity;
+  pr.upwind = c.upwind;
+  CgOptions co;
+  co.precond = c.preconditioner == "jacobi" ? Preconditioner::Jacobi : Preconditioner::Multigrid;
+  co.tolerance = c.cg_tolerance;
+  co.max_iterations = static_cast<int>(c.cg_max_iterations);
+  FluidSolver fs(g, pr, co);
+
+  // The bed: eps below bed.height, volume-weighted in the cut cell; clear liquid above.
+  int full_layers = 0;
+  double bed_volume = 0.0, bed_eps_volume = 0.0;
+  for (int k = 0; k < g.nz; ++k) {
+    const double z0 = k * g.h[2], z1 = z0 + g.h[2];
+    const double frac = std::clamp((c.bed_height - z0) / g.h[2], 0.0, 1.0);
+    if (z1 <= c.bed_height * (1 + 1e-12)) ++full_layers;
+    const double e = 1.0 - (1.0 - c.bed_void_fraction) * frac;
+    for (int j = 0; j < g.ny; ++j)
+      for (int i = 0; i < g.nx; ++i) fs.eps[g.cell(i, j, k)] = e;
+    bed_volume += frac;
+    bed_eps_volume += frac * c.bed_void_fraction;
+  }
+  if (full_layers < 2)
+    throw CaseError(c.file, "bed.height", "the bed must span at least 2 fluid cells in z (it spans " +
+                                              std::to_string(full_layers) + ")");
+  fs.eps_old = fs.eps;
+
+  // Fluid step: time.fluid_dt, or the stability limit at the bed's interstitial velocity.
+  const double u_bed = c.inlet_velocity / c.bed_void_fraction;
+  double inv_h2 = 0.0;
+  for (int a = 0; a < 3; ++a) inv_h2 += 1.0 / (g.h[a] * g.h[a]);
+  const double nu = pr.mu / pr.rho;
+  const double dt_visc = 0.8 / (2.0 * nu * inv_h2);
+  // Eq. 2.66 with the same (conservative, all-axes) form as FluidSolver::stable_dt.
+  const double dt_cfl = c.courant * std::min({g.h[0], g.h[1], g.h[2]}) / (3.0 * u_bed);
+  const double dt_limit = std::min(dt_visc, dt_cfl);
+  double dt = c.fluid_dt > 0.0 ? c.fluid_dt : 0.5 * dt_limit;
+  if (dt > dt_limit && !opt.force) {
+    char m[256];
+    std::snprintf(m, sizeof m,
+                  "%.3g s exceeds the fluid stability limit %.3g s (CFL %.2f at %.3g m/s, Eq. 2.66: "
+                  "%.3g s; explicit viscous: %.3g s); reduce it or pass --force",
+                  dt, dt_limit, c.courant, u_bed, dt_cfl, dt_visc);
+    throw CaseError(c.file, "time.fluid_dt", m);
+  }
+
+  io::ResultWriter out(opt.out_dir);
+  out.attribute("case", c.file);
+  out.attribute("kind", c.kind);
+  Progress bar("fixed_bed", c.end, !opt.quiet);
+  const auto t0 = std::chrono::steady_clock::now();
+  double t = 0.0, dpdz = 0.0, dpdz_prev = 0.0;
+  long steps = 0, cg_total = 0;
+  int cg_max = 0, steady_count = 0;
+  bool steady = false;
+  const Index nc = g.ncell(), nl = static_cast<Index>(g.nx) * g.ny;
+  while (t < c.end * (1 - 1e-12)) {
+    // Drag coefficient from the cell-centred interstitial slip (particles at rest).
+    for (Index cc = 0; cc < nc; ++cc) {
+      const int i = static_cast<int>(cc % g.nx), j = static_cast<int>((cc / g.nx) % g.ny);
+      const Index cx = g.cell((i + 1) % g.nx, j, static_cast<int>(cc / nl));
+      const Index cy = g.cell(i, (j + 1) % g.ny, static_cast<int>(cc / nl));
+      const double uc = 0.5 * (fs.u[cc] + fs.u[cx]), vc = 0.5 * (fs.v[cc] + fs.v[cy]);
+      const double wc = 0.5 * (fs.w[cc] + fs.w[cc + nl]);
+      const double slip = std::sqrt(uc * uc + vc * vc + wc * wc);
+      fs.beta[cc] = cell_drag(c, fs.eps[cc], d, slip > 0.0 ? slip : u_bed);
+    }
+    try {
+      fs.step(dt);
+    } catch (const CgNotConverged& e) {
+      std::ostringstream h;
+      h << "# pressure CG residual history (relative), fluid step " << steps + 1 << ", t = " << t << "\n";
+      for (std::size_t it = 0; it < e.stats.history.size(); ++it) h << it + 1 << " " << e.stats.history[it] << "\n";
+      const std::string path = (std::filesystem::path(opt.out_dir) / "cg_residual_history.txt").string();
+      io::write_text_atomic(path, h.str());
+      throw std::runtime_error(std::string(e.what()) + " at t = " + std::to_string(t) +
+                               " s; residual history in " + path +
+                               " (raise fluid.cg_max_iterations or loosen fluid.cg_tolerance)");
+    }
+    t += dt;
+    ++steps;
+    cg_total += fs.last_cg().iterations;
+    cg_max = std::max(cg_max, fs.last_cg().iterations);
+    if (dt > fs.stable_dt(c.courant) && !opt.force)
+      throw std::runtime_error("fluid step " + std::to_string(dt) + " s exceeds the CFL limit " +
+                               std::to_string(fs.stable_dt(c.courant)) + " s at t = " +
+                               std::to_string(t) + " s (Eq. 2.66); reduce time.fluid_dt");
+    dpdz = bed_pressure_gradient(fs, c, full_layers);
+    out.series_row(t, {{"pressure_drop_per_height", dpdz},
+                       {"cg_iterations", static_cast<double>(fs.last_cg().iterations)},
+                       {"max_speed", fs.max_speed()}});
+    // Steady: the pressure drop changes by less than the tolerance for 10 steps running.
+    steady_count = std::fabs(dpdz - dpdz_prev) <= c.steady_tolerance * std::fabs(dpdz) ? steady_count + 1 : 0;
+    dpdz_prev = dpdz;
+    char extra[96];
+    std::snprintf(extra, sizeof extra, "dp/H %.6g Pa/m, CG %d it", dpdz, fs.last_cg().iterations);
+    bar.update(t, extra);
+    if (steady_count >= 10) {
+      steady = true;
+      break;
+    }
+  }
+  bar.finish(steady ? "steady" : "time.end reached before steady state");
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  write_fluid_output(opt.out_dir, t, fs);
+  out.close();
+
+  // Superficial velocity through the middle of the bed (continuity check).
+  double q = 0.0;
+  const int kmid = full_layers / 2;
+  for (Index a = 0; a < nl; ++a) {
+    const Index f = a + nl * kmid;
+    const double e = kmid == 0 ? fs.eps[a] : 0.5 * (fs.eps[f] + fs.eps[f - nl]);
+    q -= e * fs.w[f];
+  }
+  q /= static_cast<double>(nl);
+  const double e = c.bed_void_fraction, U = c.inlet_velocity;
+  const double ergun41 = 182.0 * c.fluid_viscosity * (1 - e) * (1 - e) * U / (e * e * e * d * d) +
+                         1.92 * (1 - e) * c.fluid_density * U * U / (e * e * e * d);
+
+  ExperimentResult r;
+  r.n_particles = 0;
+  r.steps = steps;
+  r.sim_time = t;
+  r.particle_steps = 0;
+  r.summary.set("pressure_drop_per_height", dpdz)
+      .set("void_fraction_bulk", bed_eps_volume / bed_volume)
+      .set("ergun_pressure_drop_per_height", ergun41)
+      .set("superficial_velocity", q)
+      .set("drag_model", c.drag_model)
+      .set("steady", steady)
+      .set("fluid_dt", dt)
+      .set("fluid_steps", steps)
+      .set("fluid_cells", static_cast<long>(nc))
+      .set("fluid_cell_size", g.h[2])
+      .set("cell_size_ratio", g.h[2] / d)
+      .set("preconditioner", c.preconditioner)
+      .set("cg_iterations_mean", steps > 0 ? static_cast<double>(cg_total) / steps : 0.0)
+      .set("cg_iterations_max", static_cast<long>(cg_max))
+      .set("fluid_cell_steps_per_second", wall > 0 ? static_cast<double>(nc) * steps / wall : 0.0);
+  return r;
+}
+
+// bed.source = "packing": the bed is poured dry by the packing experiment (DIR/bed/), frozen, and
+// the liquid is pushed through it with the full coupling (29-point void fraction, per-particle drag
+// deposited into the fluid, Eq. 2.75), as the reference's two-stage runs (sec. 4.3.1.2).
+ExperimentResult run_fixed_bed_packed(const Case& c, const RunOptions& opt)
+{
+  // Stage 1: the dry pour.
+  Case dry = c;
+  dry.kind = "packing";
+  dry.fluid_enabled = false;
+  RunOptions bed_opt = opt;
+  bed_opt.out_dir = (std::filesystem::path(opt.out_dir) / "bed").string();
+  const ExperimentResult bed = run_packing(dry, bed_opt);
+
+  // Stage 2: the bed frozen (no DEM steps), the fluid marched to a steady state.
+  DemSystem dem;
+  setup_dem(c, dem);
+  double t_bed;
+  long s_bed;
+  io::read_checkpoint((std::filesystem::path(bed_opt.out_dir) / "checkpoint.h5").string(), t_bed,
+                      s_bed, dem.particles);
+  ParticleSoA& p = dem.particles;
+  for (Index i = 0; i < p.size(); ++i) p.vx[i] = p.vy[i] = p.vz[i] = 0.0;
+  dem.finalize(true);
+  double ztop = 0.0, vsum = 0.0;
+  for (Index i = 0; i < p.size(); ++i) {
+    ztop = std::max(ztop, p.z[i]);
+    vsum += 4.0 / 3.0 * 3.14159265358979323846 * std::pow(p.radius[i], 3);
+  }
+
+  FluidGrid g;
+  g.nx = c.fluid_cells[0];
+  g.ny = c.fluid_cells[1];
+  g.nz = c.fluid_cells[2];
+  for (int a = 0; a < 3; ++a) g.h[a] = c.fluid_h[a];
+  g.bottom = ZBoundary::Outlet;
+  g.top = ZBoundary::Inlet;
+  FluidProps pr;
+  pr.rho = c.fluid_density;
+  pr.mu = c.fluid_viscosity;
+  for (int a = 0; a < 3; ++a) pr.g[a] = c.gravity[a];
+  pr.inlet_velocity = c.inlet_velocity;
+  pr.upwind = c.upwind;
+  CgOptions co;
+  co.precond = c.preconditioner == "jacobi" ? Preconditioner::Jacobi : Preconditioner::Multigrid;
+  co.tolerance = c.cg_tolerance;
+  co.max_iterations = static_cast<int>(c.cg_max_iterations);
+  FluidSolver fs(g, pr, co);
+  Coupling coupling(dem, fs, drag_params(c), 0);
+  coupling.deposit();
+  double emin = 1.0;
+  for (double e : fs.eps) emin = std::min(emin, e);
+  const double dt_visc = 0.8 / (2.0 * (pr.mu / pr.rho) * (1 / (g.h[0] * g.h[0]) + 1 / (g.h[1] * g.h[1]) + 1 / (g.h[2] * g.h[2])));
+  const double dt_cfl = c.courant * std::min({g.h[0], g.h[1], g.h[2]}) / (3.0 * 2.0 * c.inlet_velocity / emin);
+  const double dt_limit = std::min(dt_visc, dt_cfl);
+  const double dt = c.fluid_dt > 0.0 ? c.fluid_dt : 0.5 * dt_limit;
+  if (dt > dt_limit && !opt.force)
+    throw CaseError(c.file, "time.fluid_dt", "exceeds the fluid stability limit " + std::to_string(dt_limit) + " s; reduce it or pass --force");
+
+  io::ResultWriter out(opt.out_dir);
+  out.attribute("case", c.file);
+  out.attribute("kind", c.kind);
+  Progress bar("fixed_bed flow", c.end, !opt.quiet);
+  const Index nl = static_cast<Index>(g.nx) * g.ny;
+  // Modified pressure at height z (layer means, linear between layer centres; P = 0 at the outlet).
+  auto pressure_at = [&](double z) {
+    auto layer = [&](int k) {
+      double s = 0.0;
+      for (Index a = 0; a < nl; ++a) s += fs.p[a + nl * k];
+      return s / static_cast<double>(nl) - pr.rho * pr.g[2] * (k + 0.5) * g.h[2];
+    };
+    const double kz = z / g.h[2] - 0.5;
+    if (kz <= 0.0) return layer(0) * z / (0.5 * g.h[2]);
+    const int k0 = std::min(static_cast<int>(kz), g.nz - 2);
+    const double w = kz - k0;
+    return (1 - w) * layer(k0) + w * layer(k0 + 1);
+  };
+  double t = 0.0, dpdz = 0.0, prev = 0.0;
+  long steps = 0, cg_total = 0;
+  int steady_count = 0;
+  bool steady = false;
+  while (t < c.end * (1 - 1e-12)) {
+    coupling.fluid_step(dt);
+    t += dt;
+    ++steps;
+    cg_total += fs.last_cg().iterations;
+    // The reference's measure: the pressure drop across the cake over its height H (top particle).
+    dpdz = pressure_at(c.size[2]) / ztop;
+    out.series_row(t, {{"pressure_drop_per_height", dpdz}, {"cg_iterations", double(fs.last_cg().iterations)}});
+    steady_count = std::fabs(dpdz - prev) <= c.steady_tolerance * std::fabs(dpdz) ? steady_count + 1 : 0;
+    prev = dpdz;
+    char extra[96];
+    std::snprintf(extra, sizeof extra, "dp/H %.6g Pa/m", dpdz);
+    bar.update(t, extra);
+    if (steady_count >= 10) {
+      steady = true;
+      break;
+    }
+  }
+  bar.finish(steady ? "steady" : "time.end reached before steady state");
+  write_fluid_output(opt.out_dir, t, fs);
+  out.close();
+
+  // (e) the fluid force on the particles against the pressure drop across the domain: in steady flow
+  // the drag and pressure forces the particles take, less their buoyancy, balance dP A.
+  double f[3];
+  coupling.total_fluid_force(f);
+  const double area = c.size[0] * c.size[1];
+  const double buoyancy = -pr.rho * pr.g[2] * vsum;
+  const double e_top = 1.0 - vsum / (area * ztop);
+  const double d = c.species.front().diameter;
+  const double U = c.inlet_velocity;
+  const double ergun41 = 182.0 * pr.mu * (1 - e_top) * (1 - e_top) * U / (e_top * e_top * e_top * d * d) +
+                         1.92 * (1 - e_top) * pr.rho * U * U / (e_top * e_top * e_top * d);
+  ExperimentResult r;
+  r.n_particles = p.size();
+  r.steps = steps;
+  r.sim_time = t;
+  r.particle_steps = 0;
+  r.summary.set("pressure_drop_per_height", dpdz)
+      .set("void_fraction_top", e_top)
+      .set("void_fraction_bulk", bed.summary.number("void_fraction_bulk"))
+      .set("bed_height", ztop)
+      .set("ergun_pressure_drop_per_height", ergun41)
+      .set("fluid_force_on_particles", -(f[2] - buoyancy))
+      .set("pressure_force", pressure_at(c.size[2]) * area)
+      .set("pressure_drop", pressure_at(c.size[2]))
+      .set("drag_model", c.drag_model)
+      .set("steady", steady)
+      .set("fluid_dt", dt)
+      .set("fluid_steps", steps)
+      .set("fluid_cells", static_cast<long>(g.ncell()))
+      .set("cell_size_ratio", g.h[2] / d)
+      .set("cg_iterations_mean", steps > 0 ? static_cast<double>(cg_total) / steps : 0.0)
+      .set("pour_time", bed.sim_time);
+  return r;
+}
+
+}  // namespace cakeflow

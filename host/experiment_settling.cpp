@@ -1,0 +1,138 @@
+// host/experiment_settling.cpp -- case kind `settling`: one sphere released from rest in a quiescent
+// liquid (sec. 4.3.1.1, Fig. 4.2): two-way coupled DEM-CFD, Table 4.1 sedimentation boundaries (top
+// outlet, bottom wall, periodic sides). Reports the terminal velocity reached before the sphere
+// comes within 10 d of the bottom, next to the Turton-Clark correlation (Eq. 3.4).
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "coupling.hpp"
+#include "output.hpp"
+#include "progress.hpp"
+#include "run.hpp"
+
+namespace cakeflow {
+
+// Eqs. 3.4-3.5, Turton and Clark: terminal velocity of a sphere [m/s].
+double turton_clark_velocity(double d, double rho_p, double rho_f, double mu, double g)
+{
+  const double dstar = d * std::cbrt(g * rho_f * (rho_p - rho_f) / (mu * mu));
+  const double a = std::pow(18.0 / (dstar * dstar), 0.824) + std::pow(0.321 / dstar, 0.412);
+  return 1.0 / (std::pow(a, 1.214) * std::cbrt(rho_f * rho_f / (g * mu * (rho_p - rho_f))));
+}
+
+ExperimentResult run_settling(const Case& c, const RunOptions& opt)
+{
+  if (c.species.size() != 1 || c.species.front().count != 1)
+    throw CaseError(c.file, "species", "a settling case takes one species with count = 1");
+  const SpeciesSpec& sp = c.species.front();
+  DemSystem dem;
+  setup_dem(c, dem);
+  check_time_step(c, 1.0, opt.force);
+  const double z0 = c.release_height > 0.0 ? c.release_height : 0.8 * c.size[2];
+  if (z0 + 0.5 * sp.diameter > c.size[2] || z0 < 10.5 * sp.diameter)
+    throw CaseError(c.file, "experiment.release_height",
+                    "the sphere must start inside the domain, more than 10 d above the bottom");
+  dem.particles.add(0, 0, 0.5 * c.size[0], 0.5 * c.size[1], z0, 0.5 * sp.diameter, sp.density);
+  dem.finalize();
+
+  FluidGrid g;
+  g.nx = c.fluid_cells[0];
+  g.ny = c.fluid_cells[1];
+  g.nz = c.fluid_cells[2];
+  for (int a = 0; a < 3; ++a) g.h[a] = c.fluid_h[a];
+  g.bottom = ZBoundary::Wall;
+  g.top = ZBoundary::Outlet;
+  FluidProps pr;
+  pr.rho = c.fluid_density;
+  pr.mu = c.fluid_viscosity;
+  for (int a = 0; a < 3; ++a) pr.g[a] = c.gravity[a];
+  pr.upwind = c.upwind;
+  CgOptions co;
+  co.precond = c.preconditioner == "jacobi" ? Preconditioner::Jacobi : Preconditioner::Multigrid;
+  co.tolerance = c.cg_tolerance;
+  co.max_iterations = static_cast<int>(c.cg_max_iterations);
+  FluidSolver fluid(g, pr, co);
+  // Start from the hydrostatic pressure (the first projection would find it anyway).
+  for (int k = 0; k < g.nz; ++k)
+    for (int j = 0; j < g.ny; ++j)
+      for (int i = 0; i < g.nx; ++i)
+        fluid.p[g.cell(i, j, k)] = -pr.rho * pr.g[2] * (c.size[2] - (k + 0.5) * g.h[2]);
+
+  DragParams dp = drag_params(c);
+  Coupling coupling(dem, fluid, dp, 0);
+
+  const double dt_f = c.fluid_dt > 0.0 ? c.fluid_dt : 100.0 * c.dt;
+  const long nc = std::max(1L, std::lround(dt_f / c.dt));
+  if (std::fabs(nc * c.dt - dt_f) > 1e-9 * dt_f)
+    throw CaseError(c.file, "time.fluid_dt", "must be a whole multiple of time.dt (Eq. 2.65)");
+  const double u_tc = turton_clark_velocity(sp.diameter, sp.density, pr.rho, pr.mu, std::fabs(pr.g[2]));
+  if (dt_f * 3.0 * 1.5 * u_tc / g.h[2] > c.courant && !opt.force)
+    throw CaseError(c.file, "time.fluid_dt", "too large for the CFL limit (Eq. 2.66) at 1.5 x the expected terminal velocity");
+
+  io::ResultWriter out(opt.out_dir);
+  out.attribute("case", c.file);
+  out.attribute("kind", c.kind);
+  Progress bar("settling", c.end, !opt.quiet);
+  // Terminal velocity: the mean speed over windows of two cell crossings (the speed ripples by a
+  // few 0.1 % as the sphere crosses cell faces); reached when two consecutive window means agree
+  // within 0.1 %. u_tc only sets the window length.
+  const double window = std::max(2.0 * g.h[2] / u_tc, 10.0 * dt_f);
+  double t = 0.0, vmax = 0.0, terminal = 0.0, prev_mean = -1.0, wsum = 0.0, next_check = window;
+  long wn = 0;
+  bool plateau = false;
+  long steps = 0, fluid_steps = 0;
+  while (t < c.end * (1 - 1e-12)) {
+    coupling.fluid_step(dt_f);
+    ++fluid_steps;
+    for (long s = 0; s < nc; ++s) dem.step();
+    steps += nc;
+    t = dem.time();
+    dem.sync_host();
+    const double vz = dem.particles.vz[0], z = dem.particles.z[0];
+    vmax = std::max(vmax, -vz);
+    wsum += -vz;
+    ++wn;
+    out.series_row(t, {{"velocity_z", vz}, {"z", z}, {"cg_iterations", double(fluid.last_cg().iterations)}});
+    char extra[96];
+    std::snprintf(extra, sizeof extra, "v %.5f m/s, z %.4f m", -vz, z);
+    bar.update(t, extra);
+    if (t >= next_check) {
+      next_check += window;
+      const double mean = wsum / static_cast<double>(wn);
+      wsum = 0.0;
+      wn = 0;
+      terminal = mean;
+      if (prev_mean > 0.0 && std::fabs(mean - prev_mean) < 1e-3 * mean) {
+        plateau = true;
+        break;
+      }
+      prev_mean = mean;
+    }
+    if (z < 10.0 * sp.diameter) break;  // the wall would start to slow it down
+  }
+  if (terminal <= 0.0) terminal = -dem.particles.vz[0];
+  bar.finish(plateau ? "terminal velocity reached" : "stopped before a plateau");
+  write_fluid_output(opt.out_dir, t, fluid);
+  out.close();
+
+  ExperimentResult r;
+  r.n_particles = 1;
+  r.steps = steps;
+  r.sim_time = t;
+  r.particle_steps = steps;
+  const double re = pr.rho * terminal * sp.diameter / pr.mu;
+  r.summary.set("terminal_velocity", terminal)
+      .set("terminal_reached", plateau)
+      .set("max_velocity", vmax)
+      .set("turton_clark_velocity", u_tc)
+      .set("reynolds_number", re)
+      .set("cell_size_ratio", g.h[2] / sp.diameter)
+      .set("fluid_dt", dt_f)
+      .set("fluid_steps", fluid_steps)
+      .set("coupling_interval", nc)
+      .set("drag_model", c.drag_model);
+  return r;
+}
+
+}  // namespace cakeflow

@@ -1,0 +1,288 @@
+// host/projection.cpp -- the pressure step: matrix-free preconditioned conjugate gradient on the
+// variable-coefficient operator -div(K grad p) (DESIGN sec. 4; issue 3).
+//
+// Two preconditioners:
+//  * Jacobi, applied as a symmetric scaling: CG runs on D^-1/2 A D^-1/2 (unit diagonal), which is
+//    Jacobi-PCG in exact arithmetic with one array fewer to stream per iteration;
+//  * geometric multigrid: one V-cycle of a cell-centred hierarchy (face weights averaged onto
+//    coarse faces, mean restriction, piecewise-constant prolongation, red-black Gauss-Seidel
+//    smoothing in symmetric order), so the preconditioner is symmetric and CG stays valid.
+// Every reduction goes through fixed blocks summed in order: bitwise identical for any thread count.
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "cakeflow/fluid.hpp"
+
+namespace cakeflow {
+
+namespace {
+
+// Coarsening factor along one axis: its smallest prime factor up to 7 (2 preferred); an axis of one
+// cell, or with only larger prime factors, stays.
+int coarsen_factor(int n)
+{
+  for (int f : {2, 3, 5, 7})
+    if (n >= f && n % f == 0) return f;
+  return 1;
+}
+
+}  // namespace
+
+StencilView PressureSolver::level_view(int l) const
+{
+  const Level& L = levels_[l];
+  StencilView a;
+  a.g = L.g;
+  a.ax = L.ax.data();
+  a.ay = L.ay.data();
+  a.az = L.az.data();
+  a.diag = L.diag.data();
+  return a;
+}
+
+StencilView PressureSolver::scaled_stencil() const
+{
+  StencilView a;
+  a.g = levels_[0].g;
+  a.ax = sx_.data();
+  a.ay = sy_.data();
+  a.az = sz_.data();
+  a.unit_diag = true;
+  return a;
+}
+
+void PressureSolver::set_operator(const FluidGrid& g, const double* kx, const double* ky,
+                                  const double* kz, const CgOptions& opt)
+{
+  opt_ = opt;
+  // Without an outlet (p = 0) face the operator has the constants as its null space.
+  singular_ = g.periodic_z() || (g.bottom != ZBoundary::Outlet && g.top != ZBoundary::Outlet);
+  const Index n = g.ncell();
+  auto rb = [](const FluidGrid& q) {
+    auto ok = [](int m) { return m == 1 || m % 2 == 0; };
+    return ok(q.nx) && ok(q.ny) && (!q.periodic_z() || ok(q.nz));
+  };
+
+  // The hierarchy: halve every even axis until nothing halves or the level is small.
+  levels_.clear();
+  FluidGrid cur = g;
+  int f[3] = {1, 1, 1};
+  while (true) {
+    Level L;
+    L.g = cur;
+    for (int d = 0; d < 3; ++d) L.f[d] = f[d];
+    const Index nc = cur.ncell();
+    L.ax.assign(nc, 0.0);
+    L.ay.assign(nc, 0.0);
+    L.az.assign(cur.nzface(), 0.0);
+    L.diag.assign(nc, 0.0);
+    if (!levels_.empty()) {
+      L.x.assign(nc, 0.0);
+      L.b.assign(nc, 0.0);
+    }
+    L.r.assign(nc, 0.0);
+    levels_.push_back(std::move(L));
+    levels_.back().rb = rb(cur);
+    if (opt_.precond != Preconditioner::Multigrid || cur.ncell() <= 64) break;
+    f[0] = coarsen_factor(cur.nx);
+    f[1] = coarsen_factor(cur.ny);
+    f[2] = coarsen_factor(cur.nz);
+    if (f[0] == 1 && f[1] == 1 && f[2] == 1) break;
+    FluidGrid next = cur;
+    next.nx /= f[0];
+    next.ny /= f[1];
+    next.nz /= f[2];
+    for (int d = 0; d < 3; ++d) next.h[d] *= f[d];
+    cur = next;
+  }
+
+  // Finest level: a = K / h^2 and its diagonal; coarser levels by averaging face weights.
+  Level& L0 = levels_[0];
+  kernels::poisson_stencil(g, kx, ky, kz, L0.ax.data(), L0.ay.data(), L0.az.data(), L0.diag.data());
+  for (std::size_t l = 1; l < levels_.size(); ++l) {
+    Level& C = levels_[l];
+    kernels::coarsen_stencil(level_view(static_cast<int>(l) - 1), C.g, C.f, C.ax.data(),
+                             C.ay.data(), C.az.data(), C.diag.data());
+  }
+
+  // Jacobi-scaled operator for the Jacobi preconditioner.
+  sx_.assign(n, 0.0);
+  sy_.assign(n, 0.0);
+  sz_.assign(g.nzface(), 0.0);
+  sqrt_d_.assign(n, 0.0);
+  kernels::poisson_scaled_stencil(level_view(0), sx_.data(), sy_.data(), sz_.data());
+  for (Index c = 0; c < n; ++c) sqrt_d_[c] = std::sqrt(L0.diag[c]);
+
+  r_.assign(n, 0.0);
+  z_.assign(n, 0.0);
+  p0_.assign(n, 0.0);
+  p1_.assign(n, 0.0);
+  q_.assign(n, 0.0);
+  blocks_.assign(reduction_blocks(n), 0.0);
+}
+
+double PressureSolver::sum_blocks(const std::vector<double>& blocks, Index n) const
+{
+  double s = 0.0;
+  const Index nb = reduction_blocks(n);
+  for (Index b = 0; b < nb; ++b) s += blocks[b];
+  return s;
+}
+
+void PressureSolver::remove_mean(Index n, double* x)
+{
+  // Mean through fixed blocks summed in order (deterministic), then subtract.
+  double s = 0.0;
+  for (Index b = 0; b < reduction_blocks(n); ++b) {
+    const Index end = std::min<Index>((b + 1) * kReductionBlock, n);
+    double t = 0.0;
+    for (Index c = b * kReductionBlock; c < end; ++c) t += x[c];
+    s += t;
+  }
+  const double mean = s / static_cast<double>(n);
+  parallel_for(n, [=](Index c) { x[c] -= mean; });
+}
+
+// One V-cycle on level l: the right-hand side is in levels_[l].b (level 0: r_), the correction
+// goes to levels_[l].x (level 0: z_), starting from zero.
+void PressureSolver::vcycle(int l)
+{
+  Level& L = levels_[l];
+  const StencilView a = level_view(l);
+  const Index n = L.g.ncell();
+  double* x = l == 0 ? z_.data() : L.x.data();
+  const double* b = l == 0 ? r_.data() : L.b.data();
+  parallel_for(n, [=](Index c) { x[c] = 0.0; });
+  const bool coarsest = l + 1 == static_cast<int>(levels_.size());
+  const int pre = coarsest ? opt_.coarse_sweeps : opt_.pre_smooth;
+  const int post = coarsest ? opt_.coarse_sweeps : opt_.post_smooth;
+  // Pre-smoothing red then black; post-smoothing black then red: the cycle is symmetric. Levels
+  // with odd periodic counts use damped Jacobi (symmetric by itself).
+  auto smooth = [&](int sweeps, bool reverse) {
+    for (int s = 0; s < sweeps; ++s) {
+      if (!L.rb) {
+        kernels::smooth_jacobi(a, b, x, L.r.data(), 0.8);
+        continue;
+      }
+      kernels::smooth_rb(a, b, x, reverse ? 1 : 0);
+      kernels::smooth_rb(a, b, x, reverse ? 0 : 1);
+    }
+  };
+  smooth(pre, false);
+  if (!coarsest) {
+    Level& C = levels_[l + 1];
+    kernels::stencil_residual(a, x, b, L.r.data());
+    kernels::restrict_mean(L.g, C.g, C.f, L.r.data(), C.b.data());
+    vcycle(l + 1);
+    kernels::prolong_add(L.g, C.g, C.f, C.x.data(), x);
+  }
+  smooth(post, true);
+}
+
+CgStats PressureSolver::solve(const double* b, double* x)
+{
+  CgStats s = opt_.precond == Preconditioner::Multigrid ? solve_multigrid(b, x) : solve_jacobi(b, x);
+  if (!s.converged) {
+    std::ostringstream m;
+    m << "pressure CG did not converge: relative residual " << s.relative_residual << " after "
+      << s.iterations << " iterations (tolerance " << opt_.tolerance << ", limit "
+      << opt_.max_iterations << ")";
+    throw CgNotConverged(m.str(), s);
+  }
+  return s;
+}
+
+// Jacobi-PCG as plain CG on the scaled system  (D^-1/2 A D^-1/2) y = D^-1/2 b,  x = D^-1/2 y.
+CgStats PressureSolver::solve_jacobi(const double* b, double* x)
+{
+  const StencilView a = scaled_stencil();
+  const Index n = a.g.ncell();
+  CgStats st;
+  double* r = r_.data();
+  double* y = z_.data();
+  const double* sd = sqrt_d_.data();
+  // A singular operator (constants in its null space) needs a right-hand side of zero sum.
+  std::vector<double> bb(b, b + n);
+  if (singular_) remove_mean(n, bb.data());
+  const double* bp = bb.data();
+  // y0 = D^1/2 x0; b' = D^-1/2 b; r = b' - A' y0.
+  parallel_for(n, [=](Index c) {
+    y[c] = sd[c] * x[c];
+    r[c] = bp[c] / sd[c];
+  });
+  kernels::dot_blocks(n, r, r, blocks_.data());
+  const double bnorm = std::sqrt(sum_blocks(blocks_, n));
+  kernels::stencil_residual(a, y, r, q_.data());
+  std::copy(q_.begin(), q_.end(), r_.begin());
+  kernels::dot_blocks(n, r, r, blocks_.data());
+  double rr = sum_blocks(blocks_, n);
+  const double target = opt_.tolerance * (bnorm > 0.0 ? bnorm : 1.0);
+  st.relative_residual = bnorm > 0.0 ? std::sqrt(rr) / bnorm : 0.0;
+  double* pold = p0_.data();
+  double* pnew = p1_.data();
+  parallel_for(n, [=](Index c) { pold[c] = 0.0; });
+  double beta = 0.0;
+  while (std::sqrt(rr) > target && st.iterations < opt_.max_iterations) {
+    kernels::cg_direction_apply(a, r, pold, beta, pnew, q_.data(), blocks_.data());
+    const double pq = sum_blocks(blocks_, n);
+    const double alpha = rr / pq;
+    kernels::cg_update(n, alpha, pnew, q_.data(), y, r, blocks_.data());
+    const double rr_new = sum_blocks(blocks_, n);
+    beta = rr_new / rr;
+    rr = rr_new;
+    std::swap(pold, pnew);
+    ++st.iterations;
+    st.relative_residual = bnorm > 0.0 ? std::sqrt(rr) / bnorm : 0.0;
+    st.history.push_back(st.relative_residual);
+  }
+  st.converged = std::sqrt(rr) <= target;
+  parallel_for(n, [=](Index c) { x[c] = y[c] / sd[c]; });
+  if (singular_) remove_mean(n, x);
+  return st;
+}
+
+// PCG with one multigrid V-cycle as the preconditioner.
+CgStats PressureSolver::solve_multigrid(const double* b, double* x)
+{
+  const StencilView a = level_view(0);
+  const Index n = a.g.ncell();
+  CgStats st;
+  double* r = r_.data();
+  double* z = z_.data();
+  std::vector<double> bb(b, b + n);
+  if (singular_) remove_mean(n, bb.data());
+  kernels::dot_blocks(n, bb.data(), bb.data(), blocks_.data());
+  const double bnorm = std::sqrt(sum_blocks(blocks_, n));
+  kernels::stencil_residual(a, x, bb.data(), r);
+  kernels::dot_blocks(n, r, r, blocks_.data());
+  double rr = sum_blocks(blocks_, n);
+  const double target = opt_.tolerance * (bnorm > 0.0 ? bnorm : 1.0);
+  st.relative_residual = bnorm > 0.0 ? std::sqrt(rr) / bnorm : 0.0;
+  double* pold = p0_.data();
+  double* pnew = p1_.data();
+  parallel_for(n, [=](Index c) { pold[c] = 0.0; });
+  double beta = 0.0, rz = 0.0;
+  while (std::sqrt(rr) > target && st.iterations < opt_.max_iterations) {
+    vcycle(0);  // z = M^-1 r
+    if (singular_) remove_mean(n, z);
+    kernels::dot_blocks(n, r, z, blocks_.data());
+    const double rz_new = sum_blocks(blocks_, n);
+    beta = st.iterations == 0 ? 0.0 : rz_new / rz;
+    rz = rz_new;
+    kernels::cg_direction_apply(a, z, pold, beta, pnew, q_.data(), blocks_.data());
+    const double pq = sum_blocks(blocks_, n);
+    const double alpha = rz / pq;
+    kernels::cg_update(n, alpha, pnew, q_.data(), x, r, blocks_.data());
+    rr = sum_blocks(blocks_, n);
+    std::swap(pold, pnew);
+    ++st.iterations;
+    st.relative_residual = bnorm > 0.0 ? std::sqrt(rr) / bnorm : 0.0;
+    st.history.push_back(st.relative_residual);
+  }
+  st.converged = std::sqrt(rr) <= target;
+  if (singular_) remove_mean(n, x);
+  return st;
+}
+
+}  // namespace cakeflow

@@ -1,0 +1,75 @@
+// cakeflow/coupling_kernels.hpp -- kernel entry points of the particle-fluid coupling:
+// void-fraction and drag deposition by the divided 29-point method (kernels/voidfraction.cpp,
+// sec. 2.6, Eqs. 2.71-2.73) and the fluid forces on the particles (kernels/drag.cpp, Eqs. 2.8-2.16,
+// 2.31). Deposition is a gather: every fluid cell sums the sub-volumes of the particles of its own
+// and its 26 neighbouring cells that fall inside it -- one writer per cell, no atomics, and a fixed
+// summation order (neighbour cells in a fixed order, particles in array order).
+#pragma once
+
+#include "cakeflow/grid.hpp"
+#include "cakeflow/particles.hpp"
+
+namespace cakeflow {
+
+// The 29 sub-regions of the divided method (sec. 2.6.1-2.6.2): the centre, 14 points at 0.62761 R
+// and 14 at 0.90853 R along the 6 axis and 8 body-diagonal directions; equal volumes (1/29 each).
+inline constexpr int kDividedPoints = 29;
+
+// Particles sorted by the fluid cell of their centre: the particles of cell c are
+// order[cell_start[c] .. cell_start[c+1]).
+struct CellParticles {
+  const Index* __restrict cell_start = nullptr;
+  const Index* __restrict order = nullptr;
+};
+
+// Per-particle coupling state, indexed by the particle's persistent id (so it survives the DEM's
+// re-sorts): the fluid seen by the particle, frozen over one fluid step, and its drag coefficient.
+struct ParticleFluidView {
+  double* __restrict ux = nullptr;  // fluid velocity at the particle (29-point mean) [m/s]
+  double* __restrict uy = nullptr;
+  double* __restrict uz = nullptr;
+  double* __restrict eps = nullptr;    // void fraction at the particle
+  double* __restrict dmean = nullptr;  // mass-weighted mean diameter <d> at the particle (Eq. 2.15)
+  double* __restrict fx = nullptr;     // pressure-gradient + viscous-stress force (Eqs. 2.8, 2.9) [N]
+  double* __restrict fy = nullptr;
+  double* __restrict fz = nullptr;
+  double* __restrict beta = nullptr;   // drag coefficient: f_d = beta (u - v) [kg/s]
+};
+
+// Drag closure and fluid properties for the particle forces.
+enum class DragLaw : int { Beetstra = 0, Ergun = 1, ErgunFand = 2, DiFelice = 3, Gidaspow = 4 };
+struct DragParams {
+  DragLaw law = DragLaw::Beetstra;
+  double rho = 1000.0, mu = 1e-3;
+  double ergun_a = 150.0, ergun_b = 1.75;
+  double eps_min = 0.1;  // floor of the void fraction seen by a drag law
+};
+
+namespace kernels {
+
+// Eq. 2.71-2.73: solid volume per cell (all species, and the biggest species alone), the particle
+// mass and mass / d per cell (for <d>, Eqs. 2.15-2.16). Points outside the grid in z are counted in
+// the boundary cell (volume is conserved exactly); x and y wrap periodically.
+void deposit_volume(const ParticleView& p, const FluidGrid& g, CellParticles s, int big_species,
+                    double* solid, double* solid_big, double* mass, double* mass_over_d);
+// Eq. 2.75 hooks: sum over points of beta_p / 29 and beta_p v_p / 29 per cell [kg/s, kg m/s^2].
+void deposit_drag(const ParticleView& p, const ParticleFluidView& pf, const FluidGrid& g,
+                  CellParticles s, double* beta, double* beta_vx, double* beta_vy, double* beta_vz);
+// The mean over a particle's 29 points of cell-centred fields (the adjoint of the deposition): the
+// fluid velocity, void fraction and <d> into pf, and the force -V_p (grad p - div tau) into pf.f*.
+// cu*: cell-centred velocity; gp*: cell-centred grad p - div tau [Pa/m].
+void sample_fluid(const ParticleView& p, const FluidGrid& g, const double* cux, const double* cuy,
+                  const double* cuz, const double* eps, const double* dmean, const double* gpx,
+                  const double* gpy, const double* gpz, const ParticleFluidView& pf);
+
+// --- drag.cpp ---------------------------------------------------------------------------------
+// The drag coefficient of every particle against the frozen fluid at its current velocity
+// (Eqs. 2.10-2.16 Beetstra with the poly-disperse factor of Eq. 2.11; Eq. 2.31 Ergun; Di Felice;
+// Gidaspow); writes pf.beta[id].
+void drag_coefficients(const ParticleView& p, const ParticleFluidView& pf, const DragParams& d);
+// Adds the fluid forces to every particle: drag beta (u - v) with beta re-evaluated at the current
+// velocity, plus the frozen pressure-gradient / viscous-stress force (one writer per particle).
+void add_fluid_forces(const ParticleView& p, const ParticleFluidView& pf, const DragParams& d);
+
+}  // namespace kernels
+}  // namespace cakeflow

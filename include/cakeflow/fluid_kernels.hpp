@@ -1,0 +1,107 @@
+// cakeflow/fluid_kernels.hpp -- kernel entry points of the fluid phase (kernels/fluid.cpp).
+//
+// Model A (sec. 2.3.1, DESIGN sec. 4), volume-averaged and incompressible:
+//   d(eps u)/dt + div(eps u u) = -eps grad p / rho + div(eps nu grad u) + S_pf / rho + eps g
+//   d eps/dt + div(eps u) = 0
+// advanced by a projection step: an explicit predictor with the drag source split as in Eq. 2.75
+// (implicit in u, explicit in the mean particle velocity), then the pressure equation
+//   div(K grad p) = div(eps u*) + (eps^{n+1} - eps^n) / dt,   K = eps a,  a = dt eps / (rho eps + dt beta)
+// solved by preconditioned CG (host/projection.cpp), then u = u* - a grad p.
+//
+// Every kernel writes only the entries of its own index (cell, face or reduction block).
+#pragma once
+
+#include "cakeflow/grid.hpp"
+
+namespace cakeflow {
+
+struct FluidProps {
+  double rho = 1000.0;            // fluid density [kg/m^3]
+  double mu = 1e-3;               // dynamic viscosity [Pa s]
+  double g[3] = {0.0, 0.0, 0.0};  // gravity [m/s^2]
+  double inlet_velocity = 0.0;    // superficial velocity entering through an inlet face [m/s]
+  double upwind = 1.0;            // 0: central advection; 1: hybrid (upwind where the cell Peclet > 2)
+};
+
+// A symmetric 7-point operator  (A x)_c = diag_c x_c - sum_faces a_f x_nb  on one grid level.
+// a_f lives on faces (x, y: ncell; z: nzface); boundary z-faces carry no neighbour (their weight,
+// if any, is already inside diag). unit_diag: diag is 1 everywhere (the Jacobi-scaled operator).
+struct StencilView {
+  FluidGrid g;
+  const double* __restrict ax = nullptr;
+  const double* __restrict ay = nullptr;
+  const double* __restrict az = nullptr;
+  const double* __restrict diag = nullptr;
+  bool unit_diag = false;
+};
+
+namespace kernels {
+
+// --- predictor, Eq. 2.75 split ---------------------------------------------------------------
+// u*, v*, w* on every face that carries a momentum equation (interior and periodic faces);
+// boundary z-faces are set by fluid_boundary_faces afterwards.
+void fluid_predict(const FluidView& f, const FluidProps& pr, double dt, double* us, double* vs,
+                   double* ws);
+// Boundary z-faces of w*: wall 0, inlet +-U/eps (superficial U), outlet zero-gradient.
+void fluid_boundary_faces(const FluidView& f, const FluidProps& pr, double* ws);
+
+// --- pressure equation -----------------------------------------------------------------------
+// K = eps_f^2 dt / (rho eps_f + dt beta_f) on every face (0 on walls and inlets).
+void poisson_face_coefficients(const FluidView& f, const FluidProps& pr, double dt, double* kx,
+                               double* ky, double* kz);
+// The physical operator -div(K grad .): a_f = K_f / h^2, diag = sum a_f (+ 2 a_f on outlets).
+void poisson_stencil(const FluidGrid& g, const double* kx, const double* ky, const double* kz,
+                     double* ax, double* ay, double* az, double* diag);
+// The Jacobi-scaled operator D^-1/2 A D^-1/2 (unit diagonal): a'_f = a_f / sqrt(d_c d_nb).
+void poisson_scaled_stencil(const StencilView& a, double* sx, double* sy, double* sz);
+// b = -(div(eps u*) + (eps - eps_old) / dt)  (cell c writes b[c]).
+void projection_rhs(const FluidView& f, const double* us, const double* vs, const double* ws,
+                    double dt, double* b);
+// u = u* - (K_f / eps_f) grad p  (face writes its own velocity); p = 0 at outlet faces.
+void projection_correct(FluidView& f, const double* kx, const double* ky, const double* kz,
+                        const double* us, const double* vs, const double* ws);
+// Cell-centred fields for the particle coupling: velocity (mean of the two faces) and
+// grad p - mu lap(u) (the pressure gradient minus the viscous stress divergence, Eqs. 2.8-2.9), from
+// face gradients: an outlet face sees p = 0 half a cell away; a wall or inlet face takes the
+// gradient of the adjacent interior face.
+void cell_fields(const FluidView& f, const FluidProps& pr, double* cux, double* cuy, double* cuz,
+                 double* gpx, double* gpy, double* gpz);
+// Net volume source per cell, div(eps u) + (eps - eps_old)/dt (diagnostic; cell writes its own).
+void continuity_residual(const FluidView& f, double dt, double* out);
+
+// --- matrix-free operator and CG vector kernels (deterministic block reductions) -----------------
+void stencil_apply(const StencilView& a, const double* x, double* y);
+// p_new = z + beta p_old; q = A p_new; block partials of p_new . q. (One pass: CG direction update
+// fused with the operator; p_old and p_new are different arrays.)
+void cg_direction_apply(const StencilView& a, const double* z, const double* p_old, double beta,
+                        double* p_new, double* q, double* block_pq);
+// x += alpha p; r -= alpha q; block partials of r . r.
+void cg_update(Index n, double alpha, const double* p, const double* q, double* x, double* r,
+               double* block_rr);
+// Block partials of a . b.
+void dot_blocks(Index n, const double* a, const double* b, double* block);
+// y = a x  (element-wise scale).
+void scale(Index n, const double* a, const double* x, double* y);
+// r = b - A x.
+void stencil_residual(const StencilView& a, const double* x, const double* b, double* r);
+
+// --- geometric multigrid (matrix-free, cell-centred) -----------------------------------------
+// One red-black Gauss-Seidel half sweep over the cells of parity `colour` ((i + j + k) % 2).
+// Needs even cell counts along periodic axes.
+void smooth_rb(const StencilView& a, const double* b, double* x, int colour);
+// One damped Jacobi sweep, x += omega D^-1 (b - A x) (tmp: scratch of ncell); for levels whose
+// periodic axes have odd cell counts (no red-black ordering there).
+void smooth_jacobi(const StencilView& a, const double* b, double* x, double* tmp, double omega);
+// Coarse-level stencil from the fine one: face weights averaged over the fine faces that make a
+// coarse face, scaled by (h_fine / h_coarse)^2 = 1/f^2 along coarsened axes; factors f[d] >= 1.
+void coarsen_stencil(const StencilView& fine, const FluidGrid& coarse, const int f[3], double* ax,
+                     double* ay, double* az, double* diag);
+// Coarse b = mean of the fine residual over each coarse cell's children.
+void restrict_mean(const FluidGrid& fine, const FluidGrid& coarse, const int f[3],
+                   const double* r, double* b);
+// Fine x += coarse x (piecewise-constant prolongation).
+void prolong_add(const FluidGrid& fine, const FluidGrid& coarse, const int f[3],
+                 const double* xc, double* x);
+
+}  // namespace kernels
+}  // namespace cakeflow

@@ -1,0 +1,71 @@
+// kernels/drag.cpp -- fluid forces on the particles (sec. 2.3.2-2.3.4): drag against the fluid
+// frozen over one fluid step, re-evaluated at every DEM step at the particle's current velocity
+// (so a particle whose response time, Eq. 2.67, is shorter than the fluid step stays stable), plus
+// the pressure-gradient and viscous-stress force sampled at the start of the fluid step.
+// One writer per particle.
+#include <cmath>
+
+#include "cakeflow/coupling_kernels.hpp"
+#include "drag_law.hpp"
+
+namespace cakeflow::kernels {
+namespace {
+
+CAKEFLOW_KERNEL_BEGIN
+
+constexpr double kPiD = 3.14159265358979323846;
+
+// k per unit particle volume (kernels/drag_law.hpp) for one particle.
+inline double particle_k(const DragParams& dp, double eps, double d, double dmean, double slip)
+{
+  const double e = eps < dp.eps_min ? dp.eps_min : (eps > 1.0 ? 1.0 : eps);
+  switch (dp.law) {
+    case DragLaw::Beetstra:
+      return drag::beetstra(e, d, dmean > 0.0 ? dmean : d, dp.mu, dp.rho, slip);
+    case DragLaw::Ergun:
+      return drag::ergun(e, d, dp.mu, dp.rho, slip, dp.ergun_a, dp.ergun_b);
+    case DragLaw::ErgunFand: {
+      double A, B;
+      drag::fand_coefficients(drag::reynolds(e, dp.rho, slip, d, dp.mu), A, B);
+      return drag::ergun(e, d, dp.mu, dp.rho, slip, A, B);
+    }
+    case DragLaw::DiFelice:
+      return drag::di_felice(e, d, dp.mu, dp.rho, slip);
+    default:
+      return drag::gidaspow(e, d, dp.mu, dp.rho, slip);
+  }
+}
+
+CAKEFLOW_KERNEL_END
+
+}  // namespace
+
+void drag_coefficients(const ParticleView& p, const ParticleFluidView& pf, const DragParams& d)
+{
+  parallel_for(p.n, [=](Index i) {
+    const Id id = p.id[i];
+    const double sx = pf.ux[id] - p.vx[i], sy = pf.uy[id] - p.vy[i], sz = pf.uz[id] - p.vz[i];
+    const double slip = std::sqrt(sx * sx + sy * sy + sz * sz);
+    const double r = p.radius[i];
+    const double vp = 4.0 / 3.0 * kPiD * r * r * r;
+    pf.beta[id] = vp * particle_k(d, pf.eps[id], 2.0 * r, pf.dmean[id], slip);
+  });
+}
+
+void add_fluid_forces(const ParticleView& p, const ParticleFluidView& pf, const DragParams& d)
+{
+  parallel_for(p.n, [=](Index i) {
+    const Id id = p.id[i];
+    const double sx = pf.ux[id] - p.vx[i], sy = pf.uy[id] - p.vy[i], sz = pf.uz[id] - p.vz[i];
+    const double slip = std::sqrt(sx * sx + sy * sy + sz * sz);
+    const double r = p.radius[i];
+    const double vp = 4.0 / 3.0 * kPiD * r * r * r;
+    // Drag (Eqs. 2.10, 2.31, ...) at the current slip; pressure gradient and stress (Eqs. 2.8-2.9).
+    const double b = vp * particle_k(d, pf.eps[id], 2.0 * r, pf.dmean[id], slip);
+    p.fx[i] += b * sx + pf.fx[id];
+    p.fy[i] += b * sy + pf.fy[id];
+    p.fz[i] += b * sz + pf.fz[id];
+  });
+}
+
+}  // namespace cakeflow::kernels

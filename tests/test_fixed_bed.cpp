@@ -1,0 +1,125 @@
+// Case kind fixed_bed (issue 3, item 5): cases/fixed_bed.toml end to end, against Eq. 4.1 and the
+// reference's Table 4.3, and its bad-input rules (exit code 2, one message naming file and key).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <sys/wait.h>
+
+#include "json.hpp"
+#include "run.hpp"
+
+using namespace cakeflow;
+
+namespace {
+
+std::string fixed_bed_case() { return std::string(CAKEFLOW_SOURCE_DIR) + "/cases/fixed_bed.toml"; }
+
+double run_key(const std::vector<std::string>& sets, const std::string& name, const std::string& key)
+{
+  const Case c = load_case(fixed_bed_case(), sets);
+  RunOptions o;
+  o.quiet = true;
+  o.out_dir = std::string(CAKEFLOW_TEST_OUT) + "/" + name;
+  const std::string text = run_case(c, o);
+  const auto at = text.find("\"" + key + "\": ");
+  EXPECT_NE(at, std::string::npos) << key;
+  return std::stod(text.substr(at + key.size() + 4));
+}
+
+struct Cli {
+  int code;
+  std::string err;
+};
+
+Cli cli(const std::string& args)
+{
+  const std::string log = std::string(CAKEFLOW_TEST_OUT) + "/fixed_bed_stderr.txt";
+  std::filesystem::create_directories(CAKEFLOW_TEST_OUT);
+  const int status = std::system((std::string(CAKEFLOW_BINARY) + " " + args + " >/dev/null 2>" + log).c_str());
+  std::ifstream in(log);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, ss.str()};
+}
+
+}  // namespace
+
+// Ergun drag with Eq. 4.1's own coefficients (182, 1.92): the case must return Eq. 4.1 at the bed's
+// void fraction, 17,498 Pa/m, within 0.5 % (issue 3 (e)); in steady uniform flow the discrete
+// momentum balance is exact, so only the steady-state tolerance (1e-8) is left.
+TEST(FixedBed, ErgunDragReproducesEquation41)
+{
+  const double dp = run_key({"drag.model=ergun", "drag.viscous_coefficient=182",
+                             "drag.inertial_coefficient=1.92"},
+                            "fixed_bed_ergun", "pressure_drop_per_height");
+  EXPECT_NEAR(dp / 17498.0, 1.0, 0.005) << dp;
+}
+
+// Beetstra drag (what the reference's DEM-CFD used): its low-Re limit 18 mu (1-eps) F U / (eps d^2)
+// with F(0.403) = 37.11 gives 17,416 Pa/m; the reference's DEM-made bed at h/d_p = 3 gave 17,398.92
+// (Table 4.3). Tolerance 1 %: the reference's bed is not exactly uniform.
+TEST(FixedBed, BeetstraDragMatchesTableFourThree)
+{
+  const double dp = run_key({}, "fixed_bed_beetstra", "pressure_drop_per_height");
+  EXPECT_NEAR(dp / 17398.92, 1.0, 0.01) << dp;
+  const double eps = run_key({}, "fixed_bed_beetstra2", "void_fraction_bulk");
+  EXPECT_NEAR(eps, 0.403, 1e-12);
+}
+
+// Continuity through the bed: the superficial velocity in the bed equals the inlet's (1e-9 relative:
+// the CG tolerance is 1e-10 of the divergence).
+TEST(FixedBed, SuperficialVelocityInTheBedIsTheInletVelocity)
+{
+  const double q = run_key({"fluid.inlet_velocity=2e-3"}, "fixed_bed_flux", "superficial_velocity");
+  EXPECT_NEAR(q, 2e-3, 2e-12);
+}
+
+// Bad input of the fluid phase: exit code 2 and one line naming the file and the key.
+TEST(FixedBed, BadFluidInputExitsWithTwo)
+{
+  const std::string c = fixed_bed_case();
+  const struct {
+    std::string sets, fragment;
+  } bad[] = {
+      {"--set domain.cell_size=7e-4", "domain.cell_size: 0.0007 m does not divide"},
+      {"--set fluid.viscosity=0", "fluid.viscosity: must be a positive"},
+      {"--set fluid.density=-789", "fluid.density: must be a positive"},
+      {"--set fluid.boundary=sedimentation", "fluid.inlet_velocity: is 0.001 m/s but fluid.boundary"},
+      {"--set fluid.inlet_velocity=0", "fluid.inlet_velocity: must be > 0"},
+      {"--set domain.periodic=[false,true,false]", "domain.periodic: the fluid phase needs periodic x and y"},
+      {"--set fluid.enabled=false", "fluid.enabled: a fixed_bed case needs"},
+      {"--set bed.void_fraction=1.5", "bed.void_fraction: must lie in"},
+      {"--set bed.height=1", "bed.height: exceeds the domain height"},
+      {"--set time.fluid_dt=1.0", "time.fluid_dt: 1 s exceeds the fluid stability limit"},
+      {"--set drag.viscous_coefficient=182", "drag.viscous_coefficient: only used by drag.model"},
+      {"--set fluid.preconditioner=ilu", "fluid.preconditioner"},
+  };
+  for (const auto& b : bad) {
+    const Cli r = cli("run " + c + " --quiet --out " + std::string(CAKEFLOW_TEST_OUT) + "/fb_bad " + b.sets);
+    EXPECT_EQ(r.code, 2) << b.sets << ": " << r.err;
+    EXPECT_NE(r.err.find(b.fragment), std::string::npos) << b.sets << ": " << r.err;
+    EXPECT_NE(r.err.find("fixed_bed.toml"), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
+}
+
+// A pressure solve that cannot converge stops the run (exit 1) and leaves the residual history.
+TEST(FixedBed, NonConvergingPressureSolveStopsWithHistory)
+{
+  const std::string dir = std::string(CAKEFLOW_TEST_OUT) + "/fb_cg_fail";
+  std::filesystem::remove_all(dir);
+  const Cli r = cli("run " + fixed_bed_case() + " --quiet --out " + dir +
+                    " --set fluid.preconditioner=jacobi --set fluid.cg_max_iterations=2 --set fluid.cg_tolerance=1e-14");
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("did not converge"), std::string::npos) << r.err;
+  std::ifstream h(dir + "/cg_residual_history.txt");
+  ASSERT_TRUE(h.good());
+  std::string first;
+  std::getline(h, first);
+  EXPECT_NE(first.find("residual history"), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(dir + "/summary.json"));
+}
