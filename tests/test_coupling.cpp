@@ -1,0 +1,240 @@
+// The particle-fluid coupling (issue 4, unit acceptance): the divided 29-point deposition conserves
+// particle volume exactly, the drag laws against hand-computed values, Beetstra's poly-disperse
+// factor, momentum exchanged consistently, and bitwise determinism across thread counts.
+#include <gtest/gtest.h>
+
+#include <omp.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "../kernels/drag_law.hpp"
+#include "cakeflow/coupling_kernels.hpp"
+#include "cakeflow/dem.hpp"
+#include "cakeflow/fluid.hpp"
+#include "coupling.hpp"
+#include "run.hpp"
+
+using namespace cakeflow;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// A periodic 3 mm x 3 mm x 6 mm box of 400 random spheres (two sizes, 100-250 um), some straddling
+// the periodic faces and some overlapping the bottom and top planes, on a 4 x 4 x 8 fluid grid.
+struct Bed {
+  DemSystem dem;
+  FluidGrid g;
+  Bed()
+  {
+    for (int a = 0; a < 3; ++a) {
+      dem.box.lo[a] = 0.0;
+      dem.box.len[a] = a < 2 ? 3e-3 : 6e-3;
+      dem.box.hi[a] = dem.box.len[a];
+      dem.box.periodic[a] = a < 2;
+    }
+    std::mt19937_64 rng(17);
+    std::uniform_real_distribution<double> ux(0.0, 3e-3), uz(0.0, 6e-3);
+    for (int i = 0; i < 400; ++i) {
+      const int sp = i % 3 == 0 ? 0 : 1;
+      const double r = sp == 0 ? 125e-6 : 50e-6;
+      double x = ux(rng), y = ux(rng), z = uz(rng);
+      if (i < 20) x = 3e-3 - 0.3 * r;  // straddles the x face
+      if (i >= 20 && i < 40) y = 0.2 * r;
+      if (i >= 40 && i < 50) z = 0.5 * r;          // pokes through the bottom plane
+      if (i >= 50 && i < 60) z = 6e-3 - 0.5 * r;   // and the top plane
+      dem.particles.add(i, sp, x, y, z, r, 2500.0 + 3000.0 * sp);
+    }
+    g.nx = g.ny = 4;
+    g.nz = 8;
+    for (double& h : g.h) h = 7.5e-4;
+    g.bottom = ZBoundary::Wall;
+    g.top = ZBoundary::Outlet;
+  }
+};
+
+struct Deposit {
+  std::vector<double> solid, big, mass, md;
+  std::vector<Index> start, order;
+};
+
+Deposit deposit(Bed& s)
+{
+  const Index n = s.dem.particles.size(), nc = s.g.ncell();
+  std::vector<int> cell(n);
+  for (Index i = 0; i < n; ++i) {
+    const auto& p = s.dem.particles;
+    const int ci = std::min(3, int(p.x[i] / s.g.h[0])), cj = std::min(3, int(p.y[i] / s.g.h[1]));
+    const int ck = std::min(7, int(p.z[i] / s.g.h[2]));
+    cell[i] = int(s.g.cell(ci, cj, ck));
+  }
+  Deposit d;
+  d.start.assign(nc + 1, 0);
+  d.order.assign(n, 0);
+  kernels::counting_sort(cell.data(), n, nc, d.start.data(), d.order.data());
+  for (auto* v : {&d.solid, &d.big, &d.mass, &d.md}) v->assign(nc, 0.0);
+  kernels::deposit_volume(s.dem.particles.view(), s.g, {d.start.data(), d.order.data()}, 0,
+                          d.solid.data(), d.big.data(), d.mass.data(), d.md.data());
+  return d;
+}
+
+}  // namespace
+
+// Eq. 2.71: the cells together hold exactly the particles' volume (each particle's 29 weights sum to
+// one; points across a periodic face wrap, points outside in z are kept in the boundary cell).
+// Tolerance 1e-14 relative: the two sums differ only in the order of 400 additions.
+TEST(Deposition, ConservesParticleVolumeIncludingPeriodicWrap)
+{
+  Bed s;
+  const Deposit d = deposit(s);
+  double vp = 0.0, vb = 0.0, vc = 0.0, vcb = 0.0, m = 0.0, mc = 0.0;
+  const auto& p = s.dem.particles;
+  for (Index i = 0; i < p.size(); ++i) {
+    const double v = 4.0 / 3.0 * kPi * std::pow(p.radius[i], 3);
+    vp += v;
+    if (p.species[i] == 0) vb += v;
+    m += p.mass[i];
+  }
+  for (Index c = 0; c < s.g.ncell(); ++c) {
+    vc += d.solid[c];
+    vcb += d.big[c];
+    mc += d.mass[c];
+  }
+  EXPECT_NEAR(vc / vp, 1.0, 1e-14);
+  EXPECT_NEAR(vcb / vb, 1.0, 1e-14);  // Eq. 2.72, big particles alone
+  EXPECT_NEAR(mc / m, 1.0, 1e-14);
+  // A straddling particle really is split: the cells of the x = 0 and x = L columns both hold parts.
+  double left = 0.0, right = 0.0;
+  for (int k = 0; k < s.g.nz; ++k)
+    for (int j = 0; j < s.g.ny; ++j) {
+      left += d.solid[s.g.cell(0, j, k)];
+      right += d.solid[s.g.cell(3, j, k)];
+    }
+  EXPECT_GT(left, 0.0);
+  EXPECT_GT(right, 0.0);
+}
+
+// A sphere inside one cell deposits all of its volume there; one centred on the common corner of 8
+// cells spreads its 29 points over all 8 (the diagonal points reach every octant) and the parts add
+// up to its volume. Tolerance 1e-12 relative (sum of up to 29 equal parts).
+TEST(Deposition, SingleSphereInsideAndOnACorner)
+{
+  Bed s;
+  s.dem.particles.clear();
+  s.dem.particles.add(0, 0, 3.75e-4, 3.75e-4, 3.75e-4, 1e-4, 2500.0);  // centre of cell (0,0,0)
+  s.dem.particles.add(1, 0, 1.5e-3, 1.5e-3, 3e-3, 1e-4, 2500.0);       // a corner of 8 cells
+  const Deposit d = deposit(s);
+  const double v = 4.0 / 3.0 * kPi * 1e-12;
+  EXPECT_NEAR(d.solid[s.g.cell(0, 0, 0)], v, 1e-12 * v);
+  int touched = 0;
+  double sum = 0.0;
+  for (Index c = 1; c < s.g.ncell(); ++c) {
+    if (d.solid[c] > 0.0) ++touched;
+    sum += d.solid[c];
+  }
+  EXPECT_EQ(touched, 8);
+  EXPECT_NEAR(sum, v, 1e-12 * v);
+}
+
+// Drag laws against values computed by hand (an independent Python transcription of Eqs. 2.10-2.14,
+// 2.31 corrected, Di Felice and Gidaspow) at three (eps, slip) points for 250 um spheres in ethanol:
+// Re = 0.072, 2.15, 16.1. Tolerance 1e-12 relative (round-off of pow/exp/log).
+TEST(DragLaws, MatchHandComputedValues)
+{
+  const double mu = 1.1e-3, rho = 789.0, d = 250e-6;
+  struct P {
+    double eps, slip, beetstra, ergun, di_felice, gidaspow;
+  } pts[] = {
+      {0.4, 1e-3, 4795837.062739481, 3965523.0, 3798931.7950389716, 3964657.6883143648},
+      {0.6, 2e-2, 2270582.1561078653, 1870460.0000000002, 1452172.9730564682, 1868444.6157051174},
+      {0.9, 0.1, 1043791.8521945296, 845633.3333333333, 882943.9020439385, 843420.9569698912},
+  };
+  for (const P& p : pts) {
+    EXPECT_NEAR(drag::beetstra_mono(p.eps, d, mu, rho, p.slip) / p.beetstra, 1.0, 1e-12);
+    EXPECT_NEAR(drag::ergun(p.eps, d, mu, rho, p.slip, 150.0, 1.75) / p.ergun, 1.0, 1e-12);
+    EXPECT_NEAR(drag::di_felice(p.eps, d, mu, rho, p.slip) / p.di_felice, 1.0, 1e-12);
+    EXPECT_NEAR(drag::gidaspow(p.eps, d, mu, rho, p.slip) / p.gidaspow, 1.0, 1e-12);
+  }
+  // Fand ranges quoted with Eq. 2.31.
+  double A, B;
+  drag::fand_coefficients(2.0, A, B);
+  EXPECT_EQ(A, 150.0);
+  drag::fand_coefficients(40.0, A, B);
+  EXPECT_EQ(B, 1.92);
+  drag::fand_coefficients(200.0, A, B);
+  EXPECT_EQ(A, 225.0);
+}
+
+// Eq. 2.11: one size (y = 1) is the monodisperse Beetstra law exactly; for y = 2 at eps = 0.5 the
+// poly-disperse factor is 0.5 * 2 + 0.5 * 4 + 0.022 * 0.5 * 2 = 3.022 (by hand). Tolerance 1e-14.
+TEST(DragLaws, BeetstraReducesToMonodisperseForOneSize)
+{
+  const double mu = 1e-3, rho = 1000.0;
+  for (double eps : {0.4, 0.7, 0.95})
+    EXPECT_EQ(drag::beetstra(eps, 2e-4, 2e-4, mu, rho, 0.01), drag::beetstra_mono(eps, 2e-4, mu, rho, 0.01));
+  // Same <d> (so the same F), particle twice the mean: k scales as poly / d^2.
+  const double k1 = drag::beetstra(0.5, 1e-4, 1e-4, mu, rho, 0.01);
+  const double k2 = drag::beetstra(0.5, 2e-4, 1e-4, mu, rho, 0.01);
+  EXPECT_NEAR(k2 / k1, 3.022 / 4.0, 1e-14);
+}
+
+// Momentum is exchanged consistently: with the particles at rest in a uniform flow, the drag the
+// fluid loses through its cell coefficients (sum_c beta_c V_c (<V> - u)) is minus what the particles
+// gain (sum_p beta_p (u - v_p)). Tolerance 1e-12 relative (different summation orders).
+TEST(Coupling, FluidLosesWhatTheParticlesGain)
+{
+  Bed s;  // the DEM is not stepped: the coupling reads the particles only
+  FluidProps pr;
+  pr.rho = 1000.0;
+  pr.mu = 1e-3;
+  FluidSolver fluid(s.g, pr, CgOptions{});
+  std::fill(fluid.w.begin(), fluid.w.end(), -0.01);
+  std::fill(fluid.u.begin(), fluid.u.end(), 0.004);
+  DragParams dp;
+  dp.rho = pr.rho;
+  dp.mu = pr.mu;
+  Coupling c(s.dem, fluid, dp, 0);
+  c.deposit();
+  double fluid_side[3] = {0, 0, 0};
+  const double vc = s.g.volume();
+  for (Index k = 0; k < s.g.ncell(); ++k) {
+    fluid_side[0] += fluid.beta[k] * vc * (fluid.upx[k] - 0.004);
+    fluid_side[2] += fluid.beta[k] * vc * (fluid.upz[k] - (-0.01));
+  }
+  double part[3] = {0, 0, 0};
+  const auto& p = s.dem.particles;
+  for (Index i = 0; i < p.size(); ++i) {
+    const Id id = p.id[i];
+    part[0] += c.beta[id] * (c.ux[id] - p.vx[i]);
+    part[2] += c.beta[id] * (c.uz[id] - p.vz[i]);
+  }
+  EXPECT_NEAR(c.ux[0], 0.004, 1e-15);  // a uniform field samples to itself
+  EXPECT_NEAR(-fluid_side[0] / part[0], 1.0, 1e-12);
+  EXPECT_NEAR(-fluid_side[2] / part[2], 1.0, 1e-12);
+}
+
+// Bitwise identical coupled results for 1 and 2 threads (DESIGN sec. 3): 10 ms of the settling case
+// (200 fluid steps, 20,000 DEM steps). Tolerance: none.
+TEST(Coupling, SettlingIsBitwiseIdenticalForOneAndTwoThreads)
+{
+  std::vector<std::string> out;
+  for (int threads : {1, 2}) {
+    omp_set_num_threads(threads);
+    const Case c = load_case(std::string(CAKEFLOW_SOURCE_DIR) + "/cases/settling.toml", {"time.end=0.01"});
+    RunOptions o;
+    o.quiet = true;
+    o.out_dir = std::string(CAKEFLOW_TEST_OUT) + "/coupling_threads_" + std::to_string(threads);
+    std::string s = run_case(c, o);
+    // Drop the keys that legitimately differ (timing, thread count).
+    for (const char* k : {"\"wall_time\"", "\"threads\"", "\"particle_steps_per_second\""}) {
+      const auto a = s.find(k);
+      s.erase(a, s.find('\n', a) - a);
+    }
+    out.push_back(s);
+  }
+  omp_set_num_threads(2);
+  EXPECT_EQ(out[0], out[1]);
+  EXPECT_NE(out[0].find("\"terminal_velocity\""), std::string::npos);
+}
