@@ -79,6 +79,7 @@ add_library(cakeflow_host OBJECT
   host/experiment_packing.cpp
   host/experiment_fixed_bed.cpp
   host/experiment_settling.cpp
+  host/experiment_collision_liquid.cpp
   host/packing_metrics.cpp
   host/peer_dump.cpp
   host/run.cpp)

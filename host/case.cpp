@@ -363,6 +363,10 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
   if (c.cg_max_iterations < 1) r.fail("fluid.cg_max_iterations", "must be >= 1");
   c.upwind = r.in_range("fluid.upwind", c.upwind, 0.0, 1.0, false);
   c.courant = r.in_range("fluid.courant", c.courant, 0.0, 1.0, true);
+  // A frozen bed keeps the reference's nearest-cell points (more accurate bed averages, Table 4.3);
+  // moving particles need the linear points (no d eps/dt jumps; docs/physics.md).
+  c.void_fraction = r.string("fluid.void_fraction", c.kind == "fixed_bed" ? "divided" : "divided_linear",
+                             {"divided", "divided_linear"});
 
   // [species.NAME]
   const auto names = r.table_keys("species");
@@ -438,9 +442,6 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
   c.lubrication_cutoff = r.positive("lubrication.cutoff", c.lubrication_cutoff);
   c.lubrication_roughness = r.nonnegative("lubrication.roughness", c.lubrication_roughness);
   c.lubrication_amplification = r.boolean("lubrication.amplification", true);
-  if (c.lubrication_enabled)
-    r.fail("lubrication.enabled", "lubrication needs the fluid phase, which this build does not "
-                                  "have yet; set lubrication.enabled = false");
   c.drag_model = r.string("drag.model", c.drag_model,
                           {"beetstra", "ergun", "ergun_fand", "di_felice", "gidaspow", "lu_wei_wei"});
   c.ergun_viscous = r.positive("drag.viscous_coefficient", c.ergun_viscous);
@@ -510,14 +511,8 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
                     "'fixed_bed' and 'settling'");
   if (c.kind == "settling" && !c.fluid_enabled)
     throw CaseError(file, "fluid.enabled", "a settling case needs fluid.enabled = true");
-  if (c.fluid_enabled && (c.kind == "collision" || c.kind == "packing"))
-    throw CaseError(file, "fluid.enabled",
-                    "a " + c.kind + " in liquid needs the coupled DEM-CFD solver, not in this build "
-                    "yet; set fluid.enabled = false");
-  if (c.lubrication_enabled)
-    throw CaseError(file, "lubrication.enabled",
-                    "lubrication needs the coupled DEM-CFD solver, not in this build yet; set "
-                    "lubrication.enabled = false");
+  if (c.lubrication_enabled && !c.fluid_enabled)
+    throw CaseError(file, "lubrication.enabled", "lubrication acts in a liquid: it needs fluid.enabled = true");
   if (c.kind == "fixed_bed" && !c.fluid_enabled)
     throw CaseError(file, "fluid.enabled", "a fixed_bed case needs fluid.enabled = true");
   if (c.fluid_enabled) check_fluid(c, file);

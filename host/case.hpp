@@ -72,6 +72,7 @@ struct Case {
   long cg_max_iterations = 500;
   double upwind = 1.0;              // 0 central ... 1 hybrid upwind advection
   double courant = 0.5;             // CFL number limit of the fluid step (Eq. 2.66)
+  std::string void_fraction = "divided_linear";  // divided (29 points, nearest cell) | divided_linear
   int fluid_cells[3] = {0, 0, 0};   // grid: cells per axis (from domain.cell_size)
   double fluid_h[3] = {0, 0, 0};    // cell size per axis [m]
 

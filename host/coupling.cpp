@@ -77,7 +77,7 @@ void Coupling::deposit()
   const CellParticles cp{cell_start_.data(), order_.data()};
   ParticleView pv = dem_.particles.view();
   // Eqs. 2.71-2.73 and 2.15: void fraction and <d> per cell.
-  kernels::deposit_volume(pv, g, cp, big_species, solid.data(), solid_big.data(), mass.data(),
+  kernels::deposit_volume(pv, g, cp, big_species, linear_weights, solid.data(), solid_big.data(), mass.data(),
                           mass_over_d.data());
   const double vcell = g.volume();
   fluid_.eps_old = fluid_.eps;
@@ -92,10 +92,10 @@ void Coupling::deposit()
   // Drag coefficients at the fluid as it is now, then Eq. 2.75's cell coefficient and <V>.
   kernels::cell_fields(fluid_.view(), fluid_.props, cux_.data(), cuy_.data(), cuz_.data(),
                        gpx_.data(), gpy_.data(), gpz_.data());
-  kernels::sample_fluid(pv, g, cux_.data(), cuy_.data(), cuz_.data(), fluid_.eps.data(),
+  kernels::sample_fluid(pv, g, linear_weights, cux_.data(), cuy_.data(), cuz_.data(), fluid_.eps.data(),
                         cell_dmean.data(), gpx_.data(), gpy_.data(), gpz_.data(), particle_view());
   kernels::drag_coefficients(pv, particle_view(), drag);
-  kernels::deposit_drag(pv, particle_view(), g, cp, beta_sum.data(), beta_v[0].data(),
+  kernels::deposit_drag(pv, particle_view(), g, cp, linear_weights, beta_sum.data(), beta_v[0].data(),
                         beta_v[1].data(), beta_v[2].data());
   for (Index c = 0; c < nc; ++c) {
     const double b = beta_sum[c];
@@ -111,9 +111,11 @@ void Coupling::sample()
   device::HostScope host;
   kernels::cell_fields(fluid_.view(), fluid_.props, cux_.data(), cuy_.data(), cuz_.data(),
                        gpx_.data(), gpy_.data(), gpz_.data());
-  kernels::sample_fluid(dem_.particles.view(), fluid_.grid, cux_.data(), cuy_.data(), cuz_.data(),
-                        fluid_.eps.data(), cell_dmean.data(), gpx_.data(), gpy_.data(), gpz_.data(),
-                        particle_view());
+  kernels::sample_fluid(dem_.particles.view(), fluid_.grid, linear_weights, cux_.data(),
+                        cuy_.data(), cuz_.data(), fluid_.eps.data(), cell_dmean.data(), gpx_.data(),
+                        gpy_.data(), gpz_.data(), particle_view());
+  // The coefficient the next N_c DEM steps use, at the new fluid velocity.
+  kernels::drag_coefficients(dem_.particles.view(), particle_view(), drag);
 }
 
 void Coupling::fluid_step(double dt_f)

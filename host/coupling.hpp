@@ -34,6 +34,7 @@ class Coupling {
 
   DragParams drag;
   int big_species = 0;
+  bool linear_weights = true;  // fluid.void_fraction = "divided_linear" (default) or "divided"
   // Per-particle state by id (see ParticleFluidView).
   std::vector<double> ux, uy, uz, eps, dmean, fx, fy, fz, beta;
   // Per-cell deposition results.

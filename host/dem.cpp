@@ -207,7 +207,7 @@ void DemSystem::compute_forces()
   if (need_build_ || displacement_exceeds_skin()) build_neighbors();
   const ParticleView v = particles.view();
   const kernels::PairView pv = pair_view();
-  kernels::owner_forces(v, pv, wall_history_view(), box, walls, table, dt);
+  kernels::owner_forces(v, pv, wall_history_view(), box, walls, table, dt, lubrication);
   kernels::partner_forces(v, pv);
   if (extra_forces) extra_forces(*this);
 }

@@ -284,6 +284,7 @@ ExperimentResult run_fixed_bed_packed(const Case& c, const RunOptions& opt)
   co.max_iterations = static_cast<int>(c.cg_max_iterations);
   FluidSolver fs(g, pr, co);
   Coupling coupling(dem, fs, drag_params(c), 0);
+  coupling.linear_weights = c.void_fraction == "divided_linear";
   coupling.deposit();
   double emin = 1.0;
   for (double e : fs.eps) emin = std::min(emin, e);

@@ -8,6 +8,9 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include <memory>
+
+#include "coupling.hpp"
 #include "insertion.hpp"
 #include "output.hpp"
 #include "packing_metrics.hpp"
@@ -70,12 +73,56 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
   const long series_every = std::max(1L, std::lround(series_dt / c.dt));
   const std::string ckpt = (std::filesystem::path(opt.out_dir) / "checkpoint.h5").string();
 
+  // Sedimentation in a liquid (Table 4.1: top outlet, bottom wall): the coupled fluid advances one
+  // step every N_c DEM steps (Eq. 2.65).
+  std::unique_ptr<FluidSolver> fluid;
+  std::unique_ptr<Coupling> coupling;
+  long n_c = 0;
+  double dt_f = 0.0, max_fluid_speed = 0.0, max_particle_speed = 0.0;
+  if (c.fluid_enabled) {
+    FluidGrid g;
+    g.nx = c.fluid_cells[0];
+    g.ny = c.fluid_cells[1];
+    g.nz = c.fluid_cells[2];
+    for (int a = 0; a < 3; ++a) g.h[a] = c.fluid_h[a];
+    g.bottom = ZBoundary::Wall;
+    g.top = ZBoundary::Outlet;
+    FluidProps pr;
+    pr.rho = c.fluid_density;
+    pr.mu = c.fluid_viscosity;
+    for (int a = 0; a < 3; ++a) pr.g[a] = c.gravity[a];
+    pr.upwind = c.upwind;
+    CgOptions co;
+    co.precond = c.preconditioner == "jacobi" ? Preconditioner::Jacobi : Preconditioner::Multigrid;
+    co.tolerance = c.cg_tolerance;
+    co.max_iterations = static_cast<int>(c.cg_max_iterations);
+    fluid = std::make_unique<FluidSolver>(g, pr, co);
+    for (int k = 0; k < g.nz; ++k)  // start from the hydrostatic pressure
+      for (int j = 0; j < g.ny; ++j)
+        for (int i = 0; i < g.nx; ++i)
+          fluid->p[g.cell(i, j, k)] = -pr.rho * pr.g[2] * (c.size[2] - (k + 0.5) * g.h[2]);
+    coupling = std::make_unique<Coupling>(dem, *fluid, drag_params(c), 0);
+    coupling->linear_weights = c.void_fraction == "divided_linear";
+    dt_f = c.fluid_dt > 0.0 ? c.fluid_dt : 100.0 * c.dt;
+    n_c = std::max(1L, std::lround(dt_f / c.dt));
+    if (std::fabs(n_c * c.dt - dt_f) > 1e-9 * dt_f)
+      throw CaseError(c.file, "time.fluid_dt", "must be a whole multiple of time.dt (Eq. 2.65)");
+  }
+
   Progress bar("packing", c.end, !opt.quiet);
   bool settled = false;
   double ke = 0.0;
   StepStats last_e;
   char info[128] = "";
   while (dem.time() < c.end - 0.5 * c.dt) {
+    if (coupling && (dem.steps_done() - s0) % n_c == 0) {
+      coupling->fluid_step(dt_f);
+      max_fluid_speed = std::max(max_fluid_speed, fluid->max_speed());
+      if (dt_f > fluid->stable_dt(c.courant) && !opt.force)
+        throw std::runtime_error("fluid step " + std::to_string(dt_f) + " s exceeds the CFL limit " +
+                                 std::to_string(fluid->stable_dt(c.courant)) + " s at t = " +
+                                 std::to_string(dem.time()) + " s (Eq. 2.66); reduce time.fluid_dt");
+    }
     dem.step();
     const long k = dem.steps_done();
     if (k % series_every == 0 || k % check_every == 0) {
@@ -83,8 +130,12 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
       last_e = e;
       ke = e.ke_trans + (c.settle_rotation ? e.ke_rot : 0.0);
       dem.sync_host();
-      double zmax = 0.0;
-      for (Index i = 0; i < n; ++i) zmax = std::max(zmax, p.z[i]);
+      double zmax = 0.0, v2max = 0.0;
+      for (Index i = 0; i < n; ++i) {
+        zmax = std::max(zmax, p.z[i]);
+        v2max = std::max(v2max, p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
+      }
+      max_particle_speed = std::max(max_particle_speed, std::sqrt(v2max));
       if (k % series_every == 0)
         out.series_row(dem.time(), {{"kinetic_energy", e.ke_trans}, {"rotational_energy", e.ke_rot},
                                     {"z_top", zmax}});
@@ -113,6 +164,7 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
 
   dem.contact_stats(coord, ovl);
   out.snapshot(dem.time(), dem.steps_done(), p, &coord);
+  if (fluid) write_fluid_output(opt.out_dir, dem.time(), *fluid);
   out.close();
   dem.pack_history();
   io::write_checkpoint(ckpt, dem.time(), dem.steps_done(), p);
@@ -137,7 +189,15 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
       .set("coordination_mean_bulk", m.coordination_mean_bulk)
       .set("coordination_histogram", m.coordination_histogram)
       .set("max_overlap_ratio", m.max_overlap_ratio)
-      .set("neighbor_builds", dem.neighbor_builds());
+      .set("neighbor_builds", dem.neighbor_builds())
+      .set("max_particle_speed", max_particle_speed);
+  if (fluid) {
+    r.summary.set("max_fluid_speed", max_fluid_speed)
+        .set("fluid_dt", dt_f)
+        .set("coupling_interval", n_c)
+        .set("fluid_cells", static_cast<long>(fluid->grid.ncell()))
+        .set("drag_model", c.drag_model);
+  }
   return r;
 }
 

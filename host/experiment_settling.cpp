@@ -61,6 +61,7 @@ ExperimentResult run_settling(const Case& c, const RunOptions& opt)
 
   DragParams dp = drag_params(c);
   Coupling coupling(dem, fluid, dp, 0);
+  coupling.linear_weights = c.void_fraction == "divided_linear";
 
   const double dt_f = c.fluid_dt > 0.0 ? c.fluid_dt : 100.0 * c.dt;
   const long nc = std::max(1L, std::lround(dt_f / c.dt));

@@ -51,6 +51,15 @@ void setup_dem(const Case& c, DemSystem& dem)
   double dmax = 0.0;
   for (const auto& s : c.species) dmax = std::max(dmax, s.diameter);
   dem.skin = c.skin * dmax;
+  if (c.lubrication_enabled) {
+    // Eqs. 2.34-2.35 in the case's liquid; the neighbour list must reach gaps of range x R.
+    dem.lubrication.enabled = 1;
+    dem.lubrication.mu = c.fluid_viscosity;
+    dem.lubrication.cutoff = c.lubrication_cutoff;
+    dem.lubrication.roughness = c.lubrication_roughness;
+    dem.lubrication.amplification = c.lubrication_amplification ? 1 : 0;
+    dem.skin += dem.lubrication.range * 0.5 * dmax;
+  }
   dem.particles = ParticleSoA(c.contact_capacity);
 }
 
@@ -108,7 +117,8 @@ std::string run_case(const Case& c, const RunOptions& opt)
   if (opt.threads > 0) omp_set_num_threads(opt.threads);
   std::filesystem::create_directories(opt.out_dir);
   const auto t0 = std::chrono::steady_clock::now();
-  ExperimentResult r = c.kind == "collision" ? run_collision(c, opt)
+  ExperimentResult r = c.kind == "collision" && c.fluid_enabled ? run_collision_liquid(c, opt)
+                       : c.kind == "collision" ? run_collision(c, opt)
                        : c.kind == "fixed_bed" ? run_fixed_bed(c, opt)
                        : c.kind == "settling"  ? run_settling(c, opt)
                                                : run_packing(c, opt);

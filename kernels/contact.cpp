@@ -13,13 +13,22 @@
 #include "cakeflow/kernels.hpp"
 #include "contact_law.hpp"
 #include "geometry.hpp"
+#include "lubrication_law.hpp"
 
 namespace cakeflow::kernels {
 
 void owner_forces(const ParticleView& p, const PairView& pv, const WallHistoryView& wh,
-                  const Box& box, const WallSet& walls, const ContactTable& tab, double dt)
+                  const Box& box, const WallSet& walls, const ContactTable& tab, double dt,
+                  const LubricationSet& lub)
 {
   const Index n = p.n;
+  lubrication::LubricationParams lp;
+  lp.mu = lub.mu;
+  lp.cutoff = lub.cutoff;
+  lp.roughness = lub.roughness;
+  lp.range = lub.range;
+  lp.amplification = lub.amplification != 0;
+  const bool lube = lub.enabled != 0;
   parallel_for(n, [=](Index i) {
     const double xi = p.x[i], yi = p.y[i], zi = p.z[i], ri = p.radius[i];
     const double vxi = p.vx[i], vyi = p.vy[i], vzi = p.vz[i];
@@ -41,6 +50,18 @@ void owner_forces(const ParticleView& p, const PairView& pv, const WallHistoryVi
       if (r2 >= rsum * rsum) {
         // Not touching: the contact (if any) has ended and its history is forgotten.
         for (int c = 0; c < kPairRecord; ++c) r[c] = 0.0;
+        // Eq. 2.34 in a liquid: the lubrication force along n while the gap is in range.
+        if (lube) {
+          const double dist = std::sqrt(r2);
+          const double gap = dist - rsum;
+          if (gap < lp.range * (ri < rj ? ri : rj)) {
+            const double nx = dx / dist, ny = dy / dist, nz = dz / dist;
+            const double vn = -((vxi - p.vx[j]) * nx + (vyi - p.vy[j]) * ny + (vzi - p.vz[j]) * nz);
+            const double f = lubrication::sphere_sphere(ri, rj, gap, vn, lp);
+            r[kFx] = f * nx; r[kFy] = f * ny; r[kFz] = f * nz;
+            fxi += r[kFx]; fyi += r[kFy]; fzi += r[kFz];
+          }
+        }
         continue;
       }
       const double dist = std::sqrt(r2);
@@ -61,7 +82,14 @@ void owner_forces(const ParticleView& p, const PairView& pv, const WallHistoryVi
           hertz_mindlin(tab.at(si, p.species[j]), nx, ny, nz, delta, r_eff, m_eff, ri, rj, vrx, vry,
                         vrz, wxi - wjx, wyi - wjy, wzi - wjz, dt, sx, sy, sz);
       r[kSx] = sx; r[kSy] = sy; r[kSz] = sz;
-      r[kFx] = pf.fx; r[kFy] = pf.fy; r[kFz] = pf.fz;
+      double lx = 0.0, ly = 0.0, lz = 0.0;
+      if (lube) {  // Eq. 2.34 through the roughness overlap (sec. 2.4.1)
+        const double vn = -(vrx * nx + vry * ny + vrz * nz);
+        const double f = lubrication::sphere_sphere(ri, rj, -delta, vn, lp);
+        lx = f * nx; ly = f * ny; lz = f * nz;
+      }
+      r[kFx] = pf.fx + lx; r[kFy] = pf.fy + ly; r[kFz] = pf.fz + lz;
+      fxi += lx; fyi += ly; fzi += lz;
       r[kTbx] = pf.tbx; r[kTby] = pf.tby; r[kTbz] = pf.tbz;
       fxi += pf.fx; fyi += pf.fy; fzi += pf.fz;
       txi += pf.tax; tyi += pf.tay; tzi += pf.taz;
@@ -73,6 +101,12 @@ void owner_forces(const ParticleView& p, const PairView& pv, const WallHistoryVi
       const double nx = walls.nx[w], ny = walls.ny[w], nz = walls.nz[w];
       const double dist = (xi - walls.ox[w]) * nx + (yi - walls.oy[w]) * ny + (zi - walls.oz[w]) * nz;
       const double delta = ri - dist;
+      if (lube && delta < lp.roughness * ri && -delta < lp.range * ri) {
+        // Eq. 2.34 sphere-wall (R* = R_i), before and through the roughness overlap.
+        const double vn = -(vxi * nx + vyi * ny + vzi * nz);
+        const double f = lubrication::sphere_wall(ri, -delta, vn, lp);
+        fxi += f * nx; fyi += f * ny; fzi += f * nz;
+      }
       if (delta <= 0.0) {
         wh.sx[s] = wh.sy[s] = wh.sz[s] = 0.0;
         continue;

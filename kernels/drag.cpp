@@ -1,7 +1,8 @@
-// kernels/drag.cpp -- fluid forces on the particles (sec. 2.3.2-2.3.4): drag against the fluid
-// frozen over one fluid step, re-evaluated at every DEM step at the particle's current velocity
-// (so a particle whose response time, Eq. 2.67, is shorter than the fluid step stays stable), plus
-// the pressure-gradient and viscous-stress force sampled at the start of the fluid step.
+// kernels/drag.cpp -- fluid forces on the particles (sec. 2.3.2-2.3.4): the drag coefficient of each
+// particle is evaluated once per fluid step (at the fluid just computed); the drag force
+// beta (u - v) is re-evaluated at every DEM step at the particle's current velocity against the
+// frozen fluid (so a particle whose response time, Eq. 2.67, is shorter than the fluid step stays
+// stable), plus the pressure-gradient and viscous-stress force sampled after the fluid step.
 // One writer per particle.
 #include <cmath>
 
@@ -52,16 +53,14 @@ void drag_coefficients(const ParticleView& p, const ParticleFluidView& pf, const
   });
 }
 
-void add_fluid_forces(const ParticleView& p, const ParticleFluidView& pf, const DragParams& d)
+void add_fluid_forces(const ParticleView& p, const ParticleFluidView& pf, const DragParams&)
 {
   parallel_for(p.n, [=](Index i) {
     const Id id = p.id[i];
     const double sx = pf.ux[id] - p.vx[i], sy = pf.uy[id] - p.vy[i], sz = pf.uz[id] - p.vz[i];
-    const double slip = std::sqrt(sx * sx + sy * sy + sz * sz);
-    const double r = p.radius[i];
-    const double vp = 4.0 / 3.0 * kPiD * r * r * r;
-    // Drag (Eqs. 2.10, 2.31, ...) at the current slip; pressure gradient and stress (Eqs. 2.8-2.9).
-    const double b = vp * particle_k(d, pf.eps[id], 2.0 * r, pf.dmean[id], slip);
+    // Drag at the current velocity with the coefficient of the fluid step; pressure gradient and
+    // stress (Eqs. 2.8-2.9) as sampled.
+    const double b = pf.beta[id];
     p.fx[i] += b * sx + pf.fx[id];
     p.fy[i] += b * sy + pf.fy[id];
     p.fz[i] += b * sz + pf.fz[id];

@@ -91,3 +91,14 @@ set_tests_properties(validation.fixed_bed_dem PROPERTIES LABELS validation TIMEO
 add_test(NAME long.fixed_bed_cell_size_sweep COMMAND validate_fixed_bed sweep ${CMAKE_CURRENT_BINARY_DIR}/out)
 set_tests_properties(long.fixed_bed_cell_size_sweep PROPERTIES LABELS long TIMEOUT 7200)
 cakeflow_test(test_coupling unit test_coupling.cpp)
+
+# Validation (issue 4 (d)): restitution in liquid, lubrication + contact, against Eq. 3.7.
+add_executable(validate_restitution validate_restitution.cpp)
+target_link_libraries(validate_restitution PRIVATE ${CAKEFLOW_LIBS})
+target_compile_definitions(validate_restitution PRIVATE CAKEFLOW_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+add_test(NAME validation.restitution_in_liquid COMMAND validate_restitution ${CMAKE_CURRENT_BINARY_DIR}/out)
+set_tests_properties(validation.restitution_in_liquid PROPERTIES LABELS validation TIMEOUT 400)
+add_test(NAME long.quiescent_bed_stays_at_rest
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/long/quiescent_bed.sh $<TARGET_FILE:cakeflow>
+                 ${CMAKE_CURRENT_BINARY_DIR}/out/quiescent)
+set_tests_properties(long.quiescent_bed_stays_at_rest PROPERTIES LABELS long TIMEOUT 1800)

@@ -60,7 +60,7 @@ struct Deposit {
   std::vector<Index> start, order;
 };
 
-Deposit deposit(Bed& s)
+Deposit deposit(Bed& s, bool linear = false)
 {
   const Index n = s.dem.particles.size(), nc = s.g.ncell();
   std::vector<int> cell(n);
@@ -75,7 +75,7 @@ Deposit deposit(Bed& s)
   d.order.assign(n, 0);
   kernels::counting_sort(cell.data(), n, nc, d.start.data(), d.order.data());
   for (auto* v : {&d.solid, &d.big, &d.mass, &d.md}) v->assign(nc, 0.0);
-  kernels::deposit_volume(s.dem.particles.view(), s.g, {d.start.data(), d.order.data()}, 0,
+  kernels::deposit_volume(s.dem.particles.view(), s.g, {d.start.data(), d.order.data()}, 0, linear,
                           d.solid.data(), d.big.data(), d.mass.data(), d.md.data());
   return d;
 }
@@ -87,8 +87,9 @@ Deposit deposit(Bed& s)
 // Tolerance 1e-14 relative: the two sums differ only in the order of 400 additions.
 TEST(Deposition, ConservesParticleVolumeIncludingPeriodicWrap)
 {
+ for (bool linear : {false, true}) {
   Bed s;
-  const Deposit d = deposit(s);
+  const Deposit d = deposit(s, linear);
   double vp = 0.0, vb = 0.0, vc = 0.0, vcb = 0.0, m = 0.0, mc = 0.0;
   const auto& p = s.dem.particles;
   for (Index i = 0; i < p.size(); ++i) {
@@ -114,6 +115,7 @@ TEST(Deposition, ConservesParticleVolumeIncludingPeriodicWrap)
     }
   EXPECT_GT(left, 0.0);
   EXPECT_GT(right, 0.0);
+ }
 }
 
 // A sphere inside one cell deposits all of its volume there; one centred on the common corner of 8

@@ -50,25 +50,32 @@ namespace kernels {
 // Eq. 2.71-2.73: solid volume per cell (all species, and the biggest species alone), the particle
 // mass and mass / d per cell (for <d>, Eqs. 2.15-2.16). Points outside the grid in z are counted in
 // the boundary cell (volume is conserved exactly); x and y wrap periodically.
+// linear = false: each of the 29 points goes to the cell it lies in (the reference's method);
+// linear = true: each point is shared between the 8 nearest cell centres with trilinear weights, so
+// eps changes continuously as particles move (no jumps of V_p / 29 when a point crosses a face,
+// which would demand a spurious fluid displacement through d eps/dt).
 void deposit_volume(const ParticleView& p, const FluidGrid& g, CellParticles s, int big_species,
-                    double* solid, double* solid_big, double* mass, double* mass_over_d);
+                    bool linear, double* solid, double* solid_big, double* mass, double* mass_over_d);
 // Eq. 2.75 hooks: sum over points of beta_p / 29 and beta_p v_p / 29 per cell [kg/s, kg m/s^2].
 void deposit_drag(const ParticleView& p, const ParticleFluidView& pf, const FluidGrid& g,
-                  CellParticles s, double* beta, double* beta_vx, double* beta_vy, double* beta_vz);
+                  CellParticles s, bool linear, double* beta, double* beta_vx, double* beta_vy,
+                  double* beta_vz);
 // The mean over a particle's 29 points of cell-centred fields (the adjoint of the deposition): the
 // fluid velocity, void fraction and <d> into pf, and the force -V_p (grad p - div tau) into pf.f*.
 // cu*: cell-centred velocity; gp*: cell-centred grad p - div tau [Pa/m].
-void sample_fluid(const ParticleView& p, const FluidGrid& g, const double* cux, const double* cuy,
-                  const double* cuz, const double* eps, const double* dmean, const double* gpx,
-                  const double* gpy, const double* gpz, const ParticleFluidView& pf);
+void sample_fluid(const ParticleView& p, const FluidGrid& g, bool linear, const double* cux,
+                  const double* cuy, const double* cuz, const double* eps, const double* dmean,
+                  const double* gpx, const double* gpy, const double* gpz,
+                  const ParticleFluidView& pf);
 
 // --- drag.cpp ---------------------------------------------------------------------------------
 // The drag coefficient of every particle against the frozen fluid at its current velocity
 // (Eqs. 2.10-2.16 Beetstra with the poly-disperse factor of Eq. 2.11; Eq. 2.31 Ergun; Di Felice;
 // Gidaspow); writes pf.beta[id].
 void drag_coefficients(const ParticleView& p, const ParticleFluidView& pf, const DragParams& d);
-// Adds the fluid forces to every particle: drag beta (u - v) with beta re-evaluated at the current
-// velocity, plus the frozen pressure-gradient / viscous-stress force (one writer per particle).
+// Adds the fluid forces to every particle: drag beta (u - v) at the particle's current velocity
+// (beta from the last drag_coefficients call, the fluid frozen), plus the frozen pressure-gradient /
+// viscous-stress force (one writer per particle).
 void add_fluid_forces(const ParticleView& p, const ParticleFluidView& pf, const DragParams& d);
 
 }  // namespace kernels

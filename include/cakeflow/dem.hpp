@@ -29,6 +29,7 @@ class DemSystem {
   double dt = 1e-6;
   double gravity[3] = {0.0, 0.0, -9.81};
   double skin = 0.0;  // neighbour skin [m]; 0: 0.25 x the largest diameter
+  LubricationSet lubrication;  // off unless a liquid case enables it (the skin must cover its range)
 
   void finalize(bool forces_known = false);
 

@@ -98,7 +98,7 @@ struct WallHistoryView {
 // Pair forces are exactly antisymmetric and every sum has a fixed order: bitwise identical results
 // for any thread count.
 void owner_forces(const ParticleView& p, const PairView& pv, const WallHistoryView& wh,
-                  const Box& box, const WallSet& walls, const ContactTable& tab, double dt);
+                  const Box& box, const WallSet& walls, const ContactTable& tab, double dt, const LubricationSet& lub);
 void partner_forces(const ParticleView& p, const PairView& pv);
 
 // History across a rebuild: pack the touching entries and wall contacts of each particle into its

@@ -43,6 +43,17 @@ struct WallSet {
   int material[kMaxWalls];  // index into ContactTable (>= number of particle species)
 };
 
+// Lubrication between surfaces in a liquid (Eqs. 2.34-2.35, kernels/lubrication_law.hpp): active for
+// gaps below range x R_j, held constant below cutoff x R_j, ending at an overlap of roughness x R_j.
+struct LubricationSet {
+  int enabled = 0;
+  double mu = 0.0;          // fluid viscosity [Pa s]
+  double cutoff = 0.001;    // x R_j
+  double roughness = 0.01;  // x R_j
+  double range = 1.0;       // x R_j
+  int amplification = 1;    // Eq. 2.35 (1) or the classical R*/h (0)
+};
+
 // Simulation box; periodic axes wrap positions and use the minimum image for pair distances.
 struct Box {
   double lo[3] = {0, 0, 0};

@@ -1,0 +1,87 @@
+// Validation of lubrication + contact in a liquid (issue 4 (d); reference sec. 4.3.2, Fig. 4.3):
+// ZrO2 spheres (200-800 um, dry e_n 0.846, roughness 0.01 R) hitting the wall in ethanol and water,
+// released from rest or launched, through cases/collision_liquid.toml. The effective restitution must
+// lie within +-0.1 of Eq. 3.7 for 10 <= St <= 1000 and below 0.05 for St < 7 (the issue's bounds;
+// Eq. 3.7 is a fit through measured data with about that scatter, Fig. 4.3). Writes OUT/restitution.md.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "run.hpp"
+
+using namespace cakeflow;
+
+namespace {
+
+double key(const std::string& json, const std::string& k)
+{
+  const auto at = json.find("\"" + k + "\": ");
+  if (at == std::string::npos) return NAN;
+  return std::stod(json.substr(at + k.size() + 4));
+}
+
+}  // namespace
+
+int main(int argc, char** argv)
+{
+  const std::string out = argc > 1 ? argv[1] : "out";
+  std::filesystem::create_directories(out);
+  struct Run {
+    const char* liquid;
+    double d, v;  // v = 0: released from rest 5 mm above the wall
+  } runs[] = {{"ethanol", 120e-6, 0.0}, {"ethanol", 200e-6, 0.0}, {"water", 200e-6, 0.0}, {"ethanol", 300e-6, 0.3},
+              {"ethanol", 500e-6, 0.0}, {"water", 500e-6, 0.5},   {"ethanol", 800e-6, 0.0},
+              {"ethanol", 800e-6, 1.0}, {"ethanol", 800e-6, 2.0}};
+  std::ofstream t(out + "/restitution.md");
+  t << "| liquid | d [um] | impact [m/s] | St (Eq. 3.1) | e (cakeflow) | e (Eq. 3.7) | difference |\n"
+       "|---|---|---|---|---|---|---|\n";
+  int failures = 0;
+  int k = 0;
+  for (const Run& r : runs) {
+    char b[64];
+    std::vector<std::string> sets;
+    std::snprintf(b, sizeof b, "species.particle.diameter=%.9g", r.d);
+    sets.push_back(b);
+    if (std::string(r.liquid) == "water") {
+      sets.push_back("fluid.density=1000");
+      sets.push_back("fluid.viscosity=1e-3");
+    }
+    // h = 3 d on a column of 12 h x 12 h x 14 h... kept divisible: 4 x 4 x 14 cells.
+    const double h = 3.0 * r.d;
+    std::snprintf(b, sizeof b, "domain.cell_size=%.9g", h);
+    sets.push_back(b);
+    std::snprintf(b, sizeof b, "domain.size=[%.9g,%.9g,%.9g]", 4 * h, 4 * h, 14 * h);
+    sets.push_back(b);
+    if (r.v == 0.0) {  // released from rest: 5 mm above the wall, or 10 h for small spheres
+      std::snprintf(b, sizeof b, "experiment.release_height=%.9g", std::min(5e-3, 10.0 * h));
+      sets.push_back(b);
+    }
+    if (r.v > 0.0) {
+      std::snprintf(b, sizeof b, "experiment.impact_velocity=%.9g", r.v);
+      sets.push_back(b);
+      sets.push_back("experiment.release_height=0");
+    }
+    const Case c = load_case(std::string(CAKEFLOW_SOURCE_DIR) + "/cases/collision_liquid.toml", sets);
+    RunOptions o;
+    o.quiet = true;
+    o.out_dir = out + "/restitution_" + std::to_string(k++);
+    const std::string s = run_case(c, o);
+    const double e = key(s, "restitution"), st = key(s, "stokes_number"), e37 = key(s, "stokes_restitution");
+    bool ok = true;
+    if (st < 7.0) ok = e < 0.05;
+    else if (st >= 10.0 && st <= 1000.0) ok = std::fabs(e - e37) <= 0.1;
+    if (!ok) ++failures;
+    std::printf("%-7s d %3.0f um, impact %.3f m/s: St %7.1f, e %.3f, Eq. 3.7 %.3f %s\n", r.liquid,
+                r.d * 1e6, key(s, "impact_velocity"), st, e, e37, ok ? "" : " OUT OF BOUNDS");
+    char line[256];
+    std::snprintf(line, sizeof line, "| %s | %.0f | %.3f | %.1f | %.3f | %.3f | %+.3f |\n", r.liquid,
+                  r.d * 1e6, key(s, "impact_velocity"), st, e, e37, e - e37);
+    t << line;
+  }
+  std::printf("table written to %s/restitution.md; %d out of bounds\n", out.c_str(), failures);
+  return failures == 0 ? 0 : 1;
+}
