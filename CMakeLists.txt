@@ -80,6 +80,7 @@ add_library(cakeflow_host OBJECT
   host/experiment_fixed_bed.cpp
   host/experiment_settling.cpp
   host/experiment_collision_liquid.cpp
+  host/experiment_suspension.cpp
   host/packing_metrics.cpp
   host/peer_dump.cpp
   host/run.cpp)

@@ -266,9 +266,16 @@ void check_fluid(Case& c, const std::string& file)
   if (!c.periodic[0] || !c.periodic[1])
     throw CaseError(file, "domain.periodic",
                     "the fluid phase needs periodic x and y (Table 4.1, vertical sides)");
-  if (c.periodic[2])
+  if (c.periodic[2] != (c.kind == "suspension"))
     throw CaseError(file, "domain.periodic",
-                    "z must not be periodic with the fluid phase (Table 4.1: top and bottom boundaries)");
+                    c.kind == "suspension"
+                        ? "a suspension is periodic in x, y and z: set [true, true, true]"
+                        : "z must not be periodic with the fluid phase (Table 4.1: top and bottom boundaries)");
+  if (c.kind == "suspension") {
+    c.fluid_boundary = "periodic";
+    if (c.inlet_velocity != 0.0)
+      throw CaseError(file, "fluid.inlet_velocity", "a periodic suspension has no inlet; set it to 0");
+  }
   if (c.fluid_boundary == "sedimentation" && c.inlet_velocity != 0.0)
     throw CaseError(file, "fluid.inlet_velocity",
                     "is " + fmt(c.inlet_velocity) + " m/s but fluid.boundary = \"sedimentation\" has "
@@ -505,10 +512,12 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
   r.check_unused();
 
   // Which kinds this build runs, and what the fluid ones need.
-  if (c.kind == "consolidation" || c.kind == "suspension")
+  if (c.kind == "consolidation")
     throw CaseError(file, "experiment.kind",
-                    "'" + c.kind + "' is not in this build yet; it runs 'collision', 'packing' (dry), "
-                    "'fixed_bed' and 'settling'");
+                    "'consolidation' is not in this build yet; it runs 'collision', 'packing', "
+                    "'fixed_bed', 'settling' and 'suspension'");
+  if (c.kind == "suspension" && !c.fluid_enabled)
+    throw CaseError(file, "fluid.enabled", "a suspension case needs fluid.enabled = true");
   if (c.kind == "settling" && !c.fluid_enabled)
     throw CaseError(file, "fluid.enabled", "a settling case needs fluid.enabled = true");
   if (c.lubrication_enabled && !c.fluid_enabled)

@@ -121,6 +121,7 @@ std::string run_case(const Case& c, const RunOptions& opt)
                        : c.kind == "collision" ? run_collision(c, opt)
                        : c.kind == "fixed_bed" ? run_fixed_bed(c, opt)
                        : c.kind == "settling"  ? run_settling(c, opt)
+                       : c.kind == "suspension" ? run_suspension(c, opt)
                                                : run_packing(c, opt);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 

@@ -38,6 +38,7 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt);
 ExperimentResult run_fixed_bed(const Case& c, const RunOptions& opt);
 ExperimentResult run_settling(const Case& c, const RunOptions& opt);
 ExperimentResult run_collision_liquid(const Case& c, const RunOptions& opt);
+ExperimentResult run_suspension(const Case& c, const RunOptions& opt);
 // DIR/fluid.h5 + DIR/fluid.xdmf: pressure, void fraction, drag coefficient and the cell-centred
 // velocity of the fluid's current state.
 void write_fluid_output(const std::string& dir, double time, FluidSolver& fluid);

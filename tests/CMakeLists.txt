@@ -102,3 +102,10 @@ add_test(NAME long.quiescent_bed_stays_at_rest
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/long/quiescent_bed.sh $<TARGET_FILE:cakeflow>
                  ${CMAKE_CURRENT_BINARY_DIR}/out/quiescent)
 set_tests_properties(long.quiescent_bed_stays_at_rest PROPERTIES LABELS long TIMEOUT 1800)
+
+# Validation (issue 4 (f)): hindered settling against Richardson-Zaki.
+add_executable(validate_suspension validate_suspension.cpp)
+target_link_libraries(validate_suspension PRIVATE ${CAKEFLOW_LIBS})
+target_compile_definitions(validate_suspension PRIVATE CAKEFLOW_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+add_test(NAME validation.suspension_richardson_zaki COMMAND validate_suspension ${CMAKE_CURRENT_BINARY_DIR}/out)
+set_tests_properties(validation.suspension_richardson_zaki PROPERTIES LABELS validation TIMEOUT 400)

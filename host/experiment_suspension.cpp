@@ -1,0 +1,168 @@
+// host/experiment_suspension.cpp -- case kind `suspension`: homogeneous hindered settling of a
+// uniform suspension in a box periodic in x, y and z (no walls), two-way coupled. The mixture's
+// weight is carried by a uniform mean pressure gradient G = rho_mix g imposed on both phases (Model A:
+// the fluid feels -eps G, each particle -V_p G), so the mixture does not accelerate and the volume
+// momentum stays zero. A batch sedimentation (Richardson-Zaki, u_t eps^n) is the frame of zero
+// VOLUME flux; the box drifts against it at j = eps <u> + (1 - eps) <v> (the zero-momentum frame
+// has eps rho_f <u> = -(1 - eps) rho_p <v>), so the suspension velocity is <v> - j.
+#include <cmath>
+#include <cstdio>
+
+#include "coupling.hpp"
+#include "insertion.hpp"
+#include "output.hpp"
+#include "progress.hpp"
+#include "run.hpp"
+
+namespace cakeflow {
+
+namespace {
+
+// Richardson-Zaki exponent from the terminal Reynolds number (Richardson & Zaki 1954, d/D -> 0).
+double richardson_zaki_n(double re)
+{
+  if (re < 0.2) return 4.65;
+  if (re < 1.0) return 4.4 * std::pow(re, -0.03);
+  if (re < 500.0) return 4.4 * std::pow(re, -0.1);
+  return 2.4;
+}
+
+// Terminal velocity of one sphere on the standard drag curve, C_D = 24/Re (1 + 0.15 Re^0.687)
+// (Schiller-Naumann, within a few per cent of measured drag up to Re ~ 800; at Re < 1 it is the
+// Oseen-corrected Stokes law, where Turton-Clark's fit is 5-8 % low), by fixed-point iteration.
+double terminal_velocity_standard(double d, double rho_p, double rho_f, double mu, double g)
+{
+  const double stokes = (rho_p - rho_f) * g * d * d / (18.0 * mu);
+  double u = stokes;
+  for (int it = 0; it < 200; ++it) u = stokes / (1.0 + 0.15 * std::pow(rho_f * u * d / mu, 0.687));
+  return u;
+}
+
+}  // namespace
+
+ExperimentResult run_suspension(const Case& c, const RunOptions& opt)
+{
+  if (c.species.size() != 1)
+    throw CaseError(c.file, "species", "a suspension case takes one species");
+  const SpeciesSpec& sp = c.species.front();
+  DemSystem dem;
+  setup_dem(c, dem);
+  insert_particles(c, dem.box, dem.particles);
+  ParticleSoA& p = dem.particles;
+  const Index n = p.size();
+  if (n == 0) throw CaseError(c.file, "species", "the case inserts no particles");
+  const double u_t = turton_clark_velocity(sp.diameter, sp.density, c.fluid_density, c.fluid_viscosity,
+                                           std::fabs(c.gravity[2]));
+  check_time_step(c, std::max(4.0 * u_t, 1e-3), opt.force);
+  dem.finalize();
+
+  const double box_volume = c.size[0] * c.size[1] * c.size[2];
+  double solid = 0.0;
+  for (Index i = 0; i < n; ++i) solid += 4.0 / 3.0 * 3.14159265358979323846 * std::pow(p.radius[i], 3);
+  const double eps_mean = 1.0 - solid / box_volume;
+  const double rho_mix = eps_mean * c.fluid_density + (1.0 - eps_mean) * sp.density;
+  double G[3];
+  for (int a = 0; a < 3; ++a) G[a] = rho_mix * c.gravity[a];
+
+  FluidGrid g;
+  g.nx = c.fluid_cells[0];
+  g.ny = c.fluid_cells[1];
+  g.nz = c.fluid_cells[2];
+  for (int a = 0; a < 3; ++a) g.h[a] = c.fluid_h[a];
+  g.bottom = g.top = ZBoundary::Periodic;
+  FluidProps pr;
+  pr.rho = c.fluid_density;
+  pr.mu = c.fluid_viscosity;
+  for (int a = 0; a < 3; ++a) pr.g[a] = c.gravity[a];
+  pr.upwind = c.upwind;
+  CgOptions co;
+  co.precond = c.preconditioner == "jacobi" ? Preconditioner::Jacobi : Preconditioner::Multigrid;
+  co.tolerance = c.cg_tolerance;
+  co.max_iterations = static_cast<int>(c.cg_max_iterations);
+  FluidSolver fluid(g, pr, co);
+  Coupling coupling(dem, fluid, drag_params(c), 0);
+  coupling.linear_weights = c.void_fraction == "divided_linear";
+  const double dt_f = c.fluid_dt > 0.0 ? c.fluid_dt : 100.0 * c.dt;
+  const long nc = std::max(1L, std::lround(dt_f / c.dt));
+  if (std::fabs(nc * c.dt - dt_f) > 1e-9 * dt_f)
+    throw CaseError(c.file, "time.fluid_dt", "must be a whole multiple of time.dt (Eq. 2.65)");
+
+  io::ResultWriter out(opt.out_dir);
+  out.attribute("case", c.file);
+  out.attribute("kind", c.kind);
+  Progress bar("suspension", c.end, !opt.quiet);
+  // The suspension velocity is averaged over the second half of the run (the first half lets the
+  // particles reach their hindered velocity and the fluid its return flow).
+  double sum_v = 0.0, sum_flux = 0.0, t = 0.0;
+  long samples = 0, steps = 0;
+  const Index nl = static_cast<Index>(g.nx) * g.ny;
+  while (t < c.end * (1 - 1e-12)) {
+    coupling.deposit();
+    for (Index k = 0; k < g.ncell(); ++k) {  // -eps G on the fluid
+      fluid.fx[k] = -fluid.eps[k] * G[0];
+      fluid.fy[k] = -fluid.eps[k] * G[1];
+      fluid.fz[k] = -fluid.eps[k] * G[2];
+    }
+    fluid.step(dt_f);
+    coupling.sample();
+    for (Index i = 0; i < n; ++i) {  // -V_p G on the particles
+      const double vp = 4.0 / 3.0 * 3.14159265358979323846 * std::pow(p.radius[i], 3);
+      const Id id = p.id[i];
+      coupling.fx[id] -= vp * G[0];
+      coupling.fy[id] -= vp * G[1];
+      coupling.fz[id] -= vp * G[2];
+    }
+    for (long s = 0; s < nc; ++s) dem.step();
+    steps += nc;
+    t = dem.time();
+    dem.sync_host();
+    double vz = 0.0, solid_flux = 0.0;
+    for (Index i = 0; i < n; ++i) {
+      vz += p.vz[i];
+      solid_flux += 4.0 / 3.0 * 3.14159265358979323846 * std::pow(p.radius[i], 3) * p.vz[i];
+    }
+    vz /= static_cast<double>(n);
+    solid_flux /= box_volume;
+    double flux = 0.0;  // superficial fluid flux through the z-faces of one layer
+    for (Index a = 0; a < nl; ++a) flux += 0.5 * (fluid.eps[a] + fluid.eps[a + nl * (g.nz - 1)]) * fluid.w[a];
+    flux /= static_cast<double>(nl);
+    const double j = flux + solid_flux;  // mixture volume flux
+    if (t >= 0.5 * c.end) {
+      sum_v += vz - j;
+      sum_flux += j;
+      ++samples;
+    }
+    out.series_row(t, {{"mean_particle_velocity_z", vz}, {"fluid_flux_z", flux}, {"volume_flux_z", j}});
+    char extra[96];
+    std::snprintf(extra, sizeof extra, "<v> %.4e m/s", -vz);
+    bar.update(t, extra);
+  }
+  bar.finish();
+  write_fluid_output(opt.out_dir, t, fluid);
+  out.close();
+
+  const double us = samples > 0 ? -sum_v / samples : 0.0;
+  const double u_sn = terminal_velocity_standard(sp.diameter, sp.density, c.fluid_density,
+                                                 c.fluid_viscosity, std::fabs(c.gravity[2]));
+  const double re_t = c.fluid_density * u_sn * sp.diameter / c.fluid_viscosity;
+  const double nrz = richardson_zaki_n(re_t);
+  ExperimentResult r;
+  r.n_particles = n;
+  r.steps = steps;
+  r.sim_time = t;
+  r.particle_steps = steps * n;
+  r.summary.set("suspension_velocity", us)
+      .set("void_fraction", eps_mean)
+      .set("terminal_velocity", u_sn)
+      .set("terminal_velocity_turton_clark", u_t)
+      .set("terminal_reynolds_number", re_t)
+      .set("richardson_zaki_exponent", nrz)
+      .set("richardson_zaki_velocity", u_sn * std::pow(eps_mean, nrz))
+      .set("mixture_volume_flux", samples > 0 ? sum_flux / samples : 0.0)
+      .set("drag_model", c.drag_model)
+      .set("fluid_dt", dt_f)
+      .set("coupling_interval", nc);
+  return r;
+}
+
+}  // namespace cakeflow
