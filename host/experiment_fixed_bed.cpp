@@ -82,24 +82,9 @@ ExperimentResult run_fixed_bed(const Case& c, const RunOptions& opt)
   if (c.species.size() != 1)
     throw CaseError(c.file, "species", "a fixed_bed with a prescribed void fraction takes one species (its diameter sets the drag)");
   const double d = c.species.front().diameter;
-  FluidGrid g;
-  g.nx = c.fluid_cells[0];
-  g.ny = c.fluid_cells[1];
-  g.nz = c.fluid_cells[2];
-  for (int a = 0; a < 3; ++a) g.h[a] = c.fluid_h[a];
-  g.bottom = ZBoundary::Outlet;
-  g.top = ZBoundary::Inlet;
-  FluidProps pr;
-  pr.rho = c.fluid_density;
-  pr.mu = c.fluid_viscosity;
-  for (int a = 0; a < 3; ++a) pr.g[a] = c.gravity[a];
-  pr.inlet_velocity = c.inlet_velocity;
-  pr.upwind = c.upwind;
-  CgOptions co;
-  co.precond = c.preconditioner == "jacobi" ? Preconditioner::Jacobi : Preconditioner::Multigrid;
-  co.tolerance = c.cg_tolerance;
-  co.max_iterations = static_cast<int>(c.cg_max_iterations);
-  FluidSolver fs(g, pr, co);
+  FluidSolver fs = make_fluid(c, ZBoundary::Outlet, ZBoundary::Inlet, false);
+  const FluidGrid& g = fs.grid;
+  const FluidProps& pr = fs.props;
 
   // The bed: eps below bed.height, volume-weighted in the cut cell; clear liquid above.
   int full_layers = 0;
@@ -265,24 +250,9 @@ ExperimentResult run_fixed_bed_packed(const Case& c, const RunOptions& opt)
     vsum += 4.0 / 3.0 * 3.14159265358979323846 * std::pow(p.radius[i], 3);
   }
 
-  FluidGrid g;
-  g.nx = c.fluid_cells[0];
-  g.ny = c.fluid_cells[1];
-  g.nz = c.fluid_cells[2];
-  for (int a = 0; a < 3; ++a) g.h[a] = c.fluid_h[a];
-  g.bottom = ZBoundary::Outlet;
-  g.top = ZBoundary::Inlet;
-  FluidProps pr;
-  pr.rho = c.fluid_density;
-  pr.mu = c.fluid_viscosity;
-  for (int a = 0; a < 3; ++a) pr.g[a] = c.gravity[a];
-  pr.inlet_velocity = c.inlet_velocity;
-  pr.upwind = c.upwind;
-  CgOptions co;
-  co.precond = c.preconditioner == "jacobi" ? Preconditioner::Jacobi : Preconditioner::Multigrid;
-  co.tolerance = c.cg_tolerance;
-  co.max_iterations = static_cast<int>(c.cg_max_iterations);
-  FluidSolver fs(g, pr, co);
+  FluidSolver fs = make_fluid(c, ZBoundary::Outlet, ZBoundary::Inlet, false);
+  const FluidGrid& g = fs.grid;
+  const FluidProps& pr = fs.props;
   Coupling coupling(dem, fs, drag_params(c), 0);
   coupling.linear_weights = c.void_fraction == "divided_linear";
   coupling.deposit();

@@ -36,28 +36,9 @@ ExperimentResult run_settling(const Case& c, const RunOptions& opt)
   dem.particles.add(0, 0, 0.5 * c.size[0], 0.5 * c.size[1], z0, 0.5 * sp.diameter, sp.density);
   dem.finalize();
 
-  FluidGrid g;
-  g.nx = c.fluid_cells[0];
-  g.ny = c.fluid_cells[1];
-  g.nz = c.fluid_cells[2];
-  for (int a = 0; a < 3; ++a) g.h[a] = c.fluid_h[a];
-  g.bottom = ZBoundary::Wall;
-  g.top = ZBoundary::Outlet;
-  FluidProps pr;
-  pr.rho = c.fluid_density;
-  pr.mu = c.fluid_viscosity;
-  for (int a = 0; a < 3; ++a) pr.g[a] = c.gravity[a];
-  pr.upwind = c.upwind;
-  CgOptions co;
-  co.precond = c.preconditioner == "jacobi" ? Preconditioner::Jacobi : Preconditioner::Multigrid;
-  co.tolerance = c.cg_tolerance;
-  co.max_iterations = static_cast<int>(c.cg_max_iterations);
-  FluidSolver fluid(g, pr, co);
-  // Start from the hydrostatic pressure (the first projection would find it anyway).
-  for (int k = 0; k < g.nz; ++k)
-    for (int j = 0; j < g.ny; ++j)
-      for (int i = 0; i < g.nx; ++i)
-        fluid.p[g.cell(i, j, k)] = -pr.rho * pr.g[2] * (c.size[2] - (k + 0.5) * g.h[2]);
+  FluidSolver fluid = make_fluid(c, ZBoundary::Wall, ZBoundary::Outlet, true);
+  const FluidGrid& g = fluid.grid;
+  const FluidProps& pr = fluid.props;
 
   DragParams dp = drag_params(c);
   Coupling coupling(dem, fluid, dp, 0);

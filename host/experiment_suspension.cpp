@@ -64,22 +64,8 @@ ExperimentResult run_suspension(const Case& c, const RunOptions& opt)
   double G[3];
   for (int a = 0; a < 3; ++a) G[a] = rho_mix * c.gravity[a];
 
-  FluidGrid g;
-  g.nx = c.fluid_cells[0];
-  g.ny = c.fluid_cells[1];
-  g.nz = c.fluid_cells[2];
-  for (int a = 0; a < 3; ++a) g.h[a] = c.fluid_h[a];
-  g.bottom = g.top = ZBoundary::Periodic;
-  FluidProps pr;
-  pr.rho = c.fluid_density;
-  pr.mu = c.fluid_viscosity;
-  for (int a = 0; a < 3; ++a) pr.g[a] = c.gravity[a];
-  pr.upwind = c.upwind;
-  CgOptions co;
-  co.precond = c.preconditioner == "jacobi" ? Preconditioner::Jacobi : Preconditioner::Multigrid;
-  co.tolerance = c.cg_tolerance;
-  co.max_iterations = static_cast<int>(c.cg_max_iterations);
-  FluidSolver fluid(g, pr, co);
+  FluidSolver fluid = make_fluid(c, ZBoundary::Periodic, ZBoundary::Periodic, false);
+  const FluidGrid& g = fluid.grid;
   Coupling coupling(dem, fluid, drag_params(c), 0);
   coupling.linear_weights = c.void_fraction == "divided_linear";
   const double dt_f = c.fluid_dt > 0.0 ? c.fluid_dt : 100.0 * c.dt;

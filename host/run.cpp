@@ -76,6 +76,34 @@ void check_time_step(const Case& c, double v_max, bool force)
   }
 }
 
+FluidSolver make_fluid(const Case& c, ZBoundary bottom, ZBoundary top, bool hydrostatic)
+{
+  FluidGrid g;
+  g.nx = c.fluid_cells[0];
+  g.ny = c.fluid_cells[1];
+  g.nz = c.fluid_cells[2];
+  for (int a = 0; a < 3; ++a) g.h[a] = c.fluid_h[a];
+  g.bottom = bottom;
+  g.top = top;
+  FluidProps pr;
+  pr.rho = c.fluid_density;
+  pr.mu = c.fluid_viscosity;
+  for (int a = 0; a < 3; ++a) pr.g[a] = c.gravity[a];
+  pr.inlet_velocity = (bottom == ZBoundary::Inlet || top == ZBoundary::Inlet) ? c.inlet_velocity : 0.0;
+  pr.upwind = c.upwind;
+  CgOptions co;
+  co.precond = c.preconditioner == "jacobi" ? Preconditioner::Jacobi : Preconditioner::Multigrid;
+  co.tolerance = c.cg_tolerance;
+  co.max_iterations = static_cast<int>(c.cg_max_iterations);
+  FluidSolver fluid(g, pr, co);
+  if (hydrostatic)
+    for (int k = 0; k < g.nz; ++k)
+      for (int j = 0; j < g.ny; ++j)
+        for (int i = 0; i < g.nx; ++i)
+          fluid.p[g.cell(i, j, k)] = -pr.rho * pr.g[2] * (c.size[2] - (k + 0.5) * g.h[2]);
+  return fluid;
+}
+
 void write_fluid_output(const std::string& dir, double time, FluidSolver& fs)
 {
   const FluidGrid& g = fs.grid;

@@ -39,6 +39,10 @@ ExperimentResult run_fixed_bed(const Case& c, const RunOptions& opt);
 ExperimentResult run_settling(const Case& c, const RunOptions& opt);
 ExperimentResult run_collision_liquid(const Case& c, const RunOptions& opt);
 ExperimentResult run_suspension(const Case& c, const RunOptions& opt);
+// The fluid of a case: the grid of domain.cell_size (Case::fluid_cells), [fluid] properties, the
+// CG options, gravity, and the z boundaries given; with `hydrostatic` the pressure starts from the
+// hydrostatic field of a column whose top face is at p = 0 (a top outlet).
+FluidSolver make_fluid(const Case& c, ZBoundary bottom, ZBoundary top, bool hydrostatic);
 // DIR/fluid.h5 + DIR/fluid.xdmf: pressure, void fraction, drag coefficient and the cell-centred
 // velocity of the fluid's current state.
 void write_fluid_output(const std::string& dir, double time, FluidSolver& fluid);

@@ -124,6 +124,21 @@ inline bool may_touch(const FluidGrid& g, bool linear, double x, double y, doubl
   return true;
 }
 
+// Summed weight in cell c = (i, j, k) of the 29 points of particle n: 29 phi_n (Eq. 2.71).
+inline double points_in_cell(const FluidGrid& g, bool linear, const ParticleView& p, Index n, int i,
+                             int j, int k, Index c)
+{
+  const double r = p.radius[n];
+  if (!may_touch(g, linear, p.x[n], p.y[n], p.z[n], r, i, j, k)) return 0.0;
+  double inside = 0.0;
+  for (int q = 0; q < kDividedPoints; ++q) {
+    double ox, oy, oz;
+    divided_point(q, r, ox, oy, oz);
+    inside += point_weight(g, linear, p.x[n] + ox, p.y[n] + oy, p.z[n] + oz, i, j, k, c);
+  }
+  return inside;
+}
+
 // Distinct neighbour offsets along a periodic axis of n cells: {-1, 0, 1}, or fewer when the wrap
 // would visit a cell twice.
 inline int offsets(int n, int reach, int* o)
@@ -177,16 +192,10 @@ void deposit_volume(const ParticleView& p, const FluidGrid& g, CellParticles s, 
               ck = static_cast<int>(c / (static_cast<Index>(g.nx) * g.ny));
     double vs = 0.0, vb = 0.0, m = 0.0, md = 0.0;
     for_neighbourhood(g, s, c, linear ? 2 : 1, [&](Index i) {
-      const double r = p.radius[i];
-      if (!may_touch(g, linear, p.x[i], p.y[i], p.z[i], r, ci, cj, ck)) return;
-      double inside = 0.0;
-      for (int q = 0; q < kDividedPoints; ++q) {
-        double ox, oy, oz;
-        divided_point(q, r, ox, oy, oz);
-        inside += point_weight(g, linear, p.x[i] + ox, p.y[i] + oy, p.z[i] + oz, ci, cj, ck, c);
-      }
+      const double inside = points_in_cell(g, linear, p, i, ci, cj, ck, c);
       if (inside == 0.0) return;
       // Eq. 2.71: phi_i V_pi with phi_i = (weight of the points in the cell) / 29.
+      const double r = p.radius[i];
       const double phi = inside / kDividedPoints;
       const double v = 4.0 / 3.0 * kPi * r * r * r * phi;
       vs += v;
@@ -210,14 +219,7 @@ void deposit_drag(const ParticleView& p, const ParticleFluidView& pf, const Flui
               ck = static_cast<int>(c / (static_cast<Index>(g.nx) * g.ny));
     double b = 0.0, bx = 0.0, by = 0.0, bz = 0.0;
     for_neighbourhood(g, s, c, linear ? 2 : 1, [&](Index i) {
-      const double r = p.radius[i];
-      if (!may_touch(g, linear, p.x[i], p.y[i], p.z[i], r, ci, cj, ck)) return;
-      double inside = 0.0;
-      for (int q = 0; q < kDividedPoints; ++q) {
-        double ox, oy, oz;
-        divided_point(q, r, ox, oy, oz);
-        inside += point_weight(g, linear, p.x[i] + ox, p.y[i] + oy, p.z[i] + oz, ci, cj, ck, c);
-      }
+      const double inside = points_in_cell(g, linear, p, i, ci, cj, ck, c);
       if (inside == 0.0) return;
       const double w = pf.beta[p.id[i]] * inside / kDividedPoints;
       b += w;

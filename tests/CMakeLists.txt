@@ -70,6 +70,7 @@ cakeflow_test(test_lubrication unit test_lubrication.cpp)
 # Validation (issue 4 (a), (b)): one settling sphere against Turton-Clark; the h/d_p sweep is `long`.
 add_executable(validate_settling validate_settling.cpp)
 target_link_libraries(validate_settling PRIVATE ${CAKEFLOW_LIBS})
+target_include_directories(validate_settling PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(validate_settling PRIVATE CAKEFLOW_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_test(NAME validation.settling_zro2_ethanol
          COMMAND validate_settling zro2_ethanol ${CMAKE_CURRENT_BINARY_DIR}/out)
@@ -85,6 +86,7 @@ set_tests_properties(long.settling_cell_size_sweep PROPERTIES LABELS long TIMEOU
 # Validation (issue 4 (c), (e)): flow through a DEM-made bed; the h/d_p table is `long`.
 add_executable(validate_fixed_bed validate_fixed_bed.cpp)
 target_link_libraries(validate_fixed_bed PRIVATE ${CAKEFLOW_LIBS})
+target_include_directories(validate_fixed_bed PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(validate_fixed_bed PRIVATE CAKEFLOW_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_test(NAME validation.fixed_bed_dem COMMAND validate_fixed_bed dem ${CMAKE_CURRENT_BINARY_DIR}/out)
 set_tests_properties(validation.fixed_bed_dem PROPERTIES LABELS validation TIMEOUT 400)
@@ -95,6 +97,7 @@ cakeflow_test(test_coupling unit test_coupling.cpp)
 # Validation (issue 4 (d)): restitution in liquid, lubrication + contact, against Eq. 3.7.
 add_executable(validate_restitution validate_restitution.cpp)
 target_link_libraries(validate_restitution PRIVATE ${CAKEFLOW_LIBS})
+target_include_directories(validate_restitution PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(validate_restitution PRIVATE CAKEFLOW_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_test(NAME validation.restitution_in_liquid COMMAND validate_restitution ${CMAKE_CURRENT_BINARY_DIR}/out)
 set_tests_properties(validation.restitution_in_liquid PROPERTIES LABELS validation TIMEOUT 400)
@@ -106,6 +109,7 @@ set_tests_properties(long.quiescent_bed_stays_at_rest PROPERTIES LABELS long TIM
 # Validation (issue 4 (f)): hindered settling against Richardson-Zaki.
 add_executable(validate_suspension validate_suspension.cpp)
 target_link_libraries(validate_suspension PRIVATE ${CAKEFLOW_LIBS})
+target_include_directories(validate_suspension PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(validate_suspension PRIVATE CAKEFLOW_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_test(NAME validation.suspension_richardson_zaki COMMAND validate_suspension ${CMAKE_CURRENT_BINARY_DIR}/out)
 set_tests_properties(validation.suspension_richardson_zaki PROPERTIES LABELS validation TIMEOUT 400)

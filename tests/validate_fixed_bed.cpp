@@ -14,17 +14,13 @@
 #include <vector>
 
 #include "run.hpp"
+#include "validate_support.hpp"
 
 using namespace cakeflow;
 
 namespace {
 
-double key(const std::string& json, const std::string& k)
-{
-  const auto at = json.find("\"" + k + "\": ");
-  if (at == std::string::npos) return NAN;
-  return std::stod(json.substr(at + k.size() + 4));
-}
+double key(const std::string& json, const std::string& k) { return cftest::summary_number(json, k); }
 
 std::string run(const std::vector<std::string>& sets, const std::string& out, const std::string& restart = "")
 {
