@@ -9,6 +9,11 @@ namespace cakeflow {
 Coupling::Coupling(DemSystem& dem, FluidSolver& fluid, const DragParams& d, int big)
     : drag(d), big_species(big), dem_(dem), fluid_(fluid)
 {
+  // The coupling's per-particle arrays live on the host in this version: with the DEM on an offload
+  // device (CAKEFLOW_DEVICE=gpu) its force kernel would read them through host addresses.
+  if (device::present())
+    throw std::runtime_error("the coupled DEM-CFD solver runs on the host in this version; unset "
+                             "CAKEFLOW_DEVICE for cases with fluid.enabled = true");
   const Index n = dem.particles.size();
   Id max_id = -1;
   for (Id id : dem.particles.id) max_id = std::max(max_id, id);
