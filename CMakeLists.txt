@@ -21,6 +21,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(CLI11 REQUIRED)
 find_path(TOML11_INCLUDE_DIR toml.hpp REQUIRED)
+find_package(ZLIB REQUIRED)
 if(CAKEFLOW_ENABLE_TESTS)
   find_package(GTest REQUIRED)
 endif()
@@ -81,14 +82,24 @@ add_library(cakeflow_host OBJECT
   host/experiment_settling.cpp
   host/experiment_collision_liquid.cpp
   host/experiment_suspension.cpp
+  host/experiment_consolidation.cpp
   host/packing_metrics.cpp
   host/peer_dump.cpp
+  host/plot.cpp
+  host/calibrate.cpp
+  host/calibrate_data.cpp
+  host/calibrate_effects.cpp
+  host/calibrate_stats.cpp
   host/run.cpp)
 target_include_directories(cakeflow_host PUBLIC ${CMAKE_SOURCE_DIR}/host ${TOML11_INCLUDE_DIR}
                                                 ${HDF5_INCLUDE_DIRS})
-target_link_libraries(cakeflow_host PUBLIC cakeflow_kernels Eigen3::Eigen ${HDF5_C_LIBRARIES})
+target_link_libraries(cakeflow_host PUBLIC cakeflow_kernels Eigen3::Eigen ${HDF5_C_LIBRARIES}
+                                           ZLIB::ZLIB)
 target_compile_definitions(cakeflow_host PUBLIC ${HDF5_DEFINITIONS})
 target_compile_options(cakeflow_host PRIVATE ${CAKEFLOW_WARNINGS})
+# calibrate resolves a dataset's project case name (cases/NAME.toml) also from the source tree.
+set_source_files_properties(host/calibrate_data.cpp PROPERTIES
+                            COMPILE_DEFINITIONS "CAKEFLOW_SOURCE_DIR=\"${CMAKE_SOURCE_DIR}\"")
 
 # What every executable links: the object libraries (objects do not propagate transitively).
 set(CAKEFLOW_LIBS cakeflow_host cakeflow_kernels)

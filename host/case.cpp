@@ -248,6 +248,12 @@ InteractionSpec read_interaction(Reader& r, const std::string& prefix, const Int
   s.work_of_adhesion = r.nonnegative(prefix + ".work_of_adhesion", def.work_of_adhesion);
   s.restitution_model =
       r.string(prefix + ".restitution_model", def.restitution_model, {"constant", "stokes"});
+  // The impact speed of Eq. 3.1 for the constant equivalent restitution of Eq. 3.7 (sec. 4.3.3.3);
+  // 0: the particle's terminal velocity in the case's liquid (Turton-Clark, Eq. 3.4).
+  s.stokes_impact_velocity = r.nonnegative(prefix + ".stokes_impact_velocity", def.stokes_impact_velocity);
+  if (r.has(prefix + ".stokes_impact_velocity") && s.restitution_model != "stokes")
+    r.fail(prefix + ".stokes_impact_velocity",
+           "only used by restitution_model = \"stokes\" (model is \"" + s.restitution_model + "\")");
   return s;
 }
 
@@ -344,6 +350,10 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
     if (!(c.size[d] > 0.0)) r.fail("domain.size", "every extent must be > 0");
   c.periodic = r.bool3("domain.periodic", c.periodic);
   c.cell_size = r.nonnegative("domain.cell_size", 0.0);
+  // domain.units = "diameters": domain.size, domain.cell_size and the insertion region are given in
+  // multiples of the largest particle diameter, so that one case scales with the particle size (a
+  // calibration dataset whose rows change the diameter).
+  const bool in_diameters = r.string("domain.units", "m", {"m", "diameters"}) == "diameters";
   c.gravity = r.vec3("domain.gravity", c.gravity);
   c.bottom_wall = r.boolean("domain.bottom_wall", !c.periodic[2]);
   c.top_wall = r.boolean("domain.top_wall", !c.periodic[2]);
@@ -400,6 +410,12 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
     if (has_frac) s.mass_fraction = r.in_range(p + ".mass_fraction", 0.0, 0.0, 1.0, false);
     c.species.push_back(s);
   }
+  if (in_diameters) {
+    double dmax = 0.0;
+    for (const auto& sp : c.species) dmax = std::max(dmax, sp.diameter);
+    for (double& x : c.size) x *= dmax;
+    c.cell_size *= dmax;
+  }
   // Bigger particles first (sec. 4.2.2: big ones are inserted first).
   std::stable_sort(c.species.begin(), c.species.end(),
                    [](const SpeciesSpec& a, const SpeciesSpec& b) { return a.diameter > b.diameter; });
@@ -430,6 +446,8 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
 
   // [interaction] defaults and [interaction.A-B] overrides
   c.interaction = read_interaction(r, "interaction", InteractionSpec{});
+  // The table each pair's restitution_model = "stokes" comes from (for the checks below).
+  std::map<std::pair<int, int>, std::string> interaction_key;
   for (const auto& key : r.table_keys("interaction")) {
     if (!r.is_table("interaction." + key)) continue;  // scalars: read above, or unknown
     const auto dash = key.find('-');
@@ -442,6 +460,8 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
              "expected a pair 'A-B' of species names (B may be 'wall'); unknown species");
     const InteractionSpec s = read_interaction(r, "interaction." + key, c.interaction);
     c.pair_interaction[{std::min(ia, ib), std::max(ia, ib)}] = s;
+    if (r.has("interaction." + key + ".restitution_model") || r.has("interaction." + key + ".stokes_impact_velocity"))
+      interaction_key[{std::min(ia, ib), std::max(ia, ib)}] = "interaction." + key;
   }
 
   // [lubrication], [drag]
@@ -459,6 +479,24 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
            "only used by drag.model = \"ergun\" (model is \"" + c.drag_model + "\")");
   if (c.drag_model == "lu_wei_wei")
     r.fail("drag.model", "lu_wei_wei is the non-spherical (multisphere) drag, not in this build yet");
+  // Wall hindrance of a bounded column (drag::wall_factor) and Di Felice's voidage exponent.
+  c.column_diameter = r.nonnegative("drag.column_diameter", c.column_diameter);
+  c.wall_exponent = r.positive("drag.wall_exponent", c.wall_exponent);
+  if (r.has("drag.wall_exponent") && !(c.column_diameter > 0.0))
+    r.fail("drag.wall_exponent", "needs drag.column_diameter > 0 (the bounded column it describes)");
+  c.voidage_exponent = r.has("drag.voidage_exponent") ? r.positive("drag.voidage_exponent", 1.0) : 0.0;
+  for (const auto& sp : c.species)
+    if (c.column_diameter > 0.0 && !(c.column_diameter > sp.diameter))
+      r.fail("drag.column_diameter", "must exceed the particle diameter of species '" + sp.name + "'");
+  if (r.has("drag.voidage_exponent") && c.drag_model != "di_felice")
+    r.fail("drag.voidage_exponent", "replaces Di Felice's chi: only used by drag.model = \"di_felice\"");
+
+  // [experiment] consolidation: steady once the bed is at rest and dp/H changes by less than this
+  // (relative) between two checks (moving particles keep the void fraction jittering).
+  if (c.kind == "consolidation") {
+    c.steady_tolerance = r.positive("experiment.steady_tolerance", 1e-3);
+    c.min_flow_time = r.positive("experiment.min_flow_time", c.min_flow_time);
+  }
 
   // [bed] (fixed_bed with a prescribed void fraction)
   if (c.kind == "fixed_bed") c.bed_source = r.string("bed.source", c.bed_source, {"prescribed", "packing"});
@@ -490,6 +528,14 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
     c.insert_region_set = true;
     c.insert_min = r.vec3("insertion.region_min", {0.0, 0.0, 0.0});
     c.insert_max = r.vec3("insertion.region_max", c.size);
+    if (in_diameters) {
+      double dmax = 0.0;
+      for (const auto& sp : c.species) dmax = std::max(dmax, sp.diameter);
+      for (int d = 0; d < 3; ++d) {
+        c.insert_min[d] *= dmax;
+        if (r.has("insertion.region_max")) c.insert_max[d] *= dmax;
+      }
+    }
     for (int d = 0; d < 3; ++d)
       if (!(c.insert_max[d] > c.insert_min[d]) || c.insert_min[d] < 0.0 ||
           c.insert_max[d] > c.size[d] * (1 + 1e-12))
@@ -511,17 +557,43 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
 
   r.check_unused();
 
-  // Which kinds this build runs, and what the fluid ones need.
-  if (c.kind == "consolidation")
-    throw CaseError(file, "experiment.kind",
-                    "'consolidation' is not in this build yet; it runs 'collision', 'packing', "
-                    "'fixed_bed', 'settling' and 'suspension'");
+  // What the fluid kinds need.
+  if (c.kind == "consolidation" && !c.fluid_enabled)
+    throw CaseError(file, "fluid.enabled", "a consolidation case needs fluid.enabled = true");
   if (c.kind == "suspension" && !c.fluid_enabled)
     throw CaseError(file, "fluid.enabled", "a suspension case needs fluid.enabled = true");
   if (c.kind == "settling" && !c.fluid_enabled)
     throw CaseError(file, "fluid.enabled", "a settling case needs fluid.enabled = true");
   if (c.lubrication_enabled && !c.fluid_enabled)
     throw CaseError(file, "lubrication.enabled", "lubrication acts in a liquid: it needs fluid.enabled = true");
+  // restitution_model = "stokes": the constant equivalent restitution of Eq. 3.7 (sec. 4.3.3.3), the
+  // cheaper alternative to the lubrication force, for collisions in the case's liquid.
+  const int ns = static_cast<int>(c.species.size());
+  for (int a = 0; a < ns; ++a)
+    for (int b = a; b <= ns; ++b) {
+      auto it = c.pair_interaction.find({a, b});
+      const InteractionSpec& s = it == c.pair_interaction.end() ? c.interaction : it->second;
+      if (s.restitution_model != "stokes") continue;
+      auto k = interaction_key.find({a, b});
+      const std::string prefix = k == interaction_key.end() ? "interaction" : k->second;
+      if (!c.fluid_enabled)
+        r.fail(prefix + ".restitution_model",
+               "'stokes' (Eq. 3.7) is the restitution of an impact in a liquid: it needs "
+               "fluid.enabled = true; use 'constant' in dry runs");
+      if (c.lubrication_enabled)
+        r.fail(prefix + ".restitution_model",
+               "'stokes' (Eq. 3.7) and lubrication.enabled = true are alternatives (sec. 4.3.3.3): "
+               "the lubrication force already damps the impact; disable one of them");
+      if (s.stokes_impact_velocity > 0.0) continue;
+      const double g = std::sqrt(c.gravity[0] * c.gravity[0] + c.gravity[1] * c.gravity[1] +
+                                 c.gravity[2] * c.gravity[2]);
+      for (int m : {a, b})
+        if (m < ns && !(c.species[m].density > c.fluid_density && g > 0.0))
+          r.fail(prefix + ".stokes_impact_velocity",
+                 "not given, and species '" + c.species[m].name + "' does not settle in the liquid "
+                 "(density <= fluid.density or no gravity): its terminal velocity (Eq. 3.4) cannot "
+                 "stand for the impact speed of Eq. 3.1; give the impact speed [m/s]");
+    }
   if (c.kind == "fixed_bed" && !c.fluid_enabled)
     throw CaseError(file, "fluid.enabled", "a fixed_bed case needs fluid.enabled = true");
   if (c.fluid_enabled) check_fluid(c, file);

@@ -39,7 +39,8 @@ struct InteractionSpec {
   double sliding_friction = 0.6;
   double rolling_friction = 0.002;
   double work_of_adhesion = 0.0;
-  std::string restitution_model = "constant";
+  std::string restitution_model = "constant";  // constant | stokes (Eq. 3.7, sec. 4.3.3.3)
+  double stokes_impact_velocity = 0.0;  // m/s, impact speed of Eq. 3.1 for "stokes"; 0: terminal velocity
 };
 
 struct Case {
@@ -98,6 +99,9 @@ struct Case {
   std::string drag_model = "beetstra";
   double ergun_viscous = 150.0;  // Ergun coefficients for drag.model = "ergun" (Eq. 2.31)
   double ergun_inertial = 1.75;
+  double column_diameter = 0.0;   // m, bounded column for the wall hindrance factor; 0: none
+  double wall_exponent = 4.0;     // exponent of the Francis wall factor
+  double voidage_exponent = 0.0;  // Di Felice chi override; 0: his Re-dependent chi
 
   // [bed] prescribed bed of a fixed_bed case: uniform void fraction up to bed.height
   std::string bed_source = "prescribed";  // prescribed | packing (a DEM-poured bed, then frozen)
@@ -129,6 +133,8 @@ struct Case {
   bool settle_rotation = false;      // include the rotational KE in the settling criterion
   double check_interval = 5e-3;      // s between settling checks
   double min_time = -1.0;            // s; -1: free-fall time across the domain
+  // [experiment] consolidation (flow through the live bed after the pour)
+  double min_flow_time = 0.02;       // s of live flow before the steady-state test
 
   // Which keys came from --set (for messages).
   std::vector<std::string> overrides;

@@ -227,9 +227,7 @@ ExperimentResult run_fixed_bed(const Case& c, const RunOptions& opt)
 ExperimentResult run_fixed_bed_packed(const Case& c, const RunOptions& opt)
 {
   // Stage 1: the dry pour.
-  Case dry = c;
-  dry.kind = "packing";
-  dry.fluid_enabled = false;
+  const Case dry = dry_pour_case(c);
   RunOptions bed_opt = opt;
   bed_opt.out_dir = (std::filesystem::path(opt.out_dir) / "bed").string();
   const ExperimentResult bed = run_packing(dry, bed_opt);

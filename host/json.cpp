@@ -65,6 +65,18 @@ JsonObject& JsonObject::set(const std::string& key, const std::vector<long>& v)
   return raw(key, s + "]");
 }
 JsonObject& JsonObject::set(const std::string& key, const JsonObject& v) { return raw(key, v.dump(0)); }
+JsonObject& JsonObject::set(const std::string& key, const std::vector<JsonObject>& v)
+{
+  std::string s = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ",\n    " : "\n    ") + v[i].dump(0);
+  return raw(key, s + (v.empty() ? "]" : "\n  ]"));
+}
+JsonObject& JsonObject::set(const std::string& key, const std::vector<std::string>& v)
+{
+  std::string s = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + json_quote(v[i]);
+  return raw(key, s + "]");
+}
 
 double JsonObject::number(const std::string& key) const
 {

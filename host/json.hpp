@@ -18,6 +18,8 @@ class JsonObject {
   JsonObject& set(const std::string& key, const std::vector<double>& v);
   JsonObject& set(const std::string& key, const std::vector<long>& v);
   JsonObject& set(const std::string& key, const JsonObject& v);
+  JsonObject& set(const std::string& key, const std::vector<JsonObject>& v);
+  JsonObject& set(const std::string& key, const std::vector<std::string>& v);
   // Appends (or replaces) every key of `other`, keeping its order.
   JsonObject& merge(const JsonObject& other);
   std::string dump(int indent = 2) const;

@@ -3,6 +3,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+
+#include "../kernels/lubrication_law.hpp"
+#include "run.hpp"
 
 namespace cakeflow {
 
@@ -24,6 +28,44 @@ PairLaw mix_pair(double e1, double nu1, double e2, double nu2, const Interaction
   return p;
 }
 
+const InteractionSpec& pair_spec(const Case& c, int a, int b)
+{
+  auto it = c.pair_interaction.find({std::min(a, b), std::max(a, b)});
+  return it == c.pair_interaction.end() ? c.interaction : it->second;
+}
+
+StokesRestitution stokes_equivalent(const Case& c, int a, int b)
+{
+  const InteractionSpec& s = pair_spec(c, a, b);
+  const int ns = static_cast<int>(c.species.size());
+  if (!c.fluid_enabled)  // host/case.cpp refuses it at load time; kept for hand-built cases
+    throw CaseError(c.file, "interaction.restitution_model",
+                    "'stokes' (Eq. 3.7) needs fluid.enabled = true; use 'constant' in dry runs");
+  const double g = std::sqrt(c.gravity[0] * c.gravity[0] + c.gravity[1] * c.gravity[1] +
+                             c.gravity[2] * c.gravity[2]);
+  StokesRestitution best;
+  best.stokes_number = 1e300;
+  for (int m : {a, b}) {
+    if (m >= ns) continue;  // the wall (a wall-wall pair, which never touches, keeps e_dry)
+    const SpeciesSpec& sp = c.species[m];
+    double v = s.stokes_impact_velocity;
+    if (!(v > 0.0)) {
+      if (!(sp.density > c.fluid_density && g > 0.0))
+        throw CaseError(c.file, "interaction.stokes_impact_velocity",
+                        "needed: species '" + sp.name + "' has no terminal velocity in the liquid");
+      v = turton_clark_velocity(sp.diameter, sp.density, c.fluid_density, c.fluid_viscosity, g);  // Eq. 3.4
+    }
+    const double st = lubrication::stokes_number(sp.density, sp.diameter, v, c.fluid_viscosity);  // Eq. 3.1
+    if (st < best.stokes_number) {
+      best.stokes_number = st;
+      best.impact_velocity = v;
+    }
+  }
+  best.restitution = std::max(lubrication::stokes_restitution(s.restitution, best.stokes_number),  // Eq. 3.7
+                              std::numeric_limits<double>::min());
+  return best;
+}
+
 ContactTable build_contact_table(const Case& c)
 {
   const int ns = static_cast<int>(c.species.size());
@@ -40,11 +82,8 @@ ContactTable build_contact_table(const Case& c)
   };
   for (int a = 0; a <= ns; ++a)
     for (int b = 0; b <= ns; ++b) {
-      auto it = c.pair_interaction.find({std::min(a, b), std::max(a, b)});
-      const InteractionSpec& s = it == c.pair_interaction.end() ? c.interaction : it->second;
-      if (s.restitution_model != "constant")
-        throw CaseError(c.file, "interaction.restitution_model",
-                        "'stokes' (Eq. 3.7) needs the fluid phase; use 'constant' in dry runs");
+      InteractionSpec s = pair_spec(c, a, b);
+      if (s.restitution_model == "stokes") s.restitution = stokes_equivalent(c, a, b).restitution;
       double ea, na, eb, nb;
       props(a, ea, na);
       props(b, eb, nb);

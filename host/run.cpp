@@ -132,12 +132,31 @@ DragParams drag_params(const Case& c)
   d.mu = c.fluid_viscosity;
   d.ergun_a = c.ergun_viscous;
   d.ergun_b = c.ergun_inertial;
+  d.column_diameter = c.column_diameter;
+  d.wall_exponent = c.wall_exponent;
+  d.voidage_exponent = c.voidage_exponent;
   d.law = c.drag_model == "beetstra"     ? DragLaw::Beetstra
           : c.drag_model == "ergun"      ? DragLaw::Ergun
           : c.drag_model == "ergun_fand" ? DragLaw::ErgunFand
           : c.drag_model == "di_felice"  ? DragLaw::DiFelice
                                          : DragLaw::Gidaspow;
   return d;
+}
+
+Case dry_pour_case(const Case& c)
+{
+  Case dry = c;
+  dry.kind = "packing";
+  dry.fluid_enabled = false;
+  dry.lubrication_enabled = false;
+  // Eq. 3.7 is the restitution in the liquid; the dry pour uses the dry value e_dry it scales.
+  dry.interaction.restitution_model = "constant";
+  dry.interaction.stokes_impact_velocity = 0.0;
+  for (auto& kv : dry.pair_interaction) {
+    kv.second.restitution_model = "constant";
+    kv.second.stokes_impact_velocity = 0.0;
+  }
+  return dry;
 }
 
 std::string run_case(const Case& c, const RunOptions& opt)
@@ -148,6 +167,7 @@ std::string run_case(const Case& c, const RunOptions& opt)
   ExperimentResult r = c.kind == "collision" && c.fluid_enabled ? run_collision_liquid(c, opt)
                        : c.kind == "collision" ? run_collision(c, opt)
                        : c.kind == "fixed_bed" ? run_fixed_bed(c, opt)
+                       : c.kind == "consolidation" ? run_consolidation(c, opt)
                        : c.kind == "settling"  ? run_settling(c, opt)
                        : c.kind == "suspension" ? run_suspension(c, opt)
                                                : run_packing(c, opt);
@@ -167,6 +187,20 @@ std::string run_case(const Case& c, const RunOptions& opt)
       .set("version", std::string(CAKEFLOW_VERSION));
   // Kind-specific keys after the common ones (JsonObject keeps insertion order).
   s.merge(r.summary);
+  // restitution_model = "stokes" (sec. 4.3.3.3): the Eq. 3.7 values the contact law used for the
+  // first species against the wall and against itself.
+  const int iw = static_cast<int>(c.species.size());  // the wall's material index
+  if (pair_spec(c, 0, iw).restitution_model == "stokes" || pair_spec(c, 0, 0).restitution_model == "stokes") {
+    s.set("restitution_model", std::string("stokes"));
+    for (int b : {iw, 0}) {
+      if (pair_spec(c, 0, b).restitution_model != "stokes") continue;
+      const StokesRestitution e = stokes_equivalent(c, 0, b);
+      const std::string tag = b == iw ? "wall" : "particle";
+      s.set("equivalent_restitution_" + tag, e.restitution)
+          .set("equivalent_stokes_number_" + tag, e.stokes_number)
+          .set("equivalent_impact_velocity_" + tag, e.impact_velocity);
+    }
+  }
   const std::string text = s.dump();
   io::write_text_atomic((std::filesystem::path(opt.out_dir) / "summary.json").string(), text);
   return text;

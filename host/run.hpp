@@ -39,6 +39,10 @@ ExperimentResult run_fixed_bed(const Case& c, const RunOptions& opt);
 ExperimentResult run_settling(const Case& c, const RunOptions& opt);
 ExperimentResult run_collision_liquid(const Case& c, const RunOptions& opt);
 ExperimentResult run_suspension(const Case& c, const RunOptions& opt);
+ExperimentResult run_consolidation(const Case& c, const RunOptions& opt);
+// The first stage of fixed_bed (bed.source = "packing") and consolidation: the case as a dry
+// packing (no fluid, no lubrication, restitution_model "constant" with the dry e_n).
+Case dry_pour_case(const Case& c);
 // The fluid of a case: the grid of domain.cell_size (Case::fluid_cells), [fluid] properties, the
 // CG options, gravity, and the z boundaries given; with `hydrostatic` the pressure starts from the
 // hydrostatic field of a column whose top face is at p = 0 (a top outlet).

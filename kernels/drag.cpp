@@ -16,8 +16,8 @@ CAKEFLOW_KERNEL_BEGIN
 
 constexpr double kPiD = 3.14159265358979323846;
 
-// k per unit particle volume (kernels/drag_law.hpp) for one particle.
-inline double particle_k(const DragParams& dp, double eps, double d, double dmean, double slip)
+// k per unit particle volume of the chosen law (kernels/drag_law.hpp) for one particle.
+inline double law_k(const DragParams& dp, double eps, double d, double dmean, double slip)
 {
   const double e = eps < dp.eps_min ? dp.eps_min : (eps > 1.0 ? 1.0 : eps);
   switch (dp.law) {
@@ -31,10 +31,16 @@ inline double particle_k(const DragParams& dp, double eps, double d, double dmea
       return drag::ergun(e, d, dp.mu, dp.rho, slip, A, B);
     }
     case DragLaw::DiFelice:
-      return drag::di_felice(e, d, dp.mu, dp.rho, slip);
+      return drag::di_felice(e, d, dp.mu, dp.rho, slip, dp.voidage_exponent);
     default:
       return drag::gidaspow(e, d, dp.mu, dp.rho, slip);
   }
+}
+
+// ... times the wall hindrance of a bounded column (1 when unbounded).
+inline double particle_k(const DragParams& dp, double eps, double d, double dmean, double slip)
+{
+  return drag::wall_factor(d, dp.column_diameter, dp.wall_exponent) * law_k(dp, eps, d, dmean, slip);
 }
 
 CAKEFLOW_KERNEL_END

@@ -77,18 +77,19 @@ inline double beetstra_mono(double eps, double d, double mu, double rho, double 
 
 // Di Felice (1994): per particle 1/8 C_D rho pi d^2 eps^2 slip (u - V) eps^-chi, with
 // C_D = (0.63 + 4.8 / sqrt(Re))^2 and chi = 3.7 - 0.65 exp(-(1.5 - log10 Re)^2 / 2).
-inline double di_felice(double eps, double d, double mu, double rho, double slip)
+// chi_fixed > 0 replaces chi by a fixed voidage exponent (a hindered-settling exponent to calibrate).
+inline double di_felice(double eps, double d, double mu, double rho, double slip, double chi_fixed = 0.0)
 {
   const double re = reynolds(eps, rho, slip, d, mu);
   if (re <= 0.0) {
     // Stokes limit of C_D slip: (4.8)^2 mu / (eps rho d); chi -> 3.7 - 0.65 exp(-large) = 3.7.
     const double cd_slip = 4.8 * 4.8 * mu / (eps * rho * d);
-    return 0.75 * cd_slip * rho * eps * eps * std::pow(eps, -3.7) / d;
+    return 0.75 * cd_slip * rho * eps * eps * std::pow(eps, chi_fixed > 0.0 ? -chi_fixed : -3.7) / d;
   }
   const double a = 0.63 + 4.8 / std::sqrt(re);
   const double cd = a * a;
   const double l = 1.5 - std::log10(re);
-  const double chi = 3.7 - 0.65 * std::exp(-0.5 * l * l);
+  const double chi = chi_fixed > 0.0 ? chi_fixed : 3.7 - 0.65 * std::exp(-0.5 * l * l);
   // 1/8 C_D rho pi d^2 eps^2 slip eps^-chi per particle, over V_p = pi d^3 / 6
   return 0.75 * cd * rho * eps * eps * slip * std::pow(eps, -chi) / d;
 }
@@ -106,6 +107,19 @@ inline double gidaspow(double eps, double d, double mu, double rho, double slip)
   const double erg = ergun(eps, d, mu, rho, slip, 150.0, 1.75);
   const double phi = 0.5 + std::atan(262.5 * (eps - 0.8)) / 3.14159265358979323846;
   return (1.0 - phi) * erg + phi * wen_yu;
+}
+
+// Wall hindrance of a sphere of diameter d settling along the axis of a column of diameter D
+// (lambda = d / D < 1): Francis (1933) gives u / u_inf = ((1 - lambda) / (1 - 0.475 lambda))^4 in the
+// Stokes regime; the drag coefficient is multiplied by the inverse, with the exponent n free (4 is
+// Francis's value; larger Re lowers it). Not in the reference: an effect for calibrating bounded
+// columns (the unresolved grid cannot see a wall a few diameters away). D <= d is refused by the case.
+inline double wall_factor(double d, double column_diameter, double n)
+{
+  if (!(column_diameter > 0.0)) return 1.0;
+  const double lambda = d / column_diameter;
+  if (lambda >= 1.0) return 1.0;
+  return std::pow((1.0 - 0.475 * lambda) / (1.0 - lambda), n);
 }
 
 CAKEFLOW_KERNEL_END

@@ -19,9 +19,18 @@ function(cakeflow_test name label)
   gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
 endfunction()
 
+# cakeflow_driver(NAME src): a validation driver (a plain executable that runs cases and checks them).
+function(cakeflow_driver name src)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE ${CAKEFLOW_LIBS})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE CAKEFLOW_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+endfunction()
+
 cakeflow_test(test_binning unit test_binning.cpp)
 cakeflow_test(test_case unit test_case.cpp)
 cakeflow_test(test_cli unit test_cli.cpp)
+cakeflow_test(test_calibrate unit test_calibrate.cpp)
 cakeflow_test(test_collision unit test_collision.cpp)
 cakeflow_test(test_incline unit test_incline.cpp)
 cakeflow_test(test_adhesion unit test_adhesion.cpp)
@@ -29,11 +38,10 @@ cakeflow_test(test_momentum unit test_momentum.cpp)
 cakeflow_test(test_determinism unit test_determinism.cpp)
 cakeflow_test(test_metrics unit test_metrics.cpp)
 cakeflow_test(test_insertion unit test_insertion.cpp)
+cakeflow_test(test_plot unit test_plot.cpp)
 
 # Validation: dry packings of the reference (sec. 4.3.3.6), one ctest each (see test_packing.cpp).
-add_executable(validate_packing validate_packing.cpp)
-target_link_libraries(validate_packing PRIVATE ${CAKEFLOW_LIBS})
-target_compile_definitions(validate_packing PRIVATE CAKEFLOW_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+cakeflow_driver(validate_packing validate_packing.cpp)
 foreach(mu 0.1 0.3 0.6)
   add_test(NAME validation.packing_dry_mu${mu}
            COMMAND validate_packing run ${mu} ${CMAKE_CURRENT_BINARY_DIR}/out/packing_mu${mu})
@@ -58,8 +66,7 @@ endif()
 cakeflow_test(test_fluid_operator unit test_fluid_operator.cpp)
 
 # Validation (f): CG iteration counts on 32^3 .. 128^3, Jacobi vs multigrid preconditioning.
-add_executable(validate_cg_scaling validate_cg_scaling.cpp)
-target_link_libraries(validate_cg_scaling PRIVATE ${CAKEFLOW_LIBS})
+cakeflow_driver(validate_cg_scaling validate_cg_scaling.cpp)
 add_test(NAME validation.cg_iteration_scaling
          COMMAND validate_cg_scaling ${CMAKE_CURRENT_BINARY_DIR}/out/cg_scaling.md)
 set_tests_properties(validation.cg_iteration_scaling PROPERTIES LABELS validation TIMEOUT 300)
@@ -68,10 +75,7 @@ cakeflow_test(test_fixed_bed unit test_fixed_bed.cpp)
 cakeflow_test(test_lubrication unit test_lubrication.cpp)
 
 # Validation (issue 4 (a), (b)): one settling sphere against Turton-Clark; the h/d_p sweep is `long`.
-add_executable(validate_settling validate_settling.cpp)
-target_link_libraries(validate_settling PRIVATE ${CAKEFLOW_LIBS})
-target_include_directories(validate_settling PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(validate_settling PRIVATE CAKEFLOW_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+cakeflow_driver(validate_settling validate_settling.cpp)
 add_test(NAME validation.settling_zro2_ethanol
          COMMAND validate_settling zro2_ethanol ${CMAKE_CURRENT_BINARY_DIR}/out)
 set_tests_properties(validation.settling_zro2_ethanol PROPERTIES LABELS validation TIMEOUT 400)
@@ -84,10 +88,7 @@ add_test(NAME long.settling_cell_size_sweep
 set_tests_properties(long.settling_cell_size_sweep PROPERTIES LABELS long TIMEOUT 3600)
 
 # Validation (issue 4 (c), (e)): flow through a DEM-made bed; the h/d_p table is `long`.
-add_executable(validate_fixed_bed validate_fixed_bed.cpp)
-target_link_libraries(validate_fixed_bed PRIVATE ${CAKEFLOW_LIBS})
-target_include_directories(validate_fixed_bed PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(validate_fixed_bed PRIVATE CAKEFLOW_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+cakeflow_driver(validate_fixed_bed validate_fixed_bed.cpp)
 add_test(NAME validation.fixed_bed_dem COMMAND validate_fixed_bed dem ${CMAKE_CURRENT_BINARY_DIR}/out)
 set_tests_properties(validation.fixed_bed_dem PROPERTIES LABELS validation TIMEOUT 400)
 add_test(NAME long.fixed_bed_cell_size_sweep COMMAND validate_fixed_bed sweep ${CMAKE_CURRENT_BINARY_DIR}/out)
@@ -95,10 +96,7 @@ set_tests_properties(long.fixed_bed_cell_size_sweep PROPERTIES LABELS long TIMEO
 cakeflow_test(test_coupling unit test_coupling.cpp)
 
 # Validation (issue 4 (d)): restitution in liquid, lubrication + contact, against Eq. 3.7.
-add_executable(validate_restitution validate_restitution.cpp)
-target_link_libraries(validate_restitution PRIVATE ${CAKEFLOW_LIBS})
-target_include_directories(validate_restitution PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(validate_restitution PRIVATE CAKEFLOW_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+cakeflow_driver(validate_restitution validate_restitution.cpp)
 add_test(NAME validation.restitution_in_liquid COMMAND validate_restitution ${CMAKE_CURRENT_BINARY_DIR}/out)
 set_tests_properties(validation.restitution_in_liquid PROPERTIES LABELS validation TIMEOUT 400)
 add_test(NAME long.quiescent_bed_stays_at_rest
@@ -107,9 +105,24 @@ add_test(NAME long.quiescent_bed_stays_at_rest
 set_tests_properties(long.quiescent_bed_stays_at_rest PROPERTIES LABELS long TIMEOUT 1800)
 
 # Validation (issue 4 (f)): hindered settling against Richardson-Zaki.
-add_executable(validate_suspension validate_suspension.cpp)
-target_link_libraries(validate_suspension PRIVATE ${CAKEFLOW_LIBS})
-target_include_directories(validate_suspension PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(validate_suspension PRIVATE CAKEFLOW_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+cakeflow_driver(validate_suspension validate_suspension.cpp)
 add_test(NAME validation.suspension_richardson_zaki COMMAND validate_suspension ${CMAKE_CURRENT_BINARY_DIR}/out)
 set_tests_properties(validation.suspension_richardson_zaki PROPERTIES LABELS validation TIMEOUT 400)
+
+# Validation (issue 5): the closed loop on synthetic data made with an undeclared effect + noise.
+cakeflow_driver(validate_calibrate validate_calibrate.cpp)
+foreach(scenario lubrication noise extra_variable wall_hindrance)
+  add_test(NAME validation.calibrate_${scenario}
+           COMMAND validate_calibrate ${scenario} ${CMAKE_CURRENT_BINARY_DIR}/out $<TARGET_FILE:cakeflow>)
+  set_tests_properties(validation.calibrate_${scenario} PROPERTIES LABELS validation TIMEOUT 400)
+endforeach()
+add_test(NAME long.calibrate_adhesion
+         COMMAND validate_calibrate adhesion ${CMAKE_CURRENT_BINARY_DIR}/out $<TARGET_FILE:cakeflow>)
+set_tests_properties(long.calibrate_adhesion PROPERTIES LABELS long TIMEOUT 3600)
+
+# Issue 4: restitution_model = "stokes" (Eq. 3.7, sec. 4.3.3.3) and the consolidation kind (sec. 4.3.3.6).
+cakeflow_test(test_restitution_model unit test_restitution_model.cpp)
+cakeflow_test(test_consolidation unit test_consolidation.cpp)
+cakeflow_driver(validate_consolidation validate_consolidation.cpp)
+add_test(NAME validation.consolidation_live_bed COMMAND validate_consolidation ${CMAKE_CURRENT_BINARY_DIR}/out)
+set_tests_properties(validation.consolidation_live_bed PROPERTIES LABELS validation TIMEOUT 400)

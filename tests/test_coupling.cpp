@@ -182,6 +182,22 @@ TEST(DragLaws, BeetstraReducesToMonodisperseForOneSize)
   EXPECT_NEAR(k2 / k1, 3.022 / 4.0, 1e-14);
 }
 
+// The calibration switches of the drag: Francis's wall factor ((1 - 0.475 l) / (1 - l))^n at
+// l = d / D = 0.1, n = 4: (0.9525 / 0.9)^4 = 1.2545556 by hand; 1 without a column. Di Felice with a
+// fixed chi: in the Stokes limit the ratio to chi = 3.7 is eps^(3.7 - chi) exactly. Tolerance 1e-12.
+TEST(DragLaws, WallFactorAndFixedVoidageExponent)
+{
+  EXPECT_NEAR(drag::wall_factor(1e-4, 1e-3, 4.0), std::pow(0.9525 / 0.9, 4.0), 1e-12);
+  EXPECT_NEAR(drag::wall_factor(1e-4, 1e-3, 4.0), 1.2545556, 1e-6);
+  EXPECT_EQ(drag::wall_factor(1e-4, 0.0, 4.0), 1.0);
+  const double mu = 1e-3, rho = 1000.0, d = 1e-4;
+  for (double eps : {0.5, 0.8}) {
+    const double k37 = drag::di_felice(eps, d, mu, rho, 0.0);
+    const double k48 = drag::di_felice(eps, d, mu, rho, 0.0, 4.8);
+    EXPECT_NEAR(k48 / k37, std::pow(eps, 3.7 - 4.8), 1e-12);
+  }
+}
+
 // Momentum is exchanged consistently: with the particles at rest in a uniform flow, the drag the
 // fluid loses through its cell coefficients (sum_c beta_c V_c (<V> - u)) is minus what the particles
 // gain (sum_p beta_p (u - v_p)). Tolerance 1e-12 relative (different summation orders).

@@ -9,6 +9,7 @@
 #include <sstream>
 #include <sys/wait.h>
 
+#include "cli_support.hpp"
 #include "json.hpp"
 #include "run.hpp"
 
@@ -30,21 +31,7 @@ double run_key(const std::vector<std::string>& sets, const std::string& name, co
   return std::stod(text.substr(at + key.size() + 4));
 }
 
-struct Cli {
-  int code;
-  std::string err;
-};
-
-Cli cli(const std::string& args)
-{
-  const std::string log = std::string(CAKEFLOW_TEST_OUT) + "/fixed_bed_stderr.txt";
-  std::filesystem::create_directories(CAKEFLOW_TEST_OUT);
-  const int status = std::system((std::string(CAKEFLOW_BINARY) + " " + args + " >/dev/null 2>" + log).c_str());
-  std::ifstream in(log);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, ss.str()};
-}
+cftest::CliResult cli(const std::string& args) { return cftest::run_cli(args, "fixed_bed_stderr.txt"); }
 
 }  // namespace
 
@@ -99,7 +86,7 @@ TEST(FixedBed, BadFluidInputExitsWithTwo)
       {"--set fluid.preconditioner=ilu", "fluid.preconditioner"},
   };
   for (const auto& b : bad) {
-    const Cli r = cli("run " + c + " --quiet --out " + std::string(CAKEFLOW_TEST_OUT) + "/fb_bad " + b.sets);
+    const auto r = cli("run " + c + " --quiet --out " + std::string(CAKEFLOW_TEST_OUT) + "/fb_bad " + b.sets);
     EXPECT_EQ(r.code, 2) << b.sets << ": " << r.err;
     EXPECT_NE(r.err.find(b.fragment), std::string::npos) << b.sets << ": " << r.err;
     EXPECT_NE(r.err.find("fixed_bed.toml"), std::string::npos) << r.err;
@@ -112,7 +99,7 @@ TEST(FixedBed, NonConvergingPressureSolveStopsWithHistory)
 {
   const std::string dir = std::string(CAKEFLOW_TEST_OUT) + "/fb_cg_fail";
   std::filesystem::remove_all(dir);
-  const Cli r = cli("run " + fixed_bed_case() + " --quiet --out " + dir +
+  const auto r = cli("run " + fixed_bed_case() + " --quiet --out " + dir +
                     " --set fluid.preconditioner=jacobi --set fluid.cg_max_iterations=2 --set fluid.cg_tolerance=1e-14");
   EXPECT_EQ(r.code, 1) << r.err;
   EXPECT_NE(r.err.find("did not converge"), std::string::npos) << r.err;

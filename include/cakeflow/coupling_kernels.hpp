@@ -43,6 +43,13 @@ struct DragParams {
   double rho = 1000.0, mu = 1e-3;
   double ergun_a = 150.0, ergun_b = 1.75;
   double eps_min = 0.1;  // floor of the void fraction seen by a drag law
+  // Wall hindrance of a sphere settling in a bounded column (drag.column_diameter > 0): the drag
+  // coefficient is multiplied by drag::wall_factor (kernels/drag_law.hpp, Francis 1933).
+  double column_diameter = 0.0;  // m; 0: unbounded
+  double wall_exponent = 4.0;    // Francis (1933) Stokes-regime exponent
+  // Voidage exponent chi of Di Felice's eps^-chi (drag.voidage_exponent > 0 replaces his
+  // Re-dependent chi): the hindered-settling exponent of a suspension.
+  double voidage_exponent = 0.0;
 };
 
 namespace kernels {

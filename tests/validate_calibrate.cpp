@@ -1,0 +1,216 @@
+// Validation of `cakeflow calibrate` (issue 5): synthetic datasets made by running the engine with an
+// effect switched on that the dataset does not declare, plus Gaussian noise of known sigma (seeded),
+// then the loop is run from the template WITHOUT that effect. It must
+//   - name the right effect,
+//   - recover its parameter: the true value inside the reported 95 % interval (2 sigma),
+//   - bring the held-out RMSE within 1.5 sigma (the issue's bound; an unbiased model scores ~1 sigma),
+// and a pure-noise dataset must end with no effect added, a dataset whose residual follows an extra
+// column nothing covers must end with that column under `unexplained`.
+//
+//   validate_calibrate SCENARIO OUT_DIR CAKEFLOW_EXE     SCENARIO: lubrication | noise |
+//                                                        extra_variable | wall_hindrance | adhesion
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "calibrate.hpp"
+#include "case.hpp"
+#include "run.hpp"
+#include "validate_support.hpp"
+
+using namespace cakeflow;
+
+namespace {
+
+struct Scenario {
+  std::string template_case, experiment, observable;
+  std::vector<std::string> effect_sets;                // what made the data (the "truth")
+  std::vector<std::pair<std::string, std::string>> columns;  // column -> case key
+  std::vector<std::vector<double>> rows;               // values of the mapped columns
+  std::vector<std::string> extra_names;
+  std::vector<std::vector<double>> extra;              // per row
+  std::vector<std::string> per_row_truth;              // e.g. drag.column_diameter=<extra D>
+  double sigma = 0.0;
+  double (*extra_effect)(const std::vector<double>&) = nullptr;  // added to the data, not modelled
+};
+
+std::string num(double v)
+{
+  char b[40];
+  std::snprintf(b, sizeof b, "%.17g", v);
+  return b;
+}
+
+// Runs the truth for every row, adds the noise, writes DIR/data.csv and DIR/data.meta.toml.
+void make_dataset(const Scenario& s, const std::string& dir, const std::string& name, unsigned seed)
+{
+  std::filesystem::create_directories(dir);
+  std::mt19937 gen(seed);
+  std::normal_distribution<double> noise(0.0, s.sigma);
+  std::ofstream csv(dir + "/data.csv");
+  for (const auto& [c, k] : s.columns) csv << c << ",";
+  for (const auto& e : s.extra_names) csv << e << ",";
+  csv << "y,y_err\n";
+  for (std::size_t i = 0; i < s.rows.size(); ++i) {
+    std::vector<std::string> sets = s.effect_sets;
+    for (std::size_t k = 0; k < s.columns.size(); ++k) sets.push_back(s.columns[k].second + "=" + num(s.rows[i][k]));
+    if (!s.per_row_truth.empty()) sets.push_back(s.per_row_truth[0] + "=" + num(s.extra[i][0]));
+    const Case c = load_case(s.template_case, sets);
+    RunOptions o;
+    o.quiet = true;
+    o.threads = 1;
+    o.out_dir = dir + "/truth_" + std::to_string(i);
+    const double y0 = cftest::summary_number(run_case(c, o), s.observable);
+    std::filesystem::remove_all(o.out_dir);
+    double y = y0 + noise(gen);
+    if (s.extra_effect) y += s.extra_effect(s.extra[i]);
+    for (double v : s.rows[i]) csv << num(v) << ",";
+    for (double v : s.extra.empty() ? std::vector<double>{} : s.extra[i]) csv << num(v) << ",";
+    csv << num(y) << "," << num(s.sigma) << "\n";
+  }
+  std::ofstream meta(dir + "/data.meta.toml");
+  meta << "[dataset]\nname = \"" << name << "\"\nexperiment = \"" << s.experiment << "\"\ncase = \""
+       << s.template_case << "\"\nobservable = \"" << s.observable
+       << "\"\nobservable_column = \"y\"\nuncertainty_column = \"y_err\"\n[columns]\n";
+  for (const auto& [c, k] : s.columns) meta << c << " = \"" << k << "\"\n";
+}
+
+}  // namespace
+
+int main(int argc, char** argv)
+{
+  if (argc < 4) {
+    std::fprintf(stderr, "usage: validate_calibrate SCENARIO OUT_DIR CAKEFLOW_EXE\n");
+    return 2;
+  }
+  const std::string which = argv[1], out = std::string(argv[2]) + "/calibrate_" + which, exe = argv[3];
+  const std::string src = CAKEFLOW_SOURCE_DIR;
+  std::filesystem::remove_all(out);
+  Scenario s;
+  std::string want_effect, want_key, want_unexplained;
+  double want_value = 0;
+  bool want_none = false;
+  const std::vector<double> speeds = {0.3, 0.4, 0.55, 0.7, 0.9, 1.1, 1.4, 1.8};
+  if (which == "lubrication" || which == "noise" || which == "extra_variable") {
+    // Restitution in ethanol of a 500 um ZrO2 sphere launched at the wall (St 90-600), template
+    // without lubrication; sigma 0.02 is the scatter of Fig. 4.3's measurements.
+    s.template_case = src + "/cases/calibrate/restitution/collision_without_lubrication.toml";
+    s.experiment = "collision";
+    s.observable = "restitution";
+    s.columns = {{"v", "experiment.impact_velocity"}};
+    for (double v : speeds) s.rows.push_back({v});
+    s.sigma = 0.02;
+    s.extra_names = {"temperature"};
+    // A temperature column in a shuffled order, uncorrelated with the speed.
+    const double temps[] = {31, 18, 42, 25, 12, 37, 22, 46};
+    for (double t : temps) s.extra.push_back({t});
+    if (which == "lubrication") {
+      s.effect_sets = {"lubrication.enabled=true", "lubrication.amplification=true", "lubrication.roughness=0.01"};
+      want_effect = "lubrication_amplified";
+      want_key = "lubrication.roughness";
+      want_value = 0.01;
+    } else if (which == "noise") {
+      want_none = true;
+    } else {
+      // The residual follows temperature (e.g. a viscosity the template holds fixed): 0.006 per K,
+      // +-0.1 over the range, 5 sigma; no candidate acts through a temperature.
+      s.extra_effect = [](const std::vector<double>& x) { return 0.006 * (x[0] - 29.0); };
+      want_none = true;
+      want_unexplained = "temperature";
+    }
+  } else if (which == "wall_hindrance") {
+    // Settling of ZrO2 spheres in ethanol in bounded columns of diameter D (an extra column the
+    // meta does not map): the truth multiplies the drag by Francis's wall factor with n = 4.
+    s.template_case = src + "/tests/calibrate/settling_small.toml";
+    s.experiment = "settling";
+    s.observable = "terminal_velocity";
+    s.columns = {{"d", "species.particle.diameter"}};
+    const double d[] = {150e-6, 200e-6, 250e-6, 300e-6, 175e-6, 225e-6, 275e-6, 325e-6};
+    const double D[] = {2.0e-3, 6.0e-3, 1.6e-3, 10e-3, 1.2e-3, 4e-3, 2.5e-3, 3.0e-3};
+    for (int i = 0; i < 8; ++i) {
+      s.rows.push_back({d[i]});
+      s.extra.push_back({D[i]});
+    }
+    s.extra_names = {"D_column"};
+    s.per_row_truth = {"drag.column_diameter"};
+    s.effect_sets = {"drag.wall_exponent=4"};
+    s.sigma = 1e-3;  // 1 mm/s: a camera's resolution of a few-cm/s settling speed
+    want_effect = "wall_hindrance";
+    want_key = "drag.wall_exponent";
+    want_value = 4.0;
+  } else if (which == "adhesion") {
+    // Dry cakes of 250 glass spheres (cases/packing.toml scaled down) with JKR adhesion W_a = 10 mJ/m^2;
+    // the rows vary the Young's modulus and density, i.e. the cohesion number (Eq. 4.4).
+    s.template_case = src + "/tests/calibrate/packing_small.toml";
+    s.experiment = "packing";
+    s.observable = "void_fraction_top";
+    s.columns = {{"E", "species.particle.youngs_modulus"}, {"rho", "species.particle.density"}};
+    const double E[] = {3e7, 1e8, 3e8, 5e7, 2e8, 1e8};
+    const double rho[] = {2500, 1500, 2500, 4000, 2000, 3500};
+    for (int i = 0; i < 6; ++i) s.rows.push_back({E[i], rho[i]});
+    s.effect_sets = {"interaction.work_of_adhesion=0.01"};
+    // A 250-sphere cake's void_fraction_top scatters by 0.016 between seeds (measured, W_a 10 mJ/m^2,
+    // seeds 1-5): the model's own realisation noise, which any W_a off the truth carries. sigma 0.02.
+    s.sigma = 0.02;
+    want_effect = "jkr_adhesion";
+    want_key = "interaction.work_of_adhesion";
+    want_value = 0.01;
+  } else {
+    std::fprintf(stderr, "validate_calibrate: unknown scenario '%s'\n", which.c_str());
+    return 2;
+  }
+  make_dataset(s, out, "synthetic " + which, 20261214u);
+
+  calib::CalibrateOptions opt;
+  opt.data = out + "/data.csv";
+  opt.out_dir = out + "/report";
+  opt.exe = exe;
+  opt.quiet = true;
+  calib::CalibrationResult r;
+  const int rc = calib::calibrate(opt, &r);
+  std::printf("scenario %s: exit %d; RMSE %.4g -> %.4g, held-out %.4g -> %.4g (sigma %.4g)\n", which.c_str(), rc,
+              r.rmse_before, r.rmse_after, r.heldout_before, r.heldout_after, s.sigma);
+  for (const auto& e : r.effects)
+    std::printf("  added %s: %s = %.4g +- %.3g (95 %%: %.4g .. %.4g)\n", e.name.c_str(), e.key.c_str(), e.value,
+                e.sigma, e.lo95, e.hi95);
+  for (const auto& u : r.unexplained) std::printf("  unexplained: %s\n", u.c_str());
+  int fail = rc != 0;
+  if (want_none && !r.effects.empty()) {
+    std::printf("FAIL: an effect was added to data that holds none the library covers\n");
+    fail = 1;
+  }
+  if (!want_effect.empty()) {
+    if (r.effects.empty() || r.effects.front().name != want_effect) {
+      std::printf("FAIL: expected %s to be added first\n", want_effect.c_str());
+      fail = 1;
+    } else {
+      const auto& e = r.effects.front();
+      if (!(want_value >= e.lo95 && want_value <= e.hi95)) {
+        std::printf("FAIL: the true %s = %g is outside the reported 95 %% interval\n", want_key.c_str(), want_value);
+        fail = 1;
+      }
+    }
+    if (!(r.heldout_after <= 1.5 * s.sigma)) {
+      std::printf("FAIL: held-out RMSE %.4g above 1.5 sigma = %.4g\n", r.heldout_after, 1.5 * s.sigma);
+      fail = 1;
+    }
+  }
+  if (!want_unexplained.empty()) {
+    bool named = false;
+    for (const auto& u : r.unexplained) named = named || u == want_unexplained;
+    if (!named) {
+      std::printf("FAIL: '%s' is not named under unexplained\n", want_unexplained.c_str());
+      fail = 1;
+    }
+  }
+  if (which == "noise" && !r.consistent_with_noise) {
+    std::printf("FAIL: the pure-noise residual is not reported consistent with the noise\n");
+    fail = 1;
+  }
+  std::printf("%s\n", fail ? "FAILED" : "passed");
+  return fail;
+}
