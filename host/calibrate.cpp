@@ -973,6 +973,9 @@ int calibrate(const CalibrateOptions& opt, CalibrationResult* result)
     result->rmse_after = a.m.rmse;
     result->heldout_before = heldout_before;
     result->heldout_after = heldout;
+    double sy = 0;
+    for (double y : d.y) sy += y * y;
+    result->rms_measured = std::sqrt(sy / n);
     for (const auto& s : a.st)
       if (significant(a, s, nv)) result->unexplained.push_back(s.variable);
     if (a.bias_p * (nv + 1) < kAlpha) result->unexplained.push_back("(mean offset)");

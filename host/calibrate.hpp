@@ -89,6 +89,7 @@ struct CalibrationResult {
   };
   std::vector<Added> effects;
   double rmse_before = 0, rmse_after = 0, heldout_before = 0, heldout_after = 0;
+  double rms_measured = 0;  // rms of the measured values (scale of relative errors)
   std::vector<std::string> unexplained;  // variables the final residual still follows
   bool consistent_with_noise = false;
   long failed_rows = 0;

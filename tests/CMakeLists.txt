@@ -111,7 +111,7 @@ set_tests_properties(validation.suspension_richardson_zaki PROPERTIES LABELS val
 
 # Validation (issue 5): the closed loop on synthetic data made with an undeclared effect + noise.
 cakeflow_driver(validate_calibrate validate_calibrate.cpp)
-foreach(scenario lubrication noise extra_variable wall_hindrance)
+foreach(scenario lubrication noise extra_variable wall_hindrance ergun_inertial)
   add_test(NAME validation.calibrate_${scenario}
            COMMAND validate_calibrate ${scenario} ${CMAKE_CURRENT_BINARY_DIR}/out $<TARGET_FILE:cakeflow>)
   set_tests_properties(validation.calibrate_${scenario} PROPERTIES LABELS validation TIMEOUT 400)

@@ -8,7 +8,7 @@
 // column nothing covers must end with that column under `unexplained`.
 //
 //   validate_calibrate SCENARIO OUT_DIR CAKEFLOW_EXE     SCENARIO: lubrication | noise |
-//                                                        extra_variable | wall_hindrance | adhesion
+//                          extra_variable | wall_hindrance | ergun_inertial | adhesion (long)
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -35,6 +35,7 @@ struct Scenario {
   std::vector<std::vector<double>> extra;              // per row
   std::vector<std::string> per_row_truth;              // e.g. drag.column_diameter=<extra D>
   double sigma = 0.0;
+  bool relative = false;  // sigma is relative to the value (1 sigma = sigma x y)
   double (*extra_effect)(const std::vector<double>&) = nullptr;  // added to the data, not modelled
 };
 
@@ -50,7 +51,7 @@ void make_dataset(const Scenario& s, const std::string& dir, const std::string& 
 {
   std::filesystem::create_directories(dir);
   std::mt19937 gen(seed);
-  std::normal_distribution<double> noise(0.0, s.sigma);
+  std::normal_distribution<double> noise(0.0, 1.0);
   std::ofstream csv(dir + "/data.csv");
   for (const auto& [c, k] : s.columns) csv << c << ",";
   for (const auto& e : s.extra_names) csv << e << ",";
@@ -66,11 +67,12 @@ void make_dataset(const Scenario& s, const std::string& dir, const std::string& 
     o.out_dir = dir + "/truth_" + std::to_string(i);
     const double y0 = cftest::summary_number(run_case(c, o), s.observable);
     std::filesystem::remove_all(o.out_dir);
-    double y = y0 + noise(gen);
+    const double sig = s.relative ? s.sigma * y0 : s.sigma;
+    double y = y0 + sig * noise(gen);
     if (s.extra_effect) y += s.extra_effect(s.extra[i]);
     for (double v : s.rows[i]) csv << num(v) << ",";
     for (double v : s.extra.empty() ? std::vector<double>{} : s.extra[i]) csv << num(v) << ",";
-    csv << num(y) << "," << num(s.sigma) << "\n";
+    csv << num(y) << "," << num(sig) << "\n";
   }
   std::ofstream meta(dir + "/data.meta.toml");
   meta << "[dataset]\nname = \"" << name << "\"\nexperiment = \"" << s.experiment << "\"\ncase = \""
@@ -142,23 +144,35 @@ int main(int argc, char** argv)
     want_effect = "wall_hindrance";
     want_key = "drag.wall_exponent";
     want_value = 4.0;
+  } else if (which == "ergun_inertial") {
+    // Flow through a prescribed bed (eps 0.403, 250 um, ethanol) at U = 1e-3 .. 0.1 m/s (Re_p
+    // 0.2-18); the truth is Ergun with a rough bed's inertial coefficient B = 3.0 (Eq. 2.31), the
+    // template Beetstra; sigma 2 % of dp/H (a differential pressure transducer).
+    s.template_case = src + "/cases/fixed_bed.toml";
+    s.experiment = "fixed_bed";
+    s.observable = "pressure_drop_per_height";
+    s.columns = {{"U", "fluid.inlet_velocity"}};
+    for (double u : {1e-3, 2e-3, 4e-3, 7e-3, 1.2e-2, 2e-2, 3.5e-2, 6e-2, 1e-1}) s.rows.push_back({u});
+    s.effect_sets = {"drag.model=ergun", "drag.inertial_coefficient=3.0"};
+    s.sigma = 0.02;
+    s.relative = true;
+    want_effect = "ergun_inertial";
+    want_key = "drag.inertial_coefficient";
+    want_value = 3.0;
   } else if (which == "adhesion") {
-    // Dry cakes of 250 glass spheres (cases/packing.toml scaled down) with JKR adhesion W_a = 10 mJ/m^2;
-    // the rows vary the Young's modulus and density, i.e. the cohesion number (Eq. 4.4).
-    s.template_case = src + "/tests/calibrate/packing_small.toml";
+    // Cakes of 1000 glass spheres of 40-160 um (the template of cases/calibrate/adhesion/, box in
+    // diameters, dt scaled with d) made with W_a = 3 mJ/m^2; adhesion raises the fine cakes most.
+    // sigma 0.01: above the seed-to-seed scatter of these cakes' top-height void fraction.
+    s.template_case = src + "/cases/calibrate/adhesion/cake_without_adhesion.toml";
     s.experiment = "packing";
     s.observable = "void_fraction_top";
-    s.columns = {{"E", "species.particle.youngs_modulus"}, {"rho", "species.particle.density"}};
-    const double E[] = {3e7, 1e8, 3e8, 5e7, 2e8, 1e8};
-    const double rho[] = {2500, 1500, 2500, 4000, 2000, 3500};
-    for (int i = 0; i < 6; ++i) s.rows.push_back({E[i], rho[i]});
-    s.effect_sets = {"interaction.work_of_adhesion=0.01"};
-    // A 250-sphere cake's void_fraction_top scatters by 0.016 between seeds (measured, W_a 10 mJ/m^2,
-    // seeds 1-5): the model's own realisation noise, which any W_a off the truth carries. sigma 0.02.
-    s.sigma = 0.02;
+    s.columns = {{"d", "species.particle.diameter"}, {"dt", "time.dt"}};
+    for (double d : {40e-6, 60e-6, 80e-6, 120e-6, 160e-6}) s.rows.push_back({d, 2e-7 * d / 40e-6});
+    s.effect_sets = {"interaction.work_of_adhesion=0.003"};
+    s.sigma = 0.01;
     want_effect = "jkr_adhesion";
     want_key = "interaction.work_of_adhesion";
-    want_value = 0.01;
+    want_value = 0.003;
   } else {
     std::fprintf(stderr, "validate_calibrate: unknown scenario '%s'\n", which.c_str());
     return 2;
@@ -194,8 +208,9 @@ int main(int argc, char** argv)
         fail = 1;
       }
     }
-    if (!(r.heldout_after <= 1.5 * s.sigma)) {
-      std::printf("FAIL: held-out RMSE %.4g above 1.5 sigma = %.4g\n", r.heldout_after, 1.5 * s.sigma);
+    const double sig = s.relative ? s.sigma * r.rms_measured : s.sigma;  // rms of the rows' sigma
+    if (!(r.heldout_after <= 1.5 * sig)) {
+      std::printf("FAIL: held-out RMSE %.4g above 1.5 sigma = %.4g\n", r.heldout_after, 1.5 * sig);
       fail = 1;
     }
   }
