@@ -198,3 +198,32 @@ TEST(CalibrateData, CommandLineExitsWithTwo)
   EXPECT_NE(ss.str().find("cli.csv: line 3, column 'e'"), std::string::npos) << ss.str();
   EXPECT_FALSE(std::filesystem::exists(dir + "/report.json"));
 }
+
+// A row that fails to simulate (a 2 um sphere for which the template's dt breaks the Rayleigh limit)
+// is reported under failed_rows with the engine's message and left out; the other rows go on. Dry
+// collisions: 0.02 s a run, no candidate effect applies, so the loop ends after the analysis.
+TEST(Calibrate, RowsThatFailToSimulateAreReportedNotDropped)
+{
+  const std::string m = "[dataset]\nexperiment = \"collision\"\ncase = \"" + std::string(CAKEFLOW_SOURCE_DIR) +
+                        "/cases/collision.toml\"\nobservable = \"restitution\"\nobservable_column = \"e\"\n"
+                        "[columns]\nd = \"species.particle.diameter\"\nv = \"experiment.impact_velocity\"\n";
+  write(out("fail.csv"), "d,v,e\n250e-6,0.1,0.1\n2e-6,0.1,0.1\n250e-6,0.2,0.1\n200e-6,0.1,0.1\n");
+  write(out("fail.meta.toml"), m);
+  CalibrateOptions opt;
+  opt.data = out("fail.csv");
+  opt.out_dir = out("fail_report");
+  opt.exe = CAKEFLOW_BINARY;
+  opt.quiet = true;
+  opt.jobs = 2;
+  CalibrationResult r;
+  ASSERT_EQ(calibrate(opt, &r), 0);
+  EXPECT_EQ(r.failed_rows, 1);
+  std::ifstream in(out("fail_report/report.json"));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string rep = ss.str();
+  EXPECT_NE(rep.find("\"failed_rows\": [\n    {\"row\": 2"), std::string::npos) << rep;
+  EXPECT_NE(rep.find("exceeds 0.4 x min(t_Rayleigh"), std::string::npos);
+  EXPECT_TRUE(std::filesystem::exists(out("fail_report/parity.png")));
+  EXPECT_TRUE(std::filesystem::exists(out("fail_report/report.md")));
+}
