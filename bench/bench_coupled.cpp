@@ -50,7 +50,10 @@ Case bed_case(long n)
   std::snprintf(size, sizeof size, "domain.size=[%.17g,%.17g,12e-3]", w, w);
   std::snprintf(region, sizeof region, "insertion.region_max=[%.17g,%.17g,11.9e-3]", w, w);
   std::snprintf(count, sizeof count, "species.particle.count=%ld", n);
-  return load_case(std::string(CAKEFLOW_SOURCE_DIR) + "/cases/packing_liquid.toml", {size, region, count});
+  // The steps of the DPMFoam comparison (bench/dpmfoam/), pinned here: the shipped case uses
+  // Table 4.6's larger steps.
+  return load_case(std::string(CAKEFLOW_SOURCE_DIR) + "/cases/packing_liquid.toml",
+                   {size, region, count, "time.dt=5e-7", "time.fluid_dt=5e-5"});
 }
 
 // The coupled system of a case, as host/experiment_packing.cpp builds it for a liquid packing.

@@ -663,6 +663,30 @@ void write_checkpoint(const std::string& path, double time, long step, const Par
   }
 }
 
+std::vector<double> read_series(const std::string& path, const std::string& name)
+{
+  quiet_hdf5();
+  struct stat st;
+  if (::stat(path.c_str(), &st) != 0) fail_errno(path, "cannot read result file", errno);
+  if (H5Fis_hdf5(path.c_str()) <= 0) {
+    H5Eclear2(H5E_DEFAULT);
+    throw std::runtime_error(path + ": not an HDF5 file");
+  }
+  Handle f(check_id(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), path, "cannot open result file"),
+           H5Fclose);
+  const std::string ds = "series/" + name;
+  if (H5Lexists(f.get(), "series", H5P_DEFAULT) <= 0 || H5Lexists(f.get(), ds.c_str(), H5P_DEFAULT) <= 0)
+    throw std::runtime_error(path + ": no time series named " + name);
+  Handle dset(check_id(H5Dopen2(f.get(), ds.c_str(), H5P_DEFAULT), path, "missing dataset " + ds), H5Dclose);
+  Handle space(check_id(H5Dget_space(dset.get()), path, "cannot get dataspace of " + ds), H5Sclose);
+  hsize_t n = 0;
+  if (H5Sget_simple_extent_ndims(space.get()) != 1 || H5Sget_simple_extent_dims(space.get(), &n, nullptr) < 0)
+    throw std::runtime_error(path + ": dataset " + ds + " is not one-dimensional");
+  std::vector<double> out;
+  read_dataset(f.get(), ds, n, 0, out, path);
+  return out;
+}
+
 void read_checkpoint(const std::string& path, double& time, long& step, ParticleSoA& p)
 {
   quiet_hdf5();

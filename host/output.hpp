@@ -86,6 +86,10 @@ void write_checkpoint(const std::string& path, double time, long step, const Par
 // p.hist_cap(); p is left unchanged then.
 void read_checkpoint(const std::string& path, double& time, long& step, ParticleSoA& p);
 
+// One time series of a finished result.h5: /series/<name> (1-D double), e.g. "time" or
+// "velocity_z". Throws std::runtime_error("<path>: <why>") on a missing file or dataset.
+std::vector<double> read_series(const std::string& path, const std::string& name);
+
 // Cell-centred fluid fields of one moment: DIR/fluid.h5 (datasets NAME of shape nz x ny x nx,
 // x fastest, attributes origin, spacing, time) and DIR/fluid.xdmf (a 3DCoRectMesh with the fields
 // as cell data, for ParaView). Both written atomically (temporary name, then rename).

@@ -1,6 +1,9 @@
 // kernels/voidfraction.cpp -- the divided void-fraction method (sec. 2.6, Eqs. 2.71-2.73) and its
-// adjoint, the sampling of cell fields at the particles. Gather formulation: a cell sums what the
-// particles of its 3 x 3 x 3 neighbourhood deposit into it; one writer per cell, fixed order.
+// adjoint, the sampling of cell fields at the particles. Scatter formulation over coloured blocks of
+// cells: every particle visits its 29 points once and adds their weights to the cells they fall in;
+// blocks of one colour are far enough apart that no two write the same cell, so a colour runs in
+// parallel without atomics, and every cell sums its contributions in one fixed order (colour,
+// block, cell, particle in cell order, point) whatever the number of threads.
 #include <cmath>
 
 #include "cakeflow/coupling_kernels.hpp"
@@ -80,133 +83,121 @@ inline void tent(double x, double lo, double h, int n, bool periodic, int& a, in
   b = a + 1 == n ? 0 : a + 1;
 }
 
-// Weight of a point in cell (i, j, k): nearest-cell (0 or 1) or the product of the tents.
-inline double point_weight(const FluidGrid& g, bool linear, double x, double y, double z, int i,
-                           int j, int k, Index c)
+// Calls add(cell, weight) for the 29 points of a sphere at (x, y, z) of radius r: each point's one
+// cell (weight 1) or its 8 nearest cell centres (trilinear weights summing to 1).
+template <class Add>
+inline void for_points(const FluidGrid& g, bool linear, double x, double y, double z, double r, Add add)
 {
-  if (!linear) return point_cell(g, x, y, z) == c ? 1.0 : 0.0;
-  int a, b;
-  double f;
-  tent(x, g.lo[0], g.h[0], g.nx, true, a, b, f);
-  const double wx = (a == i ? 1.0 - f : 0.0) + (b == i ? f : 0.0);
-  if (wx == 0.0) return 0.0;
-  tent(y, g.lo[1], g.h[1], g.ny, true, a, b, f);
-  const double wy = (a == j ? 1.0 - f : 0.0) + (b == j ? f : 0.0);
-  if (wy == 0.0) return 0.0;
-  tent(z, g.lo[2], g.h[2], g.nz, g.periodic_z(), a, b, f);
-  const double wz = (a == k ? 1.0 - f : 0.0) + (b == k ? f : 0.0);
-  return wx * wy * wz;
-}
-
-// False when no point of a sphere (all within 0.90853 r of its centre) can carry weight in cell
-// (i, j, k): a cheap rejection before the 29 points are visited. Nearest-cell weights need the point
-// inside the cell (half-width h/2), linear weights within one h of the cell centre.
-inline bool may_touch(const FluidGrid& g, bool linear, double x, double y, double z, double r, int i,
-                      int j, int k)
-{
-  const double reach = 0.90853 * r;
-  const double pos[3] = {x, y, z};
-  const int idx[3] = {i, j, k};
-  const int n[3] = {g.nx, g.ny, g.nz};
-  for (int a = 0; a < 3; ++a) {
-    const double half = linear ? g.h[a] : 0.5 * g.h[a];
-    const double centre = g.lo[a] + (idx[a] + 0.5) * g.h[a];
-    double dx = pos[a] - centre;
-    const bool periodic = a < 2 || g.periodic_z();
-    if (periodic) {
-      const double len = n[a] * g.h[a];
-      dx -= len * std::floor(dx / len + 0.5);
-    } else if ((idx[a] == 0 && pos[a] < centre) || (idx[a] == n[a] - 1 && pos[a] > centre)) {
-      continue;  // clamped points beyond the boundary centre belong to the boundary cell
-    }
-    if (std::fabs(dx) >= half + reach) return false;
-  }
-  return true;
-}
-
-// Summed weight in cell c = (i, j, k) of the 29 points of particle n: 29 phi_n (Eq. 2.71).
-inline double points_in_cell(const FluidGrid& g, bool linear, const ParticleView& p, Index n, int i,
-                             int j, int k, Index c)
-{
-  const double r = p.radius[n];
-  if (!may_touch(g, linear, p.x[n], p.y[n], p.z[n], r, i, j, k)) return 0.0;
-  double inside = 0.0;
   for (int q = 0; q < kDividedPoints; ++q) {
     double ox, oy, oz;
     divided_point(q, r, ox, oy, oz);
-    inside += point_weight(g, linear, p.x[n] + ox, p.y[n] + oy, p.z[n] + oz, i, j, k, c);
-  }
-  return inside;
-}
-
-// Distinct neighbour offsets along a periodic axis of n cells: {-1, 0, 1}, or fewer when the wrap
-// would visit a cell twice.
-inline int offsets(int n, int reach, int* o)
-{
-  // -reach .. reach, without visiting a cell twice when the axis is short.
-  const int m = 2 * reach + 1 < n ? 2 * reach + 1 : n;
-  for (int t = 0; t < m; ++t) o[t] = t - (m - 1) / 2;
-  return m;
-}
-
-// Calls f(particle) for the particles of cell c's 3 x 3 x 3 neighbourhood, in a fixed order.
-template <class F>
-inline void for_neighbourhood(const FluidGrid& g, CellParticles s, Index c, int reach, F f)
-{
-  const int i = static_cast<int>(c % g.nx), j = static_cast<int>((c / g.nx) % g.ny),
-            k = static_cast<int>(c / (static_cast<Index>(g.nx) * g.ny));
-  int ox[5], oy[5], oz[5];
-  const int nox = offsets(g.nx, reach, ox), noy = offsets(g.ny, reach, oy);
-  int noz;
-  if (g.periodic_z()) {
-    noz = offsets(g.nz, reach, oz);
-  } else {
-    noz = 0;
-    for (int d = -reach; d <= reach; ++d)
-      if (k + d >= 0 && k + d < g.nz) oz[noz++] = d;
-  }
-  for (int a = 0; a < noz; ++a) {
-    const int kk = g.periodic_z() ? (k + oz[a] + g.nz) % g.nz : k + oz[a];
-    for (int b = 0; b < noy; ++b) {
-      const int jj = (j + oy[b] + g.ny) % g.ny;
-      for (int e = 0; e < nox; ++e) {
-        const int ii = (i + ox[e] + g.nx) % g.nx;
-        const Index nc = g.cell(ii, jj, kk);
-        for (Index t = s.cell_start[nc]; t < s.cell_start[nc + 1]; ++t) f(s.order[t]);
-      }
+    const double px = x + ox, py = y + oy, pz = z + oz;
+    if (!linear) {
+      add(point_cell(g, px, py, pz), 1.0);
+      continue;
     }
+    int ax, bx, ay, by, az, bz;
+    double fx, fy, fz;
+    tent(px, g.lo[0], g.h[0], g.nx, true, ax, bx, fx);
+    tent(py, g.lo[1], g.h[1], g.ny, true, ay, by, fy);
+    tent(pz, g.lo[2], g.h[2], g.nz, g.periodic_z(), az, bz, fz);
+    const int ii[2] = {ax, bx}, jj[2] = {ay, by}, kk[2] = {az, bz};
+    const double wi[2] = {1.0 - fx, fx}, wj[2] = {1.0 - fy, fy}, wk[2] = {1.0 - fz, fz};
+    for (int c = 0; c < 2; ++c)
+      for (int b = 0; b < 2; ++b)
+        for (int a = 0; a < 2; ++a) add(g.cell(ii[a], jj[b], kk[c]), wi[a] * wj[b] * wk[c]);
   }
+}
+
+// Colour blocks along one axis of n cells. A particle writes only cells within `reach` of its own
+// cell (with the wrap on a periodic axis), so blocks of at least 2 reach cells whose colours
+// alternate keep same-coloured blocks one whole block apart: their write ranges cannot meet.
+// On a periodic axis with an odd number of blocks the last block borders block 0 across the wrap
+// and gets a third colour; one block only (a short axis) means no concurrency along that axis.
+struct AxisBlocks {
+  int n = 1, nb = 1, colors = 1;
+  bool third = false;
+  AxisBlocks(int cells, int reach, bool periodic) : n(cells)
+  {
+    nb = cells / (2 * reach);
+    if (nb < 1) nb = 1;
+    third = periodic && nb > 1 && nb % 2 == 1;
+    colors = nb == 1 ? 1 : (third ? 3 : 2);
+  }
+  int count(int colour) const
+  {
+    if (colors == 1) return nb;
+    if (third) return colour == 2 ? 1 : (nb - 1) / 2;
+    return colour == 0 ? (nb + 1) / 2 : nb / 2;
+  }
+  int block(int colour, int t) const { return colour == 2 ? nb - 1 : 2 * t + colour; }
+  // Blocks cover [start(b), start(b + 1)); every block has at least 2 reach cells.
+  int start(int b) const { return static_cast<int>(static_cast<long>(b) * n / nb); }
+};
+
+// Cells a particle's points can reach from the cell of its centre along an axis of spacing h:
+// nearest-cell points lie within 0.90853 r_max; linear weights add the half cell of the tent.
+inline int deposition_reach(double r_max, double h, bool linear)
+{
+  const double rho = 0.90853 * r_max / h;
+  return 1 + static_cast<int>(std::floor(linear ? rho + 0.5 : rho));
 }
 
 CAKEFLOW_KERNEL_END
 
 constexpr double kPi = 3.14159265358979323846;
 
+// Calls f(particle) for every particle of the cell-sorted list s, colour by colour; the blocks of one
+// colour run in parallel, each visiting its cells and their particles in order.
+template <class F>
+void for_particles_coloured(const ParticleView& p, const FluidGrid& g, CellParticles s, bool linear, F f)
+{
+  double r_max = 0.0;
+  for (Index i = 0; i < p.n; ++i) r_max = p.radius[i] > r_max ? p.radius[i] : r_max;
+  const AxisBlocks bx(g.nx, deposition_reach(r_max, g.h[0], linear), true);
+  const AxisBlocks by(g.ny, deposition_reach(r_max, g.h[1], linear), true);
+  const AxisBlocks bz(g.nz, deposition_reach(r_max, g.h[2], linear), g.periodic_z());
+  for (int cz = 0; cz < bz.colors; ++cz)
+    for (int cy = 0; cy < by.colors; ++cy)
+      for (int cx = 0; cx < bx.colors; ++cx) {
+        const Index mx = bx.count(cx), my = by.count(cy), mz = bz.count(cz);
+        parallel_for(mx * my * mz, [=](Index t) {
+          const int ib = bx.block(cx, static_cast<int>(t % mx));
+          const int jb = by.block(cy, static_cast<int>((t / mx) % my));
+          const int kb = bz.block(cz, static_cast<int>(t / (mx * my)));
+          for (int k = bz.start(kb); k < bz.start(kb + 1); ++k)
+            for (int j = by.start(jb); j < by.start(jb + 1); ++j)
+              for (int i = bx.start(ib); i < bx.start(ib + 1); ++i) {
+                const Index c = g.cell(i, j, k);
+                for (Index u = s.cell_start[c]; u < s.cell_start[c + 1]; ++u) f(s.order[u]);
+              }
+        });
+      }
+}
+
+void zero(Index n, double* a, double* b, double* c, double* d)
+{
+  parallel_for(n, [=](Index i) { a[i] = b[i] = c[i] = d[i] = 0.0; });
+}
+
 }  // namespace
 
 void deposit_volume(const ParticleView& p, const FluidGrid& g, CellParticles s, int big_species,
                     bool linear, double* solid, double* solid_big, double* mass, double* mass_over_d)
 {
-  parallel_for(g.ncell(), [=](Index c) {
-    const int ci = static_cast<int>(c % g.nx), cj = static_cast<int>((c / g.nx) % g.ny),
-              ck = static_cast<int>(c / (static_cast<Index>(g.nx) * g.ny));
-    double vs = 0.0, vb = 0.0, m = 0.0, md = 0.0;
-    for_neighbourhood(g, s, c, linear ? 2 : 1, [&](Index i) {
-      const double inside = points_in_cell(g, linear, p, i, ci, cj, ck, c);
-      if (inside == 0.0) return;
-      // Eq. 2.71: phi_i V_pi with phi_i = (weight of the points in the cell) / 29.
-      const double r = p.radius[i];
-      const double phi = inside / kDividedPoints;
-      const double v = 4.0 / 3.0 * kPi * r * r * r * phi;
-      vs += v;
-      if (p.species[i] == big_species) vb += v;  // Eq. 2.72: the biggest size alone
-      m += p.mass[i] * phi;
-      md += p.mass[i] * phi / (2.0 * r);
+  zero(g.ncell(), solid, solid_big, mass, mass_over_d);
+  for_particles_coloured(p, g, s, linear, [=](Index i) {
+    // Eq. 2.71: each point carries V_p / 29 (and m / 29, m / (29 d) for Eqs. 2.15-2.16).
+    const double r = p.radius[i];
+    const double v = 4.0 / 3.0 * kPi * r * r * r / kDividedPoints;
+    const double m = p.mass[i] / kDividedPoints, md = m / (2.0 * r);
+    const bool big = p.species[i] == big_species;  // Eq. 2.72: the biggest size alone
+    for_points(g, linear, p.x[i], p.y[i], p.z[i], r, [&](Index c, double w) {
+      solid[c] += v * w;
+      if (big) solid_big[c] += v * w;
+      mass[c] += m * w;
+      mass_over_d[c] += md * w;
     });
-    solid[c] = vs;
-    solid_big[c] = vb;
-    mass[c] = m;
-    mass_over_d[c] = md;
   });
 }
 
@@ -214,23 +205,16 @@ void deposit_drag(const ParticleView& p, const ParticleFluidView& pf, const Flui
                   CellParticles s, bool linear, double* beta, double* beta_vx, double* beta_vy,
                   double* beta_vz)
 {
-  parallel_for(g.ncell(), [=](Index c) {
-    const int ci = static_cast<int>(c % g.nx), cj = static_cast<int>((c / g.nx) % g.ny),
-              ck = static_cast<int>(c / (static_cast<Index>(g.nx) * g.ny));
-    double b = 0.0, bx = 0.0, by = 0.0, bz = 0.0;
-    for_neighbourhood(g, s, c, linear ? 2 : 1, [&](Index i) {
-      const double inside = points_in_cell(g, linear, p, i, ci, cj, ck, c);
-      if (inside == 0.0) return;
-      const double w = pf.beta[p.id[i]] * inside / kDividedPoints;
-      b += w;
-      bx += w * p.vx[i];
-      by += w * p.vy[i];
-      bz += w * p.vz[i];
+  zero(g.ncell(), beta, beta_vx, beta_vy, beta_vz);
+  for_particles_coloured(p, g, s, linear, [=](Index i) {
+    const double b = pf.beta[p.id[i]] / kDividedPoints;
+    const double vx = p.vx[i], vy = p.vy[i], vz = p.vz[i];
+    for_points(g, linear, p.x[i], p.y[i], p.z[i], p.radius[i], [&](Index c, double w) {
+      beta[c] += b * w;
+      beta_vx[c] += b * w * vx;
+      beta_vy[c] += b * w * vy;
+      beta_vz[c] += b * w * vz;
     });
-    beta[c] = b;
-    beta_vx[c] = bx;
-    beta_vy[c] = by;
-    beta_vz[c] = bz;
   });
 }
 
@@ -252,25 +236,7 @@ void sample_fluid(const ParticleView& p, const FluidGrid& g, bool linear, const 
       gy += w * gpy[c];
       gz += w * gpz[c];
     };
-    for (int q = 0; q < kDividedPoints; ++q) {
-      double ox, oy, oz;
-      divided_point(q, r, ox, oy, oz);
-      const double x = p.x[i] + ox, y = p.y[i] + oy, z = p.z[i] + oz;
-      if (!linear) {
-        add(point_cell(g, x, y, z), 1.0);
-        continue;
-      }
-      int ax, bx, ay, by, az, bz;
-      double fx, fy, fz;
-      tent(x, g.lo[0], g.h[0], g.nx, true, ax, bx, fx);
-      tent(y, g.lo[1], g.h[1], g.ny, true, ay, by, fy);
-      tent(z, g.lo[2], g.h[2], g.nz, g.periodic_z(), az, bz, fz);
-      const int ii[2] = {ax, bx}, jj[2] = {ay, by}, kk[2] = {az, bz};
-      const double wi[2] = {1.0 - fx, fx}, wj[2] = {1.0 - fy, fy}, wk[2] = {1.0 - fz, fz};
-      for (int a = 0; a < 2; ++a)
-        for (int b = 0; b < 2; ++b)
-          for (int d = 0; d < 2; ++d) add(g.cell(ii[a], jj[b], kk[d]), wi[a] * wj[b] * wk[d]);
-    }
+    for_points(g, linear, p.x[i], p.y[i], p.z[i], r, add);
     const double w = 1.0 / kDividedPoints;
     const Id id = p.id[i];
     pf.ux[id] = ux * w;

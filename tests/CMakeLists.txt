@@ -53,6 +53,16 @@ add_test(NAME validation.packing_dry_trend
 set_tests_properties(validation.packing_dry_trend PROPERTIES LABELS validation
                      FIXTURES_REQUIRED packing_dry)
 
+# Validation (issue 4 (g)): sedimentation in glycerin-water against Onoda-Liniger's 0.43, on a
+# 9 d x 9 d section of the shipped column (same height and concentration, 1688 spheres); the shipped
+# 12 d x 12 d case itself is long.
+add_test(NAME validation.packing_liquid_onoda_liniger
+         COMMAND validate_packing liquid ${CMAKE_CURRENT_BINARY_DIR}/out/packing_liquid_9d 1688)
+set_tests_properties(validation.packing_liquid_onoda_liniger PROPERTIES LABELS validation TIMEOUT 600)
+add_test(NAME long.packing_liquid_full_case
+         COMMAND validate_packing liquid ${CMAKE_CURRENT_BINARY_DIR}/out/packing_liquid)
+set_tests_properties(long.packing_liquid_full_case PROPERTIES LABELS long TIMEOUT 3600)
+
 # Long: the side-by-side pour against LIGGGHTS 3.8 (needs ./setup --peers), not run in CI.
 find_program(LIGGGHTS_EXE liggghts)
 if(LIGGGHTS_EXE)

@@ -5,6 +5,7 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -116,6 +117,65 @@ TEST(Deposition, ConservesParticleVolumeIncludingPeriodicWrap)
   EXPECT_GT(left, 0.0);
   EXPECT_GT(right, 0.0);
  }
+}
+
+// The coloured scatter visits every particle exactly once and puts each point where an independent
+// serial transcription of sec. 2.6.2 puts it (nearest cell: x, y wrapped, z clamped), on grids whose
+// periodic axes have odd block counts (the third colour), a single block, or cells of unequal sides;
+// and it gives the same bits on 1 and 2 threads. Tolerance 1e-12 relative per cell (the two sides
+// add the same 29-point parts in different orders).
+TEST(Deposition, ColouredScatterMatchesSerialSumOnAwkwardGrids)
+{
+  const int dims[][3] = {{5, 3, 7}, {7, 6, 3}, {2, 9, 4}, {6, 7, 8}};
+  for (const auto& n : dims) {
+    Bed s;
+    s.g.nx = n[0];
+    s.g.ny = n[1];
+    s.g.nz = n[2];
+    s.g.h[0] = 3e-3 / n[0];
+    s.g.h[1] = 3e-3 / n[1];
+    s.g.h[2] = 6e-3 / n[2];
+    auto& p = s.dem.particles;
+    const Index np = p.size(), nc = s.g.ncell();
+    std::vector<int> cell(np);
+    auto wrap = [](int i, int m) { return ((i % m) + m) % m; };
+    for (Index i = 0; i < np; ++i)
+      cell[i] = int(s.g.cell(wrap(int(std::floor(p.x[i] / s.g.h[0])), n[0]),
+                             wrap(int(std::floor(p.y[i] / s.g.h[1])), n[1]),
+                             std::clamp(int(std::floor(p.z[i] / s.g.h[2])), 0, n[2] - 1)));
+    std::vector<Index> start(nc + 1), order(np);
+    kernels::counting_sort(cell.data(), np, nc, start.data(), order.data());
+    std::vector<double> expect(nc, 0.0);
+    const double diag = 1.0 / std::sqrt(3.0);
+    const double dirs[14][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1},
+                                {diag, diag, diag}, {-diag, diag, diag}, {diag, -diag, diag},
+                                {-diag, -diag, diag}, {diag, diag, -diag}, {-diag, diag, -diag},
+                                {diag, -diag, -diag}, {-diag, -diag, -diag}};
+    for (Index i = 0; i < np; ++i) {
+      const double r = p.radius[i], v = 4.0 / 3.0 * kPi * r * r * r / 29.0;
+      auto put = [&](double x, double y, double z) {
+        expect[s.g.cell(wrap(int(std::floor(x / s.g.h[0])), n[0]), wrap(int(std::floor(y / s.g.h[1])), n[1]),
+                        std::clamp(int(std::floor(z / s.g.h[2])), 0, n[2] - 1))] += v;
+      };
+      put(p.x[i], p.y[i], p.z[i]);
+      for (double rad : {0.62761 * r, 0.90853 * r})
+        for (const auto& d : dirs) put(p.x[i] + rad * d[0], p.y[i] + rad * d[1], p.z[i] + rad * d[2]);
+    }
+    std::vector<double> got[2];
+    for (int t = 0; t < 2; ++t) {
+      omp_set_num_threads(t + 1);
+      std::vector<double> big(nc), mass(nc), md(nc);
+      got[t].assign(nc, -1.0);  // every cell must be written, touched or not
+      kernels::deposit_volume(p.view(), s.g, {start.data(), order.data()}, 0, false, got[t].data(),
+                              big.data(), mass.data(), md.data());
+    }
+    omp_set_num_threads(2);
+    for (Index c = 0; c < nc; ++c) {
+      EXPECT_NEAR(got[0][c], expect[c], 1e-12 * std::max(expect[c], 1e-12))
+          << "grid " << n[0] << "x" << n[1] << "x" << n[2] << ", cell " << c;
+      EXPECT_EQ(got[0][c], got[1][c]) << "cell " << c;
+    }
+  }
 }
 
 // A sphere inside one cell deposits all of its volume there; one centred on the common corner of 8

@@ -4,6 +4,14 @@
 //
 //   validate_packing run MU DIR    runs cases/packing.toml with sliding_friction = MU into DIR
 //   validate_packing trend DIR     checks that both void fractions increase with mu_s
+//   validate_packing liquid DIR [N] sedimentation in glycerin-water (issue 4 (g), sec. 4.3.3.4):
+//                                  cases/packing_liquid.toml (mu_s 0.6, mu_r 0.002, Table 4.6's time
+//                                  steps), optionally with about N spheres: the same column and
+//                                  concentration on a smaller periodic section (whole cells);
+//                                  void_fraction_top within 0.43 +/- 0.015 (the issue's bound around
+//                                  Onoda-Liniger's 0.43; the reference's five seeds spread by 0.001
+//                                  on ~35,000 spheres, the top-particle height of a 3000-sphere cake
+//                                  is rougher by about a quarter of a diameter in 19)
 //
 // Tolerances: +/- 0.02 on void_fraction_bulk (the issue's acceptance; the reference quotes its own
 // seed-to-seed spread as +/- 0.001 on 35,000 particles, our 3000-particle slab is noisier, and the
@@ -16,6 +24,7 @@
 #include <map>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "case.hpp"
 #include "run.hpp"
@@ -80,6 +89,46 @@ int main(int argc, char** argv)
     }
     return failures ? 1 : 0;
   }
-  std::fprintf(stderr, "usage: validate_packing run MU DIR | trend DIR\n");
+  if ((argc == 3 || argc == 4) && std::string(argv[1]) == "liquid") {
+    const std::string dir = argv[2];
+    std::vector<std::string> sets;
+    if (argc == 4) {
+      // Same column height, cake height and initial concentration, fewer spheres: the periodic
+      // section shrinks with N, in whole fluid cells of h = 3 d (the shipped case: 3000 spheres in
+      // 12 d x 12 d, 4 x 4 cells). A thinner cake would not do: void_fraction_top counts the top
+      // layer's roughness against the cake height (1500 spheres in 12 d x 12 d gave 0.450).
+      const long n = std::strtol(argv[3], nullptr, 10);
+      const double cells = std::round(4.0 * std::sqrt(static_cast<double>(n) / 3000.0));
+      if (n < 100 || n > 3000 || cells < 2.0) {
+        std::fprintf(stderr, "validate_packing liquid: N must be in [500, 3000]\n");
+        return 2;
+      }
+      const double side = cells * 0.75e-3;
+      const long count = std::lround(3000.0 * (cells * cells) / 16.0);  // the shipped concentration
+      char b[96];
+      std::snprintf(b, sizeof b, "species.particle.count=%ld", count);
+      sets.push_back(b);
+      std::snprintf(b, sizeof b, "domain.size=[%.9g,%.9g,12e-3]", side, side);
+      sets.push_back(b);
+      std::snprintf(b, sizeof b, "insertion.region_max=[%.9g,%.9g,11.9e-3]", side, side);
+      sets.push_back(b);
+    }
+    const cakeflow::Case c =
+        cakeflow::load_case(std::string(CAKEFLOW_SOURCE_DIR) + "/cases/packing_liquid.toml", sets);
+    cakeflow::RunOptions o;
+    o.out_dir = dir;
+    o.quiet = false;
+    const std::string summary = cakeflow::run_case(c, o);
+    std::fputs(summary.c_str(), stdout);
+    const std::string f = dir + "/summary.json";
+    const double top = summary_number(f, "void_fraction_top");
+    const double ovl = summary_number(f, "max_overlap_ratio");
+    const bool settled = summary.find("\"settled\": true") != std::string::npos;
+    check(settled, "settled before time.end", settled, 1, 0);
+    check(std::fabs(top - 0.43) <= 0.015, "void_fraction_top (Onoda-Liniger)", top, 0.43, 0.015);
+    check(ovl < 0.02, "max_overlap_ratio < 0.02", ovl, 0.0, 0.02);
+    return failures ? 1 : 0;
+  }
+  std::fprintf(stderr, "usage: validate_packing run MU DIR | trend DIR | liquid DIR [N]\n");
   return 2;
 }

@@ -2,7 +2,8 @@
 // ZrO2 spheres (200-800 um, dry e_n 0.846, roughness 0.01 R) hitting the wall in ethanol and water,
 // released from rest or launched, through cases/collision_liquid.toml. The effective restitution must
 // lie within +-0.1 of Eq. 3.7 for 10 <= St <= 1000 and below 0.05 for St < 7 (the bounds;
-// Eq. 3.7 is a fit through measured data with about that scatter, Fig. 4.3). Writes OUT/restitution.md.
+// Eq. 3.7 is a fit through measured data with about that scatter, Fig. 4.3). Writes OUT/restitution.md
+// and OUT/restitution.png (e against St with Eq. 3.7 and the +-0.1 band, compare Fig. 4.3).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -11,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "plot.hpp"
 #include "run.hpp"
 #include "validate_support.hpp"
 
@@ -37,6 +39,11 @@ int main(int argc, char** argv)
        "|---|---|---|---|---|---|---|\n";
   int failures = 0;
   int k = 0;
+  plot::Series eth, wat;
+  eth.label = "cakeflow, ethanol";
+  eth.rgb = 0x1f77b4;
+  wat.label = "cakeflow, water";
+  wat.rgb = 0xd62728;
   for (const Run& r : runs) {
     char b[64];
     std::vector<std::string> sets;
@@ -71,6 +78,9 @@ int main(int argc, char** argv)
     if (st < 7.0) ok = e < 0.05;
     else if (st >= 10.0 && st <= 1000.0) ok = std::fabs(e - e37) <= 0.1;
     if (!ok) ++failures;
+    plot::Series& pts = std::string(r.liquid) == "water" ? wat : eth;
+    pts.x.push_back(st);
+    pts.y.push_back(e);
     std::printf("%-7s d %3.0f um, impact %.3f m/s: St %7.1f, e %.3f, Eq. 3.7 %.3f %s\n", r.liquid,
                 r.d * 1e6, key(s, "impact_velocity"), st, e, e37, ok ? "" : " OUT OF BOUNDS");
     char line[256];
@@ -78,6 +88,30 @@ int main(int argc, char** argv)
                   r.d * 1e6, key(s, "impact_velocity"), st, e, e37, e - e37);
     t << line;
   }
-  std::printf("table written to %s/restitution.md; %d out of bounds\n", out.c_str(), failures);
+  // Eq. 3.7, e = e_dry exp(-34.8 / St) with the case's dry e_n 0.846, and the +-0.1 band.
+  plot::Figure fig;
+  fig.title = "Effective restitution in liquid (compare Fig. 4.3)";
+  fig.xlabel = "Stokes number St (Eq. 3.1)";
+  fig.ylabel = "restitution e";
+  fig.logx = true;
+  plot::Series eq, lo, hi;
+  for (double st = 1.0; st <= 1000.0 * 1.0001; st *= 1.05) {
+    const double e = 0.846 * std::exp(-34.8 / st);
+    eq.x.push_back(st);
+    eq.y.push_back(e);
+    lo.x.push_back(st);
+    lo.y.push_back(e - 0.1);
+    hi.x.push_back(st);
+    hi.y.push_back(e + 0.1);
+  }
+  eq.label = "Eq. 3.7";
+  eq.rgb = 0x000000;
+  lo.label = "Eq. 3.7 +- 0.1";
+  lo.rgb = hi.rgb = 0x999999;
+  eq.line = lo.line = hi.line = true;
+  fig.series = {eq, lo, hi, eth, wat};
+  plot::write_png(fig, out + "/restitution.png");
+  std::printf("table written to %s/restitution.md, figure to %s/restitution.png; %d out of bounds\n",
+              out.c_str(), out.c_str(), failures);
   return failures == 0 ? 0 : 1;
 }

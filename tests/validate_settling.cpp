@@ -4,8 +4,15 @@
 //                                        Turton-Clark (Eq. 3.4), 8.19 cm/s
 //   validate_settling zro2_water OUT     442.37 um ZrO2 in water, h/d_p = 3: within 3 % of 15.37 cm/s
 //   validate_settling sweep OUT          250 um in ethanol at h/d_p = 1, 2, 2.5, 3, 5: writes
-//                                        OUT/settling_sweep.md (compare Fig. 4.2); no bound
+//                                        OUT/settling_sweep.md and OUT/settling_sweep.png (the
+//                                        particle velocity against time, compare Fig. 4.2); no bound
 // The 3 % bound is the issue's; Turton-Clark itself fits measured data within a few per cent.
+// Each study also prints the terminal velocity that the case's drag closure gives an isolated
+// sphere in unbounded fluid (eps = 1, no coupling), and that of the standard drag curve
+// (Turton-Levenspiel's C_D(Re)), so a miss can be traced to the closure or to the
+// coupling. In water (Re 65) the standard drag curve itself lies 4.7 % below Turton-Clark's
+// explicit fit (14.65 against 15.37 cm/s), outside the 3 % bound.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -13,6 +20,9 @@
 #include <string>
 #include <vector>
 
+#include "../kernels/drag_law.hpp"
+#include "output.hpp"
+#include "plot.hpp"
 #include "run.hpp"
 #include "validate_support.hpp"
 
@@ -38,6 +48,40 @@ Run run(const std::vector<std::string>& sets, const std::string& out)
           key(s, "wall_time"), s.find("\"terminal_reached\": true") != std::string::npos};
 }
 
+// Terminal velocity of an isolated sphere under a drag force f(v) [N]: bisection on the balance
+// f(v) = (rho_p - rho_f) g V_p.
+template <class F>
+double terminal_of(F force, double d, double rho_p, double rho_f)
+{
+  const double w = (rho_p - rho_f) * 9.81 * M_PI / 6.0 * d * d * d;
+  double lo = 1e-6, hi = 10.0;
+  for (int i = 0; i < 200; ++i) {
+    const double m = 0.5 * (lo + hi);
+    (force(m) > w ? hi : lo) = m;
+  }
+  return 0.5 * (lo + hi);
+}
+
+// The closure alone at eps = 1 (k V_p v, kernels/drag_law.hpp) and the standard drag curve
+// (Turton-Levenspiel 1986: C_D = 24/Re (1 + 0.173 Re^0.657) + 0.413 / (1 + 16300 Re^-1.09)).
+void print_isolated(double d, double rho_p, double rho_f, double mu)
+{
+  const double vp = M_PI / 6.0 * d * d * d;
+  const double vb = terminal_of([&](double v) { return drag::beetstra_mono(1.0, d, mu, rho_f, v) * vp * v; },
+                                d, rho_p, rho_f);
+  const double vg = terminal_of([&](double v) { return drag::gidaspow(1.0, d, mu, rho_f, v) * vp * v; },
+                                d, rho_p, rho_f);
+  const double vs = terminal_of(
+      [&](double v) {
+        const double re = rho_f * v * d / mu;
+        const double cd = 24.0 / re * (1.0 + 0.173 * std::pow(re, 0.657)) + 0.413 / (1.0 + 16300.0 * std::pow(re, -1.09));
+        return cd * 0.5 * rho_f * v * v * M_PI / 4.0 * d * d;
+      },
+      d, rho_p, rho_f);
+  std::printf("isolated sphere, eps = 1, no coupling: Beetstra %.5f m/s, Gidaspow (Wen-Yu) %.5f m/s, "
+              "standard drag curve %.5f m/s\n", vb, vg, vs);
+}
+
 int check(const char* name, const Run& r, double expected)
 {
   const double err = r.terminal / expected - 1.0;
@@ -58,7 +102,10 @@ int main(int argc, char** argv)
   }
   const std::string what = argv[1], out = argv[2];
   std::filesystem::create_directories(out);
-  if (what == "zro2_ethanol") return check(what.c_str(), run({}, out + "/zro2_ethanol"), 0.0819);
+  if (what == "zro2_ethanol") {
+    print_isolated(250e-6, 6060.0, 789.0, 1.1e-3);
+    return check(what.c_str(), run({}, out + "/zro2_ethanol"), 0.0819);
+  }
   if (what == "zro2_water") {
     // 442.37 um in water; the same 30 d x 30 d x 90 d box, released at 80 d.
     const double d = 442.37e-6;
@@ -71,6 +118,7 @@ int main(int argc, char** argv)
         "species.particle.diameter=" + num(d), "fluid.density=1000", "fluid.viscosity=1e-3",
         "domain.size=[" + num(30 * d) + "," + num(30 * d) + "," + num(90 * d) + "]",
         "domain.cell_size=" + num(3 * d), "experiment.release_height=" + num(80 * d)};
+    print_isolated(d, 6060.0, 1000.0, 1e-3);
     return check(what.c_str(), run(sets, out + "/zro2_water"), 0.1537);
   }
   if (what == "sweep") {
@@ -79,10 +127,25 @@ int main(int argc, char** argv)
          "|---|---|---|---|\n";
     const char* ref[] = {"rising, oscillating", "oscillating", "8.38", "8.17", "8.38"};
     const double h_over_d[] = {1.0, 2.0, 2.5, 3.0, 5.0};
+    const unsigned colour[] = {0xd62728, 0xff7f0e, 0x2ca02c, 0x1f77b4, 0x9467bd};
+    plot::Figure fig;
+    fig.title = "Settling 250 um ZrO2 in ethanol: cell size (compare Fig. 4.2)";
+    fig.xlabel = "time [s]";
+    fig.ylabel = "particle velocity [cm/s]";
     for (int i = 0; i < 5; ++i) {
       char h[32];
       std::snprintf(h, sizeof h, "%.9g", h_over_d[i] * 250e-6);
       const Run r = run({std::string("domain.cell_size=") + h}, out + "/sweep_" + std::to_string(i));
+      plot::Series curve;
+      curve.x = io::read_series(out + "/sweep_" + std::to_string(i) + "/result.h5", "time");
+      curve.y = io::read_series(out + "/sweep_" + std::to_string(i) + "/result.h5", "velocity_z");
+      for (double& v : curve.y) v *= -100.0;
+      char label[32];
+      std::snprintf(label, sizeof label, "h/d_p = %.1f", h_over_d[i]);
+      curve.label = label;
+      curve.rgb = colour[i];
+      curve.line = true;
+      fig.series.push_back(curve);
       std::printf("h/d_p %.1f: %.5f m/s (%+.2f %%), %.1f s\n", h_over_d[i], r.terminal,
                   100.0 * (r.terminal / 0.0819 - 1.0), r.wall);
       char line[256];
@@ -91,7 +154,17 @@ int main(int argc, char** argv)
                     100.0 * (r.terminal / 0.0819 - 1.0), ref[i]);
       t << line;
     }
-    std::printf("table written to %s/settling_sweep.md\n", out.c_str());
+    plot::Series tc;
+    tc.x = {0.0, fig.series.front().x.empty() ? 0.3 : fig.series.front().x.back()};
+    for (const plot::Series& l : fig.series)
+      if (!l.x.empty()) tc.x[1] = std::max(tc.x[1], l.x.back());
+    tc.y = {8.19, 8.19};
+    tc.label = "Turton-Clark 8.19 cm/s";
+    tc.rgb = 0x000000;
+    tc.line = true;
+    fig.series.push_back(tc);
+    plot::write_png(fig, out + "/settling_sweep.png");
+    std::printf("table written to %s/settling_sweep.md, figure to %s/settling_sweep.png\n", out.c_str(), out.c_str());
     return 0;
   }
   std::fprintf(stderr, "validate_settling: unknown study '%s'\n", what.c_str());

@@ -1,9 +1,10 @@
 // cakeflow/coupling_kernels.hpp -- kernel entry points of the particle-fluid coupling:
 // void-fraction and drag deposition by the divided 29-point method (kernels/voidfraction.cpp,
 // sec. 2.6, Eqs. 2.71-2.73) and the fluid forces on the particles (kernels/drag.cpp, Eqs. 2.8-2.16,
-// 2.31). Deposition is a gather: every fluid cell sums the sub-volumes of the particles of its own
-// and its 26 neighbouring cells that fall inside it -- one writer per cell, no atomics, and a fixed
-// summation order (neighbour cells in a fixed order, particles in array order).
+// 2.31). Deposition is a scatter over coloured blocks of cells: each particle adds its 29 points'
+// weights to the cells they fall in; blocks of one colour cannot write the same cell, so a colour
+// runs in parallel with no atomics, and every cell sums in a fixed order (colour, block, cell,
+// particle in cell order, point) for any number of threads.
 #pragma once
 
 #include "cakeflow/grid.hpp"
