@@ -663,17 +663,29 @@ void write_checkpoint(const std::string& path, double time, long step, const Par
   }
 }
 
-std::vector<double> read_series(const std::string& path, const std::string& name)
+namespace {
+
+// Opens an HDF5 file read-only, with a clear message for the common failures (HDF5's own would be
+// buried in driver details): "cannot read <what>", "not an HDF5 file<why>", "cannot open <what>".
+Handle open_for_reading(const std::string& path, const char* what, const char* why)
 {
   quiet_hdf5();
   struct stat st;
-  if (::stat(path.c_str(), &st) != 0) fail_errno(path, "cannot read result file", errno);
+  if (::stat(path.c_str(), &st) != 0) fail_errno(path, std::string("cannot read ") + what, errno);
   if (H5Fis_hdf5(path.c_str()) <= 0) {
     H5Eclear2(H5E_DEFAULT);
-    throw std::runtime_error(path + ": not an HDF5 file");
+    throw std::runtime_error(path + ": not an HDF5 file" + why);
   }
-  Handle f(check_id(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), path, "cannot open result file"),
-           H5Fclose);
+  return Handle(check_id(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), path,
+                         std::string("cannot open ") + what),
+                H5Fclose);
+}
+
+}  // namespace
+
+std::vector<double> read_series(const std::string& path, const std::string& name)
+{
+  Handle f = open_for_reading(path, "result file", "");
   const std::string ds = "series/" + name;
   if (H5Lexists(f.get(), "series", H5P_DEFAULT) <= 0 || H5Lexists(f.get(), ds.c_str(), H5P_DEFAULT) <= 0)
     throw std::runtime_error(path + ": no time series named " + name);
@@ -689,17 +701,7 @@ std::vector<double> read_series(const std::string& path, const std::string& name
 
 void read_checkpoint(const std::string& path, double& time, long& step, ParticleSoA& p)
 {
-  quiet_hdf5();
-  // A clear message for the common case; HDF5's own would be buried in driver details.
-  struct stat st;
-  if (::stat(path.c_str(), &st) != 0) fail_errno(path, "cannot read checkpoint", errno);
-  if (H5Fis_hdf5(path.c_str()) <= 0) {
-    H5Eclear2(H5E_DEFAULT);
-    throw std::runtime_error(path + ": not an HDF5 file (corrupt or truncated checkpoint)");
-  }
-  Handle f(check_id(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), path,
-                    "cannot open checkpoint"),
-           H5Fclose);
+  Handle f = open_for_reading(path, "checkpoint", " (corrupt or truncated checkpoint)");
   const hid_t fid = f.get();
 
   const int cap = read_scalar_attr<int>(fid, "hist_cap", path);

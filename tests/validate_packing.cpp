@@ -49,6 +49,27 @@ void check(bool ok, const char* what, double got, double want, double tol)
   if (!ok) ++failures;
 }
 
+// Runs CASE (a file of cases/) with the overrides into DIR and checks that it settled, that KEY is
+// within TOL of WANT, and that the largest overlap stays below 2 % of d.
+void run_and_check(const char* case_name, const std::vector<std::string>& sets, const std::string& dir,
+                   const char* key, const char* what, double want, double tol)
+{
+  const cakeflow::Case c =
+      cakeflow::load_case(std::string(CAKEFLOW_SOURCE_DIR) + "/cases/" + case_name + ".toml", sets);
+  cakeflow::RunOptions o;
+  o.out_dir = dir;
+  o.quiet = false;
+  const std::string summary = cakeflow::run_case(c, o);
+  std::fputs(summary.c_str(), stdout);
+  const std::string f = dir + "/summary.json";
+  const double got = summary_number(f, key);
+  const double ovl = summary_number(f, "max_overlap_ratio");
+  const bool settled = summary.find("\"settled\": true") != std::string::npos;
+  check(settled, "settled before time.end", settled, 1, 0);
+  check(std::fabs(got - want) <= tol, what, got, want, tol);
+  check(ovl < 0.02, "max_overlap_ratio < 0.02", ovl, 0.0, 0.02);
+}
+
 }  // namespace
 
 int main(int argc, char** argv)
@@ -60,21 +81,8 @@ int main(int argc, char** argv)
       std::fprintf(stderr, "mu must be one of 0.1, 0.3, 0.6\n");
       return 2;
     }
-    const cakeflow::Case c = cakeflow::load_case(std::string(CAKEFLOW_SOURCE_DIR) + "/cases/packing.toml",
-                                                 {"interaction.sliding_friction=" + mu});
-    cakeflow::RunOptions o;
-    o.out_dir = dir;
-    o.quiet = false;
-    const std::string summary = cakeflow::run_case(c, o);
-    std::fputs(summary.c_str(), stdout);
-    const std::string f = dir + "/summary.json";
-    const double bulk = summary_number(f, "void_fraction_bulk");
-    const double ovl = summary_number(f, "max_overlap_ratio");
-    const bool settled = summary.find("\"settled\": true") != std::string::npos;
-    check(settled, "settled before time.end", settled, 1, 0);
-    check(std::fabs(bulk - reference.at(mu)) <= 0.02, ("void_fraction_bulk mu_s=" + mu).c_str(), bulk,
-          reference.at(mu), 0.02);
-    check(ovl < 0.02, "max_overlap_ratio < 0.02", ovl, 0.0, 0.02);
+    run_and_check("packing", {"interaction.sliding_friction=" + mu}, dir, "void_fraction_bulk",
+                  ("void_fraction_bulk mu_s=" + mu).c_str(), reference.at(mu), 0.02);
     return failures ? 1 : 0;
   }
   if (argc == 3 && std::string(argv[1]) == "trend") {
@@ -113,20 +121,8 @@ int main(int argc, char** argv)
       std::snprintf(b, sizeof b, "insertion.region_max=[%.9g,%.9g,11.9e-3]", side, side);
       sets.push_back(b);
     }
-    const cakeflow::Case c =
-        cakeflow::load_case(std::string(CAKEFLOW_SOURCE_DIR) + "/cases/packing_liquid.toml", sets);
-    cakeflow::RunOptions o;
-    o.out_dir = dir;
-    o.quiet = false;
-    const std::string summary = cakeflow::run_case(c, o);
-    std::fputs(summary.c_str(), stdout);
-    const std::string f = dir + "/summary.json";
-    const double top = summary_number(f, "void_fraction_top");
-    const double ovl = summary_number(f, "max_overlap_ratio");
-    const bool settled = summary.find("\"settled\": true") != std::string::npos;
-    check(settled, "settled before time.end", settled, 1, 0);
-    check(std::fabs(top - 0.43) <= 0.015, "void_fraction_top (Onoda-Liniger)", top, 0.43, 0.015);
-    check(ovl < 0.02, "max_overlap_ratio < 0.02", ovl, 0.0, 0.02);
+    run_and_check("packing_liquid", sets, dir, "void_fraction_top", "void_fraction_top (Onoda-Liniger)",
+                  0.43, 0.015);
     return failures ? 1 : 0;
   }
   std::fprintf(stderr, "usage: validate_packing run MU DIR | trend DIR | liquid DIR [N]\n");
