@@ -220,7 +220,7 @@ void DemSystem::step()
   compute_forces();
   kernels::kick(particles.view(), 0.5 * dt, gravity[0], gravity[1], gravity[2]);
   ++steps_;
-  time_ = steps_ * dt;
+  time_ = time_origin_ + (steps_ - steps_origin_) * dt;  // no drift from summing dt
 }
 
 ColourView DemSystem::colours() const

@@ -104,4 +104,14 @@ TEST(Restart, ResumesFromTheCheckpointWhereTheRunStopped)
   EXPECT_EQ(res.steps, 20000);  // only the remaining 10 ms were run
   EXPECT_NEAR(res.sim_time, 0.03, 1e-12);
   EXPECT_EQ(res.n_particles, before.size());
+
+  // With another step (1e-6 s) the clock continues from the checkpoint's time, not from
+  // steps x the new dt (which would put it at 0.04 s and end the run at once): 10 ms more take
+  // 10,000 steps. Tolerance 1e-12 s: round-off of t + n dt.
+  sets[3] = "time.end=0.03";
+  sets.push_back("time.dt=1e-6");
+  r.out_dir = dir + "/other_dt";
+  const ExperimentResult res2 = run_packing(load_case(pack, sets), r);
+  EXPECT_EQ(res2.steps, 10000);
+  EXPECT_NEAR(res2.sim_time, 0.03, 1e-12);
 }

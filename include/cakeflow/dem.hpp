@@ -56,7 +56,9 @@ class DemSystem {
 
   long steps_done() const { return steps_; }
   double time() const { return time_; }
-  void set_time(double t, long steps) { time_ = t; steps_ = steps; }
+  // Restart: the clock continues from t after `steps` steps, with this system's dt (which may differ
+  // from the dt that produced the checkpoint).
+  void set_time(double t, long steps) { time_ = time_origin_ = t; steps_ = steps_origin_ = steps; }
   long neighbor_builds() const { return builds_; }
   // Forces the neighbour list (and the bin sort) to be rebuilt before the next force pass.
   void invalidate() { need_build_ = true; }
@@ -83,9 +85,9 @@ class DemSystem {
   std::vector<Index> colour_start_, block_start_, colour_cells_;  // non-empty blocks by colour
   std::vector<double> x0_, y0_, z0_, blocks_a_, blocks_b_;
   bool need_build_ = true;
-  long steps_ = 0;
+  long steps_ = 0, steps_origin_ = 0;
   long builds_ = 0;
-  double time_ = 0.0;
+  double time_ = 0.0, time_origin_ = 0.0;
 };
 
 }  // namespace cakeflow
