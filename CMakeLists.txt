@@ -53,6 +53,7 @@ add_library(cakeflow_kernels OBJECT
   kernels/contact.cpp
   kernels/drag.cpp
   kernels/fluid.cpp
+  kernels/pressure_cg.cpp
   kernels/voidfraction.cpp
   kernels/integrate.cpp)
 target_include_directories(cakeflow_kernels PUBLIC ${CMAKE_SOURCE_DIR}/include
@@ -60,6 +61,9 @@ target_include_directories(cakeflow_kernels PUBLIC ${CMAKE_SOURCE_DIR}/include
 target_link_libraries(cakeflow_kernels PUBLIC OpenMP::OpenMP_CXX)
 # -fno-math-errno: sqrt compiles to one instruction (no errno branch); results are unchanged.
 target_compile_options(cakeflow_kernels PUBLIC ${CAKEFLOW_OFFLOAD_FLAGS} PRIVATE ${CAKEFLOW_WARNINGS} -fno-math-errno)
+# The one-pass CG recomputes a neighbouring slab's boundary planes with the owner's arithmetic; no
+# multiply-add contraction there, so both evaluations round alike on any target.
+set_source_files_properties(kernels/pressure_cg.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 # -fopenmp at link time brings in the offload tables (crtoffloadbegin/end).
 target_link_options(cakeflow_kernels PUBLIC ${CAKEFLOW_OFFLOAD_FLAGS} $<$<BOOL:${CAKEFLOW_OFFLOAD_FLAG}>:-fopenmp>)
 

@@ -82,17 +82,19 @@ const Problem& problem(int n)
   return *slot;
 }
 
-// Streamed bytes per iteration of the matrix-free Jacobi path (PressureSolver::solve_jacobi, CG on
-// the unit-diagonal scaled operator; no diagonal array is read):
-//   cg_direction_apply: reads z(=r) and p_old (16 B/cell), writes p_new and q (16 B/cell), reads
-//                       the face weights sx, sy (8 + 8 B/cell) and sz (8 B per z-face, nx ny (nz+1))
-//   cg_update:          reads p and q (16 B/cell), reads and writes x and r (32 B/cell)
-// = 80 B/cell + 8 (2 ncell + nzface) B = 104 B/cell (+ 8 B per z-face of one layer). Neighbour
-// reads of the stencil are counted once (they hit cache); reductions over 1024-cell blocks and
-// write-allocate traffic are not counted (STREAM does not count the latter either).
+// Streamed bytes per iteration of the matrix-free Jacobi path (PressureSolver::solve_jacobi: CG on
+// the unit-diagonal scaled operator, one pass per iteration, kernels/pressure_cg.cpp; no diagonal
+// array is read):
+//   r and p:            read and written once (32 B/cell)
+//   y:                  read and written every second iteration (8 B/cell on average)
+//   face weights:       sx, sy (8 + 8 B/cell), sz (8 B per z-face, nx ny (nz+1))
+// = 56 B/cell + 8 nzface B = 64 B/cell (+ 8 B per z-face of one layer). Both stencil applications
+// (A p and A r) read their neighbours from cache; the boundary planes a slab publishes for its
+// neighbours (8 planes per slab and pass), the per-solve set-up passes and write-allocate traffic
+// are not counted (STREAM does not count the latter either).
 double matrix_free_jacobi_bytes(const FluidGrid& g)
 {
-  return 80.0 * g.ncell() + 8.0 * (2.0 * g.ncell() + g.nzface());
+  return 56.0 * g.ncell() + 8.0 * g.nzface();
 }
 
 // Streamed bytes per iteration of Eigen's conjugate_gradient (Eigen 3.4,

@@ -12,6 +12,8 @@
 #include <cmath>
 #include <sstream>
 
+#include <omp.h>
+
 #include "cakeflow/fluid.hpp"
 
 namespace cakeflow {
@@ -193,51 +195,80 @@ CgStats PressureSolver::solve(const double* b, double* x)
   return s;
 }
 
-// Jacobi-PCG as plain CG on the scaled system  (D^-1/2 A D^-1/2) y = D^-1/2 b,  x = D^-1/2 y.
+// Jacobi-PCG as plain CG on the scaled system  (D^-1/2 A D^-1/2) y = D^-1/2 b,  x = D^-1/2 y, one
+// streaming pass per iteration (Chronopoulos-Gear recurrences, kernels/pressure_cg.cpp).
 CgStats PressureSolver::solve_jacobi(const double* b, double* x)
 {
   const StencilView a = scaled_stencil();
-  const Index n = a.g.ncell();
+  const FluidGrid& g = a.g;
+  const Index n = g.ncell();
+  const Index nxy = static_cast<Index>(g.nx) * g.ny;
   CgStats st;
   double* r = r_.data();
   double* y = z_.data();
+  double* p = p0_.data();
   const double* sd = sqrt_d_.data();
   // A singular operator (constants in its null space) needs a right-hand side of zero sum.
-  std::vector<double> bb(b, b + n);
-  if (singular_) remove_mean(n, bb.data());
-  const double* bp = bb.data();
-  // y0 = D^1/2 x0; b' = D^-1/2 b; r = b' - A' y0.
-  parallel_for(n, [=](Index c) {
-    y[c] = sd[c] * x[c];
-    r[c] = bp[c] / sd[c];
-  });
-  kernels::dot_blocks(n, r, r, blocks_.data());
-  const double bnorm = std::sqrt(sum_blocks(blocks_, n));
-  kernels::stencil_residual(a, y, r, q_.data());
-  std::copy(q_.begin(), q_.end(), r_.begin());
-  kernels::dot_blocks(n, r, r, blocks_.data());
-  double rr = sum_blocks(blocks_, n);
+  std::vector<double> bb;
+  const double* bp = b;
+  if (singular_) {
+    bb.assign(b, b + n);
+    remove_mean(n, bb.data());
+    bp = bb.data();
+  }
+
+  // Slabs of at least two planes, one per thread unless the options fix the count.
+  const int want = opt_.slabs > 0 ? opt_.slabs : omp_get_max_threads();
+  kernels::CgWavefront cw;
+  cw.a = a;
+  cw.y = y;
+  cw.r = r;
+  cw.p = p;
+  cw.nslab = std::max(1, std::min(want, g.nz / 2));
+  pub_.resize(static_cast<std::size_t>(2 * cw.nslab * 6 * nxy));
+  scratch_.resize(static_cast<std::size_t>(cw.nslab * 5 * nxy));
+  plane_sums_.assign(static_cast<std::size_t>(3 * g.nz), 0.0);
+  cw.pub = pub_.data();
+  cw.scratch = scratch_.data();
+  cw.plane_sums = plane_sums_.data();
+  auto plane_sum = [&](int which) {
+    double t = 0.0;
+    for (int k = 0; k < g.nz; ++k) t += plane_sums_[3 * k + which];
+    return t;
+  };
+
+  // y0 = D^1/2 x0, p_{-1} = 0, r0 = D^-1/2 b - A' y0, gamma_0 = (r0, r0), delta_0 = (A' r0, r0).
+  kernels::cg_wavefront_start(cw, x, bp, sd);
+  const double bnorm = std::sqrt(plane_sum(2));
+  double gamma = plane_sum(0);
+  const double delta0 = plane_sum(1);
   const double target = opt_.tolerance * (bnorm > 0.0 ? bnorm : 1.0);
-  st.relative_residual = bnorm > 0.0 ? std::sqrt(rr) / bnorm : 0.0;
-  double* pold = p0_.data();
-  double* pnew = p1_.data();
-  parallel_for(n, [=](Index c) { pold[c] = 0.0; });
-  double beta = 0.0;
-  while (std::sqrt(rr) > target && st.iterations < opt_.max_iterations) {
-    kernels::cg_direction_apply(a, r, pold, beta, pnew, q_.data(), blocks_.data());
-    const double pq = sum_blocks(blocks_, n);
-    const double alpha = rr / pq;
-    kernels::cg_update(n, alpha, pnew, q_.data(), y, r, blocks_.data());
-    const double rr_new = sum_blocks(blocks_, n);
-    beta = rr_new / rr;
-    rr = rr_new;
-    std::swap(pold, pnew);
+  st.relative_residual = bnorm > 0.0 ? std::sqrt(gamma) / bnorm : 0.0;
+
+  // y is updated on every second pass, for that pass and the one before it (alpha_pending).
+  double alpha = gamma / delta0, beta = 0.0, alpha_pending = 0.0;
+  bool pending = false;
+  int parity = 0;
+  while (std::sqrt(gamma) > target && st.iterations < opt_.max_iterations) {
+    kernels::cg_wavefront_sweep(cw, alpha, beta, pending, alpha_pending, parity);
+    pending = !pending;
+    alpha_pending = alpha;
+    parity ^= 1;
+    const double gamma_new = plane_sum(0), delta = plane_sum(1);
+    // beta_{i+1} = gamma_{i+1} / gamma_i; alpha_{i+1} = gamma_{i+1} / (p_{i+1}, A p_{i+1}), the
+    // denominator expanded as delta_{i+1} - beta_{i+1} gamma_{i+1} / alpha_i.
+    beta = gamma_new / gamma;
+    const double pap = delta - beta * gamma_new / alpha;
+    alpha = gamma_new / pap;
+    gamma = gamma_new;
     ++st.iterations;
-    st.relative_residual = bnorm > 0.0 ? std::sqrt(rr) / bnorm : 0.0;
+    st.relative_residual = bnorm > 0.0 ? std::sqrt(gamma) / bnorm : 0.0;
     st.history.push_back(st.relative_residual);
   }
-  st.converged = std::sqrt(rr) <= target;
-  parallel_for(n, [=](Index c) { x[c] = y[c] / sd[c]; });
+  st.converged = std::sqrt(gamma) <= target;
+  // x = D^-1/2 y, with the last pass's y update if it is still pending (p holds that pass's p).
+  const double ap = pending ? alpha_pending : 0.0;
+  parallel_for(n, [=](Index c) { x[c] = (y[c] + ap * p[c]) / sd[c]; });
   if (singular_) remove_mean(n, x);
   return st;
 }

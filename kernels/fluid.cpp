@@ -525,6 +525,47 @@ void cg_direction_apply(const StencilView& a, const double* z, const double* p_o
   });
 }
 
+// Block partials over whole cells along the storage order, with (i, j, k) carried along.
+template <class Cell>
+inline void blocked_cells(const FluidGrid& g, double* block, Cell cell)
+{
+  const Index n = g.ncell();
+  parallel_for(reduction_blocks(n), [=](Index bidx) {
+    const Index end = (bidx + 1) * kReductionBlock < n ? (bidx + 1) * kReductionBlock : n;
+    double s = 0.0;
+    int i, j, k;
+    cell_ijk(g, bidx * kReductionBlock, i, j, k);
+    for (Index c = bidx * kReductionBlock; c < end; ++c) {
+      s += cell(c, i, j, k);
+      if (++i == g.nx) {
+        i = 0;
+        if (++j == g.ny) {
+          j = 0;
+          ++k;
+        }
+      }
+    }
+    block[bidx] = s;
+  });
+}
+
+void stencil_residual_dot(const StencilView& a, const double* x, const double* b, double* r,
+                          double* block_rr)
+{
+  blocked_cells(a.g, block_rr, [=](Index c, int i, int j, int k) {
+    const double rc = b[c] - stencil_row(a, i, j, k, [=](Index m) { return x[m]; });
+    r[c] = rc;
+    return rc * rc;
+  });
+}
+
+void stencil_energy_blocks(const StencilView& a, const double* x, double* block)
+{
+  blocked_cells(a.g, block, [=](Index c, int i, int j, int k) {
+    return x[c] * stencil_row(a, i, j, k, [=](Index m) { return x[m]; });
+  });
+}
+
 void cg_update(Index n, double alpha, const double* p, const double* q, double* x, double* r,
                double* block_rr)
 {

@@ -232,6 +232,63 @@ TEST(Projection, SolveIsBitwiseIdenticalForOneAndTwoThreads)
   }
 }
 
+// The Jacobi path runs one streaming pass per iteration over z slabs whose boundary planes are
+// recomputed by both neighbours (kernels/pressure_cg.cpp). Its solution must not depend on the slab
+// count (bitwise, like the thread count) and must solve the assembled Eigen system. Grids cover odd
+// and one-cell axes, slabs of two and three planes, a column of one plane, closed and periodic z.
+// Tolerance on the Eigen residual: CG stops at 1e-12 of the scaled system's residual; the unscaled
+// residual differs by at most the spread of sqrt(diag) (about 30 for this bed) -> 1e-9 leaves room.
+TEST(Projection, OnePassJacobiCgIsIndependentOfTheSlabCount)
+{
+  struct Case {
+    int nx, ny, nz;
+    ZBoundary bottom, top;
+  };
+  const Case cases[] = {{5, 3, 7, ZBoundary::Outlet, ZBoundary::Inlet},
+                        {4, 4, 6, ZBoundary::Periodic, ZBoundary::Periodic},
+                        {1, 6, 9, ZBoundary::Wall, ZBoundary::Outlet},
+                        {2, 2, 5, ZBoundary::Periodic, ZBoundary::Periodic},
+                        {6, 1, 2, ZBoundary::Periodic, ZBoundary::Periodic},
+                        {3, 2, 1, ZBoundary::Outlet, ZBoundary::Inlet}};
+  std::mt19937_64 rng(21);
+  const double rho = 789.0, dt = 5e-5;
+  for (const Case& k : cases) {
+    const FluidGrid g = make_grid(k.nx, k.ny, k.nz, k.bottom, k.top);
+    Operator op;
+    random_bed(rng, g.ncell(), op.eps, op.beta);
+    build(op, g, rho, dt, Preconditioner::Jacobi);
+    std::vector<double> b = random_vector(rng, g.ncell());
+    if (op.solver.singular()) {  // the solver solves for the zero-mean part; compare with that
+      double mean = 0.0;
+      for (double v : b) mean += v;
+      for (double& v : b) v -= mean / static_cast<double>(b.size());
+    }
+    std::vector<double> first;
+    for (int slabs : {1, 2, 3, 4}) {
+      CgOptions o;
+      o.precond = Preconditioner::Jacobi;
+      o.tolerance = 1e-12;
+      o.slabs = slabs;
+      op.solver.set_operator(g, op.kx.data(), op.ky.data(), op.kz.data(), o);
+      std::vector<double> x(g.ncell(), 0.0);
+      const CgStats st = op.solver.solve(b.data(), x.data());
+      if (first.empty()) {
+        first = x;
+        const cftest::SpMat A = cftest::assemble_pressure_operator(g, op.eps, op.beta, rho, dt);
+        const Eigen::VectorXd res = Eigen::Map<const Eigen::VectorXd>(b.data(), g.ncell()) -
+                                    A * Eigen::Map<const Eigen::VectorXd>(x.data(), g.ncell());
+        std::printf("grid %dx%dx%d bottom %d: %d iterations, |b - A x| / |b| = %.2e\n", k.nx, k.ny,
+                    k.nz, int(k.bottom), st.iterations, res.norm() / norm(b));
+        EXPECT_LT(res.norm() / norm(b), 1e-9) << k.nx << "x" << k.ny << "x" << k.nz;
+        continue;
+      }
+      for (Index c = 0; c < g.ncell(); ++c)
+        ASSERT_EQ(x[c], first[c]) << k.nx << "x" << k.ny << "x" << k.nz << " slabs " << slabs
+                                  << " cell " << c;
+    }
+  }
+}
+
 // A solve that cannot reach its tolerance stops with the residual history (issue 3, bad input).
 TEST(Projection, NonConvergenceStopsWithTheResidualHistory)
 {

@@ -21,6 +21,7 @@ struct CgOptions {
   int max_iterations = 1000;
   int pre_smooth = 2, post_smooth = 2;  // smoothing sweeps per V-cycle level (red-black Gauss-Seidel)
   int coarse_sweeps = 30;               // symmetric sweep pairs on the coarsest level
+  int slabs = 0;  // Jacobi path: z slabs of the one-pass CG (0: one per thread); results do not depend on it
 };
 
 struct CgStats {
@@ -73,6 +74,7 @@ class PressureSolver {
   std::vector<Level> levels_;
   std::vector<double> sx_, sy_, sz_, sqrt_d_;  // Jacobi-scaled operator
   std::vector<double> r_, z_, p0_, p1_, q_, blocks_;
+  std::vector<double> pub_, scratch_, plane_sums_;  // one-pass CG (kernels/pressure_cg.cpp)
 };
 
 // Model A fluid on one MAC grid. Fields are public so the coupling (and tests) can fill eps, beta,

@@ -84,6 +84,36 @@ void dot_blocks(Index n, const double* a, const double* b, double* block);
 void scale(Index n, const double* a, const double* x, double* y);
 // r = b - A x.
 void stencil_residual(const StencilView& a, const double* x, const double* b, double* r);
+// r = b - A x and block partials of r . r (one pass).
+void stencil_residual_dot(const StencilView& a, const double* x, const double* b, double* r,
+                          double* block_rr);
+// Block partials of x . A x (one pass, A x not stored).
+void stencil_energy_blocks(const StencilView& a, const double* x, double* block);
+
+// --- one-pass CG iteration on the unit-diagonal operator (kernels/pressure_cg.cpp) -----------
+// State of the wavefront CG: y, r, p over the grid; nslab z slabs (each of at least two planes, or
+// one slab); pub: 2 x nslab x 6 planes (the r and p planes each slab publishes, double-buffered by
+// iteration parity); scratch: nslab x 5 planes; plane_sums: 3 nz (gamma, delta and, from the
+// start, (b', b') per plane).
+struct CgWavefront {
+  StencilView a;  // unit_diag, a.diag unused
+  double* __restrict y = nullptr;
+  double* __restrict r = nullptr;
+  double* __restrict p = nullptr;
+  int nslab = 1;
+  double* __restrict pub = nullptr;
+  double* __restrict scratch = nullptr;
+  double* __restrict plane_sums = nullptr;
+};
+// The start of a solve, one pass: y = sqrt_d x, p = 0, r = b / sqrt_d - A y; per-plane sums
+// (r, r), (A r, r), (b / sqrt_d, b / sqrt_d); publishes into pub[0].
+void cg_wavefront_start(const CgWavefront& cw, const double* x, const double* b,
+                        const double* sqrt_d);
+// One Chronopoulos-Gear iteration: p_new = r + beta p; r -= alpha A p_new; with fold_y also
+// y += alpha_prev p + alpha p_new (the y updates of this and the previous pass in one);
+// per-plane (r, r) and (A r, r) into plane_sums; reads pub[parity], writes pub[parity ^ 1].
+void cg_wavefront_sweep(const CgWavefront& cw, double alpha, double beta, bool fold_y,
+                        double alpha_prev, int parity);
 
 // --- geometric multigrid (matrix-free, cell-centred) -----------------------------------------
 // One red-black Gauss-Seidel half sweep over the cells of parity `colour` ((i + j + k) % 2).
