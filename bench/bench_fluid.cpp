@@ -162,7 +162,8 @@ void BM_CgMatrixFreeJacobi(benchmark::State& state)
 {
   matrix_free_fixed(state, Preconditioner::Jacobi, kFixedIterations, true);
 }
-BENCHMARK(BM_CgMatrixFreeJacobi)->Arg(64)->Arg(128)->Unit(benchmark::kMillisecond)->UseRealTime();
+// 256^3 (6 arrays of 134 MB) does not fit this machine's caches: the row that measures DRAM efficiency.
+BENCHMARK(BM_CgMatrixFreeJacobi)->Arg(64)->Arg(128)->Arg(256)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_CgEigenJacobi(benchmark::State& state)
 {
@@ -188,7 +189,7 @@ void BM_CgEigenJacobi(benchmark::State& state)
   report(state, static_cast<double>(A.rows()), eigen_cg_bytes(A), total, seconds);
   state.counters["nnz_per_row"] = static_cast<double>(A.nonZeros()) / A.rows();
 }
-BENCHMARK(BM_CgEigenJacobi)->Arg(64)->Arg(128)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_CgEigenJacobi)->Arg(64)->Arg(128)->Arg(256)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // Eigen's default configuration, what `Eigen::ConjugateGradient<Eigen::SparseMatrix<double>>` gives
 // a user: column-major storage, Lower (a self-adjoint view: the product is single-threaded).
