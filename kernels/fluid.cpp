@@ -495,36 +495,6 @@ void stencil_residual(const StencilView& a, const double* x, const double* b, do
   });
 }
 
-void cg_direction_apply(const StencilView& a, const double* z, const double* p_old, double beta,
-                        double* p_new, double* q, double* block_pq)
-{
-  const FluidGrid g = a.g;
-  const Index n = g.ncell();
-  const Index nb = reduction_blocks(n);
-  // Blocks of whole cells along the storage order: each block forms its own partial sum.
-  parallel_for(nb, [=](Index bidx) {
-    const Index end = (bidx + 1) * kReductionBlock < n ? (bidx + 1) * kReductionBlock : n;
-    double s = 0.0;
-    int i, j, k;
-    cell_ijk(g, bidx * kReductionBlock, i, j, k);
-    for (Index c = bidx * kReductionBlock; c < end; ++c) {
-      const double pc = z[c] + beta * p_old[c];
-      const double qc = stencil_row(a, i, j, k, [=](Index m) { return z[m] + beta * p_old[m]; });
-      p_new[c] = pc;
-      q[c] = qc;
-      s += pc * qc;
-      if (++i == g.nx) {
-        i = 0;
-        if (++j == g.ny) {
-          j = 0;
-          ++k;
-        }
-      }
-    }
-    block_pq[bidx] = s;
-  });
-}
-
 // Block partials over whole cells along the storage order, with (i, j, k) carried along.
 template <class Cell>
 inline void blocked_cells(const FluidGrid& g, double* block, Cell cell)
@@ -549,20 +519,15 @@ inline void blocked_cells(const FluidGrid& g, double* block, Cell cell)
   });
 }
 
-void stencil_residual_dot(const StencilView& a, const double* x, const double* b, double* r,
-                          double* block_rr)
+void cg_direction_apply(const StencilView& a, const double* z, const double* p_old, double beta,
+                        double* p_new, double* q, double* block_pq)
 {
-  blocked_cells(a.g, block_rr, [=](Index c, int i, int j, int k) {
-    const double rc = b[c] - stencil_row(a, i, j, k, [=](Index m) { return x[m]; });
-    r[c] = rc;
-    return rc * rc;
-  });
-}
-
-void stencil_energy_blocks(const StencilView& a, const double* x, double* block)
-{
-  blocked_cells(a.g, block, [=](Index c, int i, int j, int k) {
-    return x[c] * stencil_row(a, i, j, k, [=](Index m) { return x[m]; });
+  blocked_cells(a.g, block_pq, [=](Index c, int i, int j, int k) {
+    const double pc = z[c] + beta * p_old[c];
+    const double qc = stencil_row(a, i, j, k, [=](Index m) { return z[m] + beta * p_old[m]; });
+    p_new[c] = pc;
+    q[c] = qc;
+    return pc * qc;
   });
 }
 

@@ -145,6 +145,54 @@ struct SweepArgs {
   double *out, *scratch, *sums;
 };
 
+// The z range of slab s and the plane arithmetic both passes share.
+struct Slab {
+  int nz, k0, k1;
+  Index nxy;
+  bool per, below, above;  // periodic column; planes exist under k0 / over k1 - 1
+
+  Slab(const SweepArgs& A, Index s)
+      : nz(A.nz), k0(static_cast<int>(s * A.nz / A.ns)), k1(static_cast<int>((s + 1) * A.nz / A.ns)),
+        nxy(A.nxy), per(A.per), below(A.per || s > 0), above(A.per || s < A.ns - 1)
+  {
+  }
+  bool owned(int k) const { return k >= k0 && k < k1; }
+  // Plane k of a field: its own planes from the grid array, k0-2, k0-1 and k1 from ghost[0..2].
+  const double* plane(const double* field, double* const ghost[3], int k) const
+  {
+    if (owned(k)) return field + k * nxy;
+    if (k == k0 - 2) return ghost[0];
+    if (k == k0 - 1) return ghost[1];
+    return ghost[2];
+  }
+  // Weights of plane k (k may lie one or two planes below 0 in a periodic column).
+  PlaneWeights weights(const SweepArgs& A, int k) const
+  {
+    const int kk = ((k % nz) + nz) % nz;
+    const int top = (per && kk + 1 == nz) ? 0 : kk + 1;
+    return PlaneWeights{A.sx + kk * nxy, A.sy + kk * nxy, A.sz + kk * nxy, A.sz + top * nxy};
+  }
+  // Neighbour planes along z; at a closed end the plane itself (its z weight is zero there).
+  int lower(int k) const { return (per || k > 0) ? k - 1 : k; }
+  int upper(int k) const { return (per || k < nz - 1) ? k + 1 : k; }
+  // Copy r and p of plane b into the slots the neighbouring slabs read next pass (planes k0,
+  // k1 - 2, k1 - 1 of slab s); one closed slab has no neighbours.
+  void publish(const SweepArgs& A, Index s, int b, const double* rc, const double* pc) const
+  {
+    if (A.ns == 1 && !per) return;
+    const int planes[3] = {k0, clamp_plane(k1 - 2, k0, k1), k1 - 1};
+    for (int q = 0; q < 3; ++q) {
+      if (planes[q] != b) continue;
+      double* dr = A.out + (s * 6 + 2 * q) * nxy;
+      double* dp = dr + nxy;
+      for (Index i = 0; i < nxy; ++i) {
+        dr[i] = rc[i];
+        dp[i] = pc[i];
+      }
+    }
+  }
+};
+
 // The pass over slab s. On x86-64 host builds GCC also emits an AVX2 version of it, chosen at load
 // time on CPUs that have AVX2 (twice the SIMD width; no FMA, so no contraction either way).
 #if !CAKEFLOW_OFFLOAD && defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
@@ -152,23 +200,19 @@ __attribute__((target_clones("avx512f", "avx2", "default")))
 #endif
 void sweep_slab(const SweepArgs& A, Index s)
 {
-  const int nx = A.nx, ny = A.ny, nz = A.nz, ns = A.ns;
+  const int nx = A.nx, ny = A.ny, ns = A.ns;
   const Index nxy = A.nxy;
-  const bool per = A.per, fold_y = A.fold_y;
+  const bool fold_y = A.fold_y;
   const double alpha = A.alpha, beta = A.beta, alpha_prev = A.alpha_prev;
-  const double* sx = A.sx;
-  const double* sy = A.sy;
-  const double* sz = A.sz;
   double* y = A.y;
   double* r = A.r;
   double* p = A.p;
   const double* in = A.in;
-  double* out = A.out;
   double* scratch = A.scratch;
   double* sums = A.sums;
-  const int k0 = static_cast<int>(s * nz / ns), k1 = static_cast<int>((s + 1) * nz / ns);
-  const bool below = per || s > 0;       // planes under k0 exist (another slab's, or wrapped)
-  const bool above = per || s < ns - 1;  // planes over k1 - 1 exist
+  const Slab S(A, s);
+  const int k0 = S.k0, k1 = S.k1;
+  const bool below = S.below;
   const Index sl = (s + ns - 1) % ns, su = (s + 1) % ns;
   // Published planes of a slab: 0: its k0, 1: k1 - 2, 2: k1 - 1; r then p.
   auto pub_r = [=](Index slab, int q) { return in + (slab * 6 + 2 * q) * nxy; };
@@ -178,7 +222,7 @@ void sweep_slab(const SweepArgs& A, Index s)
   for (int q = 0; q < 3; ++q) gp[q] = scratch + (s * 5 + q) * nxy;
   double* gr = scratch + (s * 5 + 3) * nxy;
 
-  // p_i = r_i + beta p_{i-1}, plane by plane (in place on owned planes).
+  // p_i = r_i + beta p_{i-1}, plane by plane.
   auto form_p = [=](const double* rin, const double* pin, double* pout) {
     for (Index c = 0; c < nxy; ++c) pout[c] = rin[c] + beta * pin[c];
   };
@@ -188,23 +232,7 @@ void sweep_slab(const SweepArgs& A, Index s)
     form_p(pub_r(sl, 1), pub_p(sl, 1), gp[0]);
     form_p(pub_r(sl, 2), pub_p(sl, 2), gp[1]);
   }
-  if (above) form_p(pub_r(su, 0), pub_p(su, 0), gp[2]);
-  auto owned = [=](int k) { return k >= k0 && k < k1; };
-  auto P = [=](int k) -> const double* {
-    if (owned(k)) return p + k * nxy;
-    if (k == k0 - 2) return gp[0];
-    if (k == k0 - 1) return gp[1];
-    return gp[2];
-  };
-  // Weights of plane k (k may lie one or two planes below 0 in a periodic column).
-  auto weights = [=](int k) {
-    const int kk = ((k % nz) + nz) % nz;
-    const int top = (per && kk + 1 == nz) ? 0 : kk + 1;
-    return PlaneWeights{sx + kk * nxy, sy + kk * nxy, sz + kk * nxy, sz + top * nxy};
-  };
-  // Neighbour planes along z; at a closed end the plane itself (its z weight is zero there).
-  auto lower = [=](int k) { return (per || k > 0) ? k - 1 : k; };
-  auto upper = [=](int k) { return (per || k < nz - 1) ? k + 1 : k; };
+  if (S.above) form_p(pub_r(su, 0), pub_p(su, 0), gp[2]);
 
   // Step m works row by row: stage 1 on row j of plane m, then stage 2 on row j of plane m - 1
   // (whose z-neighbour above is that row), then stage 3 on row j of plane m - 1 (which needs rows j
@@ -216,14 +244,15 @@ void sweep_slab(const SweepArgs& A, Index s)
     double* pm = p + m * nxy;
     const double* rm = r + m * nxy;
     double* ym = y + m * nxy;
-    const PlaneWeights wb = weights(b);
-    const double* pl = s2 ? P(lower(b)) : nullptr;
-    const double* pc = s2 ? P(b) : nullptr;
-    const double* pu = s2 ? P(upper(b)) : nullptr;
+    const PlaneWeights wb = S.weights(A, b);
+    const double* pl = s2 ? S.plane(p, gp, S.lower(b)) : nullptr;
+    const double* pc = s2 ? S.plane(p, gp, b) : nullptr;
+    const double* pu = s2 ? S.plane(p, gp, S.upper(b)) : nullptr;
     const double* rin = own ? r + b * nxy : (s2 ? pub_r(sl, 2) : nullptr);
     double* rout = own ? r + b * nxy : gr;
     const double* rc = own ? r + b * nxy : nullptr;
-    const double* rl = own ? (lower(b) >= k0 ? r + lower(b) * nxy : (lower(b) == b ? rc : gr)) : nullptr;
+    const int lb = S.lower(b);
+    const double* rl = own ? (lb >= k0 ? r + lb * nxy : (lb == b ? rc : gr)) : nullptr;
     double g = 0.0, f = 0.0;
     for (int j = 0; j < ny; ++j) {
       // Stage 1: p_i on row j of plane m; every second pass also y += alpha_{i-1} p_{i-1} + alpha_i p_i.
@@ -248,18 +277,7 @@ void sweep_slab(const SweepArgs& A, Index s)
       row_products(nx, ny, 0, wb, rl, rc, g, f);
       sums[3 * b] = g;
       sums[3 * b + 1] = g - 2.0 * f;
-      // Publish the planes the neighbouring slabs will need next pass.
-      const int planes[3] = {k0, clamp_plane(k1 - 2, k0, k1), k1 - 1};
-      for (int q = 0; q < 3 && (ns > 1 || per); ++q) {  // one closed slab: nobody reads them
-        if (planes[q] != b) continue;
-        double* dr = out + (s * 6 + 2 * q) * nxy;
-        double* dp = dr + nxy;
-        const double* pb = p + b * nxy;
-        for (Index i = 0; i < nxy; ++i) {
-          dr[i] = rc[i];
-          dp[i] = pb[i];
-        }
-      }
+      S.publish(A, s, b, rc, p + b * nxy);
     }
   }
 }
@@ -269,20 +287,14 @@ void sweep_slab(const SweepArgs& A, Index s)
 // so the planes beyond the slab ends are recomputed from them (no published planes are needed).
 void start_slab(const SweepArgs& A, const double* x, const double* rhs, const double* sd, Index s)
 {
-  const int nx = A.nx, ny = A.ny, nz = A.nz, ns = A.ns;
+  const int nx = A.nx, ny = A.ny, nz = A.nz;
   const Index nxy = A.nxy;
-  const bool per = A.per;
-  const double* sx = A.sx;
-  const double* sy = A.sy;
-  const double* sz = A.sz;
   double* y = A.y;
   double* r = A.r;
   double* p = A.p;
-  double* out = A.out;
   double* sums = A.sums;
-  const int k0 = static_cast<int>(s * nz / ns), k1 = static_cast<int>((s + 1) * nz / ns);
-  const bool below = per || s > 0;
-  const bool above = per || s < ns - 1;
+  const Slab S(A, s);
+  const int k0 = S.k0, k1 = S.k1;
   // Scratch: y_0 on k0-2, k0-1 and k1; r_0 on k0-1; D^-1/2 b of the plane being worked on.
   double* gy[3];
   for (int q = 0; q < 3; ++q) gy[q] = A.scratch + (s * 5 + q) * nxy;
@@ -293,24 +305,11 @@ void start_slab(const SweepArgs& A, const double* x, const double* rhs, const do
     const Index o = wrap(k);
     for (Index c = 0; c < nxy; ++c) out_plane[c] = sd[o + c] * x[o + c];
   };
-  if (below) {
+  if (S.below) {
     form_y(k0 - 2, gy[0]);
     form_y(k0 - 1, gy[1]);
   }
-  if (above) form_y(k1, gy[2]);
-  auto Y = [=](int k) -> const double* {
-    if (k >= k0 && k < k1) return y + k * nxy;
-    if (k == k0 - 2) return gy[0];
-    if (k == k0 - 1) return gy[1];
-    return gy[2];
-  };
-  auto weights = [=](int k) {
-    const int kk = ((k % nz) + nz) % nz;
-    const int top = (per && kk + 1 == nz) ? 0 : kk + 1;
-    return PlaneWeights{sx + kk * nxy, sy + kk * nxy, sz + kk * nxy, sz + top * nxy};
-  };
-  auto lower = [=](int k) { return (per || k > 0) ? k - 1 : k; };
-  auto upper = [=](int k) { return (per || k < nz - 1) ? k + 1 : k; };
+  if (S.above) form_y(k1, gy[2]);
 
   for (int m = k0; m <= k1; ++m) {
     if (m < k1) {
@@ -319,7 +318,7 @@ void start_slab(const SweepArgs& A, const double* x, const double* rhs, const do
       for (Index c = 0; c < nxy; ++c) pm[c] = 0.0;
     }
     const int b = m - 1;
-    if (b >= k0 || below) {
+    if (b >= k0 || S.below) {
       const bool own = b >= k0;
       const Index o = wrap(b);
       double bb = 0.0;
@@ -327,24 +326,16 @@ void start_slab(const SweepArgs& A, const double* x, const double* rhs, const do
         bs[c] = rhs[o + c] / sd[o + c];
         bb += bs[c] * bs[c];
       }
-      plane_update(nx, ny, weights(b), Y(lower(b)), Y(b), Y(upper(b)), 1.0, bs,
-                   own ? r + b * nxy : gr);
+      plane_update(nx, ny, S.weights(A, b), S.plane(y, gy, S.lower(b)), S.plane(y, gy, b),
+                   S.plane(y, gy, S.upper(b)), 1.0, bs, own ? r + b * nxy : gr);
       if (own) sums[3 * b + 2] = bb;
     }
     if (b >= k0) {
       const double* rc = r + b * nxy;
-      const double* rl = lower(b) >= k0 ? r + lower(b) * nxy : (lower(b) == b ? rc : gr);
-      plane_products(nx, ny, weights(b), rl, rc, sums[3 * b], sums[3 * b + 1]);
-      const int planes[3] = {k0, clamp_plane(k1 - 2, k0, k1), k1 - 1};
-      for (int q = 0; q < 3 && (ns > 1 || per); ++q) {
-        if (planes[q] != b) continue;
-        double* dr = out + (s * 6 + 2 * q) * nxy;
-        double* dp = dr + nxy;
-        for (Index i = 0; i < nxy; ++i) {
-          dr[i] = rc[i];
-          dp[i] = 0.0;
-        }
-      }
+      const int lb = S.lower(b);
+      const double* rl = lb >= k0 ? r + lb * nxy : (lb == b ? rc : gr);
+      plane_products(nx, ny, S.weights(A, b), rl, rc, sums[3 * b], sums[3 * b + 1]);
+      S.publish(A, s, b, rc, p + b * nxy);  // p_{-1} = 0 there already
     }
   }
 }

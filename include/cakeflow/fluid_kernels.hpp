@@ -84,11 +84,6 @@ void dot_blocks(Index n, const double* a, const double* b, double* block);
 void scale(Index n, const double* a, const double* x, double* y);
 // r = b - A x.
 void stencil_residual(const StencilView& a, const double* x, const double* b, double* r);
-// r = b - A x and block partials of r . r (one pass).
-void stencil_residual_dot(const StencilView& a, const double* x, const double* b, double* r,
-                          double* block_rr);
-// Block partials of x . A x (one pass, A x not stored).
-void stencil_energy_blocks(const StencilView& a, const double* x, double* block);
 
 // --- one-pass CG iteration on the unit-diagonal operator (kernels/pressure_cg.cpp) -----------
 // State of the wavefront CG: y, r, p over the grid; nslab z slabs (each of at least two planes, or
