@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # OMP_NUM_THREADS scaling of the DEM step on the settled bed: runs bench_dem at 1, 2, 4, ... up to
 # nproc threads and prints a table of particle-steps/s with the parallel efficiency.
-#   bench/scaling.sh [build/release/bench/bench_dem] [extra benchmark args]
+#   bench/scaling.sh [build/release/bin/bench_dem] [extra benchmark args]
 set -euo pipefail
-bin=${1:-build/release/bench/bench_dem}
+bin=${1:-build/release/bin/bench_dem}
 shift || true
 [ -x "$bin" ] || { echo "scaling.sh: $bin not found (cmake --build --preset release)" >&2; exit 2; }
 max=$(nproc)
