@@ -64,6 +64,10 @@ target_compile_options(cakeflow_kernels PUBLIC ${CAKEFLOW_OFFLOAD_FLAGS} PRIVATE
 # The one-pass CG recomputes a neighbouring slab's boundary planes with the owner's arithmetic; no
 # multiply-add contraction there, so both evaluations round alike on any target.
 set_source_files_properties(kernels/pressure_cg.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+# The contact law runs in SIMD lanes (target_clones) and in scalar code (walls, the tail of a run):
+# no contraction, so a pair's forces round alike wherever it is evaluated. -fno-trapping-math lets
+# the vectorizer evaluate both sides of the law's selects; no result changes.
+set_source_files_properties(kernels/contact.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-fno-trapping-math")
 # -fopenmp at link time brings in the offload tables (crtoffloadbegin/end).
 target_link_options(cakeflow_kernels PUBLIC ${CAKEFLOW_OFFLOAD_FLAGS} $<$<BOOL:${CAKEFLOW_OFFLOAD_FLAG}>:-fopenmp>)
 

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <stdexcept>
 #include <utility>
 
 namespace cakeflow {
@@ -73,7 +74,17 @@ kernels::PairView DemSystem::pair_view()
   v.j = device_ptr(nb_j_.data());
   v.rev_offset = device_ptr(rev_offset_.data());
   v.rev_k = device_ptr(rev_k_.data());
-  v.rec = device_ptr(pair_rec_.data());
+  v.block = block_;
+  v.uniform_species = uniform_species_;
+  v.owner = device_ptr(owner_.data());
+  v.touch = device_ptr(touch_.data());
+  v.sx = device_ptr(hist_sx_.data());
+  v.sy = device_ptr(hist_sy_.data());
+  v.sz = device_ptr(hist_sz_.data());
+  v.halo_pos = device_ptr(halo_pos_.data());
+  v.halo_offset = device_ptr(halo_offset_.data());
+  v.halo_k = device_ptr(halo_k_.data());
+  v.halo_rec = device_ptr(halo_rec_.data());
   return v;
 }
 
@@ -99,7 +110,8 @@ void DemSystem::map_to_device(bool enter)
   };
   if (enter) particles.device_enter();
   else particles.device_exit();
-  op(nb_offset_), op(nb_j_), op(rev_offset_), op(rev_k_), op(pair_rec_);
+  op(nb_offset_), op(nb_j_), op(rev_offset_), op(rev_k_), op(touch_);
+  op(hist_sx_), op(hist_sy_), op(hist_sz_), op(owner_), op(halo_pos_), op(halo_offset_), op(halo_k_), op(halo_rec_);
   op(wall_sx_), op(wall_sy_), op(wall_sz_), op(x0_), op(y0_), op(z0_), op(blocks_a_), op(blocks_b_);
 }
 
@@ -107,8 +119,9 @@ void DemSystem::sync_host()
 {
   if (!device::present()) return;
   particles.to_host();
-  for (auto* v : {&pair_rec_, &wall_sx_, &wall_sy_, &wall_sz_})
+  for (auto* v : {&hist_sx_, &hist_sy_, &hist_sz_, &wall_sx_, &wall_sy_, &wall_sz_})
     device::to_host(v->data(), static_cast<Index>(v->size()));
+  device::to_host(touch_.data(), static_cast<Index>(touch_.size()));
 }
 
 void DemSystem::build_neighbors()
@@ -149,8 +162,39 @@ void DemSystem::build_neighbors()
     std::vector<Index> cursor(rev_offset_.begin(), rev_offset_.end() - 1);
     for (Index k = 0; k < entries; ++k) rev_k_[cursor[nb_j_[k]]++] = k;
   }
-  pair_rec_.assign(std::max<Index>(1, entries) * kernels::kPairRecord, 0.0);
+  for (auto* a : {&hist_sx_, &hist_sy_, &hist_sz_}) a->assign(std::max<Index>(1, entries), 0.0);
+  touch_.assign(std::max<Index>(1, entries), 1);
   for (auto* a : {&wall_sx_, &wall_sy_, &wall_sz_}) a->assign(n * kMaxWalls, 0.0);
+
+  // Contact blocks and the halo list: the entries whose partner lies in another block than the
+  // owner, grouped by partner in entry order (a stable counting sort: deterministic).
+  uniform_species_ = n > 0 ? particles.species[0] : -1;
+  for (Index i = 1; i < n && uniform_species_ >= 0; ++i)
+    if (particles.species[i] != uniform_species_) uniform_species_ = -1;
+  block_ = contact_block > 0 ? contact_block : (device::present() ? 64 : 1024);
+  if (entries > INT32_MAX || n > INT32_MAX)
+    throw std::runtime_error("neighbour list too large for 32-bit contact indices");
+  owner_.resize(std::max<Index>(1, entries));
+  for (Index i = 0; i < n; ++i)
+    for (Index k = nb_offset_[i]; k < nb_offset_[i + 1]; ++k) owner_[k] = static_cast<std::int32_t>(i);
+  halo_pos_.assign(std::max<Index>(1, entries), -1);
+  halo_offset_.assign(n + 1, 0);
+  for (Index i = 0; i < n; ++i)
+    for (Index k = nb_offset_[i]; k < nb_offset_[i + 1]; ++k)
+      if (nb_j_[k] / block_ != i / block_) ++halo_offset_[nb_j_[k] + 1];
+  for (Index i = 0; i < n; ++i) halo_offset_[i + 1] += halo_offset_[i];
+  halo_k_.resize(std::max<Index>(1, halo_offset_[n]));
+  {
+    std::vector<Index> cursor(halo_offset_.begin(), halo_offset_.end() - 1);
+    for (Index i = 0; i < n; ++i)
+      for (Index k = nb_offset_[i]; k < nb_offset_[i + 1]; ++k)
+        if (nb_j_[k] / block_ != i / block_) {
+          const Index m = cursor[nb_j_[k]]++;
+          halo_k_[m] = static_cast<std::int32_t>(k);
+          halo_pos_[k] = static_cast<std::int32_t>(m);
+        }
+  }
+  halo_rec_.assign(std::max<Index>(1, halo_offset_[n]) * kernels::kHaloRecord, 0.0);
   // The new list picks its history up from the slots by partner id.
   kernels::history_unpack(v, pair_view(), wall_history_view(), walls.n, particles.slot_view());
   have_list_ = true;
@@ -196,29 +240,57 @@ bool DemSystem::displacement_exceeds_skin()
   kernels::max_displacement2_blocks(particles.view(), box, device::device_ptr(x0_.data()),
                                     device::device_ptr(y0_.data()), device::device_ptr(z0_.data()),
                                     device::device_ptr(blocks_a_.data()));
+  return block_maxima_exceed_skin();
+}
+
+bool DemSystem::block_maxima_exceed_skin()
+{
   device::to_host(blocks_a_.data(), static_cast<Index>(blocks_a_.size()));
   double m = 0.0;
   for (double b : blocks_a_) m = std::max(m, b);
   return 4.0 * m > skin * skin;  // moved more than skin / 2
 }
 
+void DemSystem::contact_passes(double kick_dt)
+{
+  const ParticleView v = particles.view();
+  const kernels::PairView pv = pair_view();
+  kernels::contact_forces(v, pv, wall_history_view(), box, walls, table, dt, lubrication);
+  kernels::contact_halo(v, pv, kick_dt, gravity[0], gravity[1], gravity[2]);
+}
+
 void DemSystem::compute_forces()
 {
   if (need_build_ || displacement_exceeds_skin()) build_neighbors();
-  const ParticleView v = particles.view();
-  const kernels::PairView pv = pair_view();
-  kernels::owner_forces(v, pv, wall_history_view(), box, walls, table, dt, lubrication);
-  kernels::partner_forces(v, pv);
+  contact_passes(0.0);
   if (extra_forces) extra_forces(*this);
 }
 
 void DemSystem::step()
 {
   ParticleView v = particles.view();
-  kernels::kick(v, 0.5 * dt, gravity[0], gravity[1], gravity[2]);
-  kernels::drift(v, box, dt);
-  compute_forces();
-  kernels::kick(particles.view(), 0.5 * dt, gravity[0], gravity[1], gravity[2]);
+  const Index n = particles.size();
+  // Opening half-kick and drift; with a current list, in one pass with the skin check.
+  bool rebuild = need_build_ || static_cast<Index>(x0_.size()) != n;
+  if (!rebuild) {
+    kernels::kick_drift_blocks(v, box, 0.5 * dt, dt, gravity[0], gravity[1], gravity[2],
+                               device::device_ptr(x0_.data()), device::device_ptr(y0_.data()),
+                               device::device_ptr(z0_.data()), device::device_ptr(blocks_a_.data()));
+    rebuild = n > 0 && block_maxima_exceed_skin();
+  } else {
+    kernels::kick(v, 0.5 * dt, gravity[0], gravity[1], gravity[2]);
+    kernels::drift(v, box, dt);
+  }
+  if (rebuild) build_neighbors();
+  // Forces, then the closing half-kick: fused into the last contact pass unless non-contact
+  // forces (fluid coupling) still have to be added.
+  if (extra_forces) {
+    contact_passes(0.0);
+    extra_forces(*this);
+    kernels::kick(particles.view(), 0.5 * dt, gravity[0], gravity[1], gravity[2]);
+  } else {
+    contact_passes(0.5 * dt);
+  }
   ++steps_;
   time_ = time_origin_ + (steps_ - steps_origin_) * dt;  // no drift from summing dt
 }

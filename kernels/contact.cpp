@@ -1,14 +1,19 @@
 // kernels/contact.cpp -- particle-particle and particle-wall contact forces (sec. 2.4.2).
 //
 // Two passes over the half neighbour list (each pair listed once, under its lower-id owner):
-//   owner_forces    one writer per particle and per list entry: i evaluates the law of
-//                   Eqs. 2.36-2.56 once for each pair it owns, updates the entry's tangential
-//                   history (Eq. 2.48), stores the pair force and partner torque in the entry's
-//                   record, adds its wall contacts and sets its own f and t;
-//   partner_forces  one writer per particle: j adds -f (and the torque) of the entries where it
-//                   is the partner, found through the reverse list.
-// No atomics, no colours, no barriers inside a pass; the order of every sum is fixed by the lists.
+//   contact_forces  one writer per block of `pv.block` consecutive particles. For each particle the
+//                   block checks the distance of every entry it owns; the touching pairs go into a
+//                   short run (a Chunk, on the stack), and when the run is full the contact law of
+//                   Eqs. 2.36-2.56 is evaluated over it at once (law_run: SIMD lanes, the pairs'
+//                   state gathered from the particle arrays), then the run's forces are added: to
+//                   both particles when the partner is in the block, to the owner and the halo
+//                   record otherwise. Walls are added per particle.
+//   contact_halo    one writer per particle: j adds -f (and the torque) of the halo records where
+//                   it is the partner, and optionally the closing half-kick.
+// No atomics, no colours, no barriers inside a pass; the order of every sum is fixed by the lists
+// and the block size, never by the thread count.
 #include <cmath>
+#include <cstdint>
 
 #include "cakeflow/kernels.hpp"
 #include "contact_law.hpp"
@@ -17,11 +22,292 @@
 
 namespace cakeflow::kernels {
 
-void owner_forces(const ParticleView& p, const PairView& pv, const WallHistoryView& wh,
-                  const Box& box, const WallSet& walls, const ContactTable& tab, double dt,
-                  const LubricationSet& lub)
+CAKEFLOW_KERNEL_BEGIN
+namespace {
+
+// Pairs per run: long enough for SIMD lanes and to amortize the call, short enough that a run
+// (about 17 kB) stays in L1. Entries per distance-check segment likewise. A device thread keeps
+// much shorter ones on its stack.
+#if CAKEFLOW_OFFLOAD
+constexpr int kRun = 8;
+constexpr int kSegment = 8;
+#else
+constexpr int kRun = 128;
+constexpr int kSegment = 256;
+#endif
+
+#if !CAKEFLOW_OFFLOAD && defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define CAKEFLOW_SIMD_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+#else
+#define CAKEFLOW_SIMD_CLONES
+#endif
+
+// Minimum image along the three axes with the box constants in registers (geometry.hpp's rule:
+// one conditional shift, odd in d, so a pair's difference is exactly minus its reverse). A wall
+// axis gets an infinite half-length, so the same selects leave d unchanged there.
+struct Wrap {
+  double len[3], half[3];
+  explicit Wrap(const Box& box)
+  {
+    for (int a = 0; a < 3; ++a) {
+      len[a] = box.len[a];
+      half[a] = box.periodic[a] ? 0.5 * box.len[a] : __builtin_inf();
+    }
+  }
+  double operator()(double d, int a) const
+  {
+    return d > half[a] ? d - len[a] : (d < -half[a] ? d + len[a] : d);
+  }
+};
+
+// A run of interacting pairs of one block: their entries, and what the law made of them (owner,
+// partner, force on the owner, torques on owner and partner, new tangential history).
+struct Chunk {
+  std::int32_t k[kRun], i[kRun], j[kRun];
+  double fx[kRun], fy[kRun], fz[kRun];
+  double tax[kRun], tay[kRun], taz[kRun];
+  double tbx[kRun], tby[kRun], tbz[kRun];
+  double sx[kRun], sy[kRun], sz[kRun];
+};
+
+// Distance check (Eq. 2.36: delta > 0; in a liquid also the lubrication range of Eq. 2.34) of
+// the entries [e, e + len): t[s] = 1 when entry e + s interacts. One flat loop over the entries,
+// owner and partner by index, so it runs in SIMD lanes.
+template <bool Lube>
+CAKEFLOW_SIMD_CLONES void interacting(const ParticleView& p, const PairView& pv, const Wrap& wrap,
+                                      double range, Index e, int len, int* __restrict t)
+{
+  const double* __restrict x = p.x;
+  const double* __restrict y = p.y;
+  const double* __restrict z = p.z;
+  const double* __restrict rad = p.radius;
+  const std::int32_t* __restrict owner = pv.owner + e;
+  const Index* __restrict jl = pv.j + e;
+  const Wrap w = wrap;
+#pragma omp simd
+  for (int s = 0; s < len; ++s) {
+    const Index i = owner[s], j = jl[s];
+    const double dx = w(x[i] - x[j], 0);
+    const double dy = w(y[i] - y[j], 1);
+    const double dz = w(z[i] - z[j], 2);
+    const double ri = rad[i], rj = rad[j];
+    const double rsum = ri + rj;
+    const double r2 = dx * dx + dy * dy + dz * dz;
+    int on = r2 < rsum * rsum;
+    if (Lube) on |= std::sqrt(r2) - rsum < range * (ri < rj ? ri : rj);
+    t[s] = on;
+  }
+}
+
+// Eqs. 2.36-2.56 for every pair of a run of touching pairs (dry). The loop body is the law of one
+// pair, free of branches, so the compiler maps consecutive pairs onto SIMD lanes; the particles'
+// state and the stored history come in by index (gathers). n points from j to i (Eq. 2.42).
+template <bool Uniform>
+__attribute__((always_inline)) inline void law_loop(const ParticleView& p, const PairView& pv, const Wrap& wrap,
+                     const ContactTable& tab, double dt, Chunk& __restrict c, int cnt)
+{
+  const double* __restrict x = p.x;
+  const double* __restrict y = p.y;
+  const double* __restrict z = p.z;
+  const double* __restrict rad = p.radius;
+  const double* __restrict mass = p.mass;
+  const double* __restrict vx = p.vx;
+  const double* __restrict vy = p.vy;
+  const double* __restrict vz = p.vz;
+  const double* __restrict wx = p.wx;
+  const double* __restrict wy = p.wy;
+  const double* __restrict wz = p.wz;
+  const int* __restrict species = p.species;
+  const std::int32_t* __restrict owner = pv.owner;
+  const Index* __restrict jl = pv.j;
+  const double* __restrict hx = pv.sx;
+  const double* __restrict hy = pv.sy;
+  const double* __restrict hz = pv.sz;
+  const PairLaw* __restrict laws = tab.pair;
+  const int n_mat = tab.n_mat;
+  // One particle species: its law is loop-invariant (broadcast, not gathered per pair).
+  const PairLaw one = laws[(Uniform ? pv.uniform_species : 0) * (n_mat + 1)];
+  const Wrap w = wrap;
+#pragma omp simd
+  for (int m = 0; m < cnt; ++m) {
+    const int k = c.k[m];
+    const int i = owner[k], j = static_cast<int>(jl[k]);
+    const double dx = w(x[i] - x[j], 0);
+    const double dy = w(y[i] - y[j], 1);
+    const double dz = w(z[i] - z[j], 2);
+    const double ri = rad[i], rj = rad[j];
+    const double rsum = ri + rj;
+    const double dist = std::sqrt(dx * dx + dy * dy + dz * dz);
+    const double inv = 1.0 / dist;
+    const double nx = dx * inv, ny = dy * inv, nz = dz * inv;  // Eq. 2.42, from j to i
+    const double delta = rsum - dist;                          // Eq. 2.36
+    const double r_eff = ri * rj / rsum;                       // Eq. 2.41
+    const double mi = mass[i], mj = mass[j];
+    const double m_eff = mi * mj / (mi + mj);                  // Eq. 2.44
+    // Surface velocity of i relative to j at the contact: v_i - v_j - (R_i w_i + R_j w_j) x n.
+    const double wxi = wx[i], wyi = wy[i], wzi = wz[i];
+    const double wjx = wx[j], wjy = wy[j], wjz = wz[j];
+    const double wsx = ri * wxi + rj * wjx, wsy = ri * wyi + rj * wjy, wsz = ri * wzi + rj * wjz;
+    const double vrx = vx[i] - vx[j] - (wsy * nz - wsz * ny);
+    const double vry = vy[i] - vy[j] - (wsz * nx - wsx * nz);
+    const double vrz = vz[i] - vz[j] - (wsx * ny - wsy * nx);
+    double sx = hx[k], sy = hy[k], sz = hz[k];
+    const PairForce pf = hertz_mindlin(Uniform ? one : laws[species[i] * n_mat + species[j]], nx, ny, nz, delta,
+                                       r_eff, m_eff, ri, rj, vrx, vry, vrz, wxi - wjx, wyi - wjy,
+                                       wzi - wjz, dt, sx, sy, sz);
+    c.i[m] = i; c.j[m] = j;
+    c.sx[m] = sx; c.sy[m] = sy; c.sz[m] = sz;
+    c.fx[m] = pf.fx; c.fy[m] = pf.fy; c.fz[m] = pf.fz;
+    c.tax[m] = pf.tax; c.tay[m] = pf.tay; c.taz[m] = pf.taz;
+    c.tbx[m] = pf.tbx; c.tby[m] = pf.tby; c.tbz[m] = pf.tbz;
+  }
+}
+
+CAKEFLOW_SIMD_CLONES void law_run(const ParticleView& p, const PairView& pv, const Wrap& wrap,
+                                  const ContactTable& tab, double dt, Chunk& __restrict c, int cnt)
+{
+  if (pv.uniform_species >= 0) law_loop<true>(p, pv, wrap, tab, dt, c, cnt);
+  else law_loop<false>(p, pv, wrap, tab, dt, c, cnt);
+}
+
+// The same in a liquid: a pair in the run is either in contact (the law plus Eq. 2.34 through the
+// roughness overlap, sec. 2.4.1) or a lubrication-only pair inside the range (Eq. 2.34 along n,
+// no torque, no history). Scalar: liquid runs are dominated by the fluid, not by this loop.
+void law_run_lubricated(const ParticleView& p, const PairView& pv, const Wrap& wrap,
+                        const ContactTable& tab, double dt,
+                        const lubrication::LubricationParams& lp, Chunk& c, int cnt)
+{
+  for (int m = 0; m < cnt; ++m) {
+    const int k = c.k[m];
+    const int i = pv.owner[k], j = static_cast<int>(pv.j[k]);
+    c.i[m] = i; c.j[m] = j;
+    const double dx = wrap(p.x[i] - p.x[j], 0);
+    const double dy = wrap(p.y[i] - p.y[j], 1);
+    const double dz = wrap(p.z[i] - p.z[j], 2);
+    const double ri = p.radius[i], rj = p.radius[j];
+    const double rsum = ri + rj;
+    const double r2 = dx * dx + dy * dy + dz * dz;
+    const double dist = std::sqrt(r2);
+    if (r2 >= rsum * rsum) {
+      const double nx = dx / dist, ny = dy / dist, nz = dz / dist;
+      const double vn = -((p.vx[i] - p.vx[j]) * nx + (p.vy[i] - p.vy[j]) * ny + (p.vz[i] - p.vz[j]) * nz);
+      const double f = lubrication::sphere_sphere(ri, rj, dist - rsum, vn, lp);
+      c.fx[m] = f * nx; c.fy[m] = f * ny; c.fz[m] = f * nz;
+      c.tax[m] = c.tay[m] = c.taz[m] = c.tbx[m] = c.tby[m] = c.tbz[m] = 0.0;
+      c.sx[m] = c.sy[m] = c.sz[m] = 0.0;
+      continue;
+    }
+    const double inv = 1.0 / dist;
+    const double nx = dx * inv, ny = dy * inv, nz = dz * inv;
+    const double delta = rsum - dist;
+    const double r_eff = ri * rj / rsum;
+    const double mi = p.mass[i], mj = p.mass[j];
+    const double m_eff = mi * mj / (mi + mj);
+    const double wxi = p.wx[i], wyi = p.wy[i], wzi = p.wz[i];
+    const double wjx = p.wx[j], wjy = p.wy[j], wjz = p.wz[j];
+    const double wsx = ri * wxi + rj * wjx, wsy = ri * wyi + rj * wjy, wsz = ri * wzi + rj * wjz;
+    const double vrx = p.vx[i] - p.vx[j] - (wsy * nz - wsz * ny);
+    const double vry = p.vy[i] - p.vy[j] - (wsz * nx - wsx * nz);
+    const double vrz = p.vz[i] - p.vz[j] - (wsx * ny - wsy * nx);
+    double sx = pv.sx[k], sy = pv.sy[k], sz = pv.sz[k];
+    const PairForce pf = hertz_mindlin(tab.pair[p.species[i] * tab.n_mat + p.species[j]], nx, ny, nz,
+                                       delta, r_eff, m_eff, ri, rj, vrx, vry, vrz, wxi - wjx,
+                                       wyi - wjy, wzi - wjz, dt, sx, sy, sz);
+    const double vn = -(vrx * nx + vry * ny + vrz * nz);
+    const double f = lubrication::sphere_sphere(ri, rj, -delta, vn, lp);
+    c.sx[m] = sx; c.sy[m] = sy; c.sz[m] = sz;
+    c.fx[m] = pf.fx + f * nx; c.fy[m] = pf.fy + f * ny; c.fz[m] = pf.fz + f * nz;
+    c.tax[m] = pf.tax; c.tay[m] = pf.tay; c.taz[m] = pf.taz;
+    c.tbx[m] = pf.tbx; c.tby[m] = pf.tby; c.tbz[m] = pf.tbz;
+  }
+}
+
+// Evaluates a run and adds its results: history back to the entries, force and torque to the
+// owner, and to the partner when it is in this block, else into its halo record.
+inline void flush_run(const ParticleView& p, const PairView& pv, const Wrap& wrap,
+                      const ContactTable& tab, double dt, bool lube,
+                      const lubrication::LubricationParams& lp, Chunk& __restrict c, int cnt)
+{
+  if (cnt == 0) return;
+  if (lube) law_run_lubricated(p, pv, wrap, tab, dt, lp, c, cnt);
+  else law_run(p, pv, wrap, tab, dt, c, cnt);
+  double* __restrict fx = p.fx;
+  double* __restrict fy = p.fy;
+  double* __restrict fz = p.fz;
+  double* __restrict tx = p.tx;
+  double* __restrict ty = p.ty;
+  double* __restrict tz = p.tz;
+  double* __restrict hx = pv.sx;
+  double* __restrict hy = pv.sy;
+  double* __restrict hz = pv.sz;
+  const std::int32_t* __restrict halo_pos = pv.halo_pos;
+  double* __restrict halo_rec = pv.halo_rec;
+  for (int m = 0; m < cnt; ++m) {
+    const Index i = c.i[m], j = c.j[m], k = c.k[m];
+    hx[k] = c.sx[m]; hy[k] = c.sy[m]; hz[k] = c.sz[m];
+    fx[i] += c.fx[m]; fy[i] += c.fy[m]; fz[i] += c.fz[m];
+    tx[i] += c.tax[m]; ty[i] += c.tay[m]; tz[i] += c.taz[m];
+    const std::int32_t h = halo_pos[k];
+    if (h < 0) {  // Newton's third law inside the block
+      fx[j] -= c.fx[m]; fy[j] -= c.fy[m]; fz[j] -= c.fz[m];
+      tx[j] += c.tbx[m]; ty[j] += c.tby[m]; tz[j] += c.tbz[m];
+    } else {
+      double* __restrict r = halo_rec + static_cast<Index>(h) * kHaloRecord;
+      r[0] = c.fx[m]; r[1] = c.fy[m]; r[2] = c.fz[m];
+      r[3] = c.tbx[m]; r[4] = c.tby[m]; r[5] = c.tbz[m];
+    }
+  }
+}
+
+// Particle-wall contacts of particle i: the same law with the wall's own material pair,
+// R* = R_i, m* = m_i; in a liquid Eq. 2.34 sphere-wall before and through the roughness overlap.
+inline void wall_forces(const ParticleView& p, const WallHistoryView& wh, const WallSet& walls,
+                        const ContactTable& tab, double dt, bool lube,
+                        const lubrication::LubricationParams& lp, Index i)
+{
+  double fxi = 0, fyi = 0, fzi = 0, txi = 0, tyi = 0, tzi = 0;
+  const double xi = p.x[i], yi = p.y[i], zi = p.z[i], ri = p.radius[i];
+  const double vxi = p.vx[i], vyi = p.vy[i], vzi = p.vz[i];
+  const double wxi = p.wx[i], wyi = p.wy[i], wzi = p.wz[i];
+  for (int w = 0; w < walls.n; ++w) {
+    const Index s = i * kMaxWalls + w;
+    const double nx = walls.nx[w], ny = walls.ny[w], nz = walls.nz[w];
+    const double dist = (xi - walls.ox[w]) * nx + (yi - walls.oy[w]) * ny + (zi - walls.oz[w]) * nz;
+    const double delta = ri - dist;
+    if (lube && delta < lp.roughness * ri && -delta < lp.range * ri) {
+      const double vn = -(vxi * nx + vyi * ny + vzi * nz);
+      const double f = lubrication::sphere_wall(ri, -delta, vn, lp);
+      fxi += f * nx; fyi += f * ny; fzi += f * nz;
+    }
+    if (delta <= 0.0) {
+      if (wh.sx[s] != 0.0 || wh.sy[s] != 0.0 || wh.sz[s] != 0.0) wh.sx[s] = wh.sy[s] = wh.sz[s] = 0.0;
+      continue;
+    }
+    const double wsx = ri * wxi, wsy = ri * wyi, wsz = ri * wzi;
+    const double vrx = vxi - (wsy * nz - wsz * ny);
+    const double vry = vyi - (wsz * nx - wsx * nz);
+    const double vrz = vzi - (wsx * ny - wsy * nx);
+    double sx = wh.sx[s], sy = wh.sy[s], sz = wh.sz[s];
+    const PairForce pf = hertz_mindlin(tab.at(p.species[i], walls.material[w]), nx, ny, nz, delta,
+                                       ri, p.mass[i], ri, 0.0, vrx, vry, vrz, wxi, wyi, wzi, dt, sx,
+                                       sy, sz);
+    wh.sx[s] = sx; wh.sy[s] = sy; wh.sz[s] = sz;
+    fxi += pf.fx; fyi += pf.fy; fzi += pf.fz;
+    txi += pf.tax; tyi += pf.tay; tzi += pf.taz;
+  }
+  p.fx[i] = fxi; p.fy[i] = fyi; p.fz[i] = fzi;
+  p.tx[i] = txi; p.ty[i] = tyi; p.tz[i] = tzi;
+}
+
+}  // namespace
+CAKEFLOW_KERNEL_END
+
+void contact_forces(const ParticleView& p, const PairView& pv, const WallHistoryView& wh,
+                    const Box& box, const WallSet& walls, const ContactTable& tab, double dt,
+                    const LubricationSet& lub)
 {
   const Index n = p.n;
+  const Index bs = pv.block;
   lubrication::LubricationParams lp;
   lp.mu = lub.mu;
   lp.cutoff = lub.cutoff;
@@ -29,117 +315,64 @@ void owner_forces(const ParticleView& p, const PairView& pv, const WallHistoryVi
   lp.range = lub.range;
   lp.amplification = lub.amplification != 0;
   const bool lube = lub.enabled != 0;
-  parallel_for(n, [=](Index i) {
-    const double xi = p.x[i], yi = p.y[i], zi = p.z[i], ri = p.radius[i];
-    const double vxi = p.vx[i], vyi = p.vy[i], vzi = p.vz[i];
-    const double wxi = p.wx[i], wyi = p.wy[i], wzi = p.wz[i];
-    const double mi = p.mass[i];
-    const int si = p.species[i];
-    double fxi = 0, fyi = 0, fzi = 0, txi = 0, tyi = 0, tzi = 0;
-
-    // Pairs owned by i (Eqs. 2.36-2.56); n points from j to i.
-    for (Index k = pv.offset[i]; k < pv.offset[i + 1]; ++k) {
-      double* __restrict r = pv.rec + k * kPairRecord;
-      const Index j = pv.j[k];
-      const double dx = min_image(xi - p.x[j], box, 0);
-      const double dy = min_image(yi - p.y[j], box, 1);
-      const double dz = min_image(zi - p.z[j], box, 2);
-      const double rj = p.radius[j];
-      const double rsum = ri + rj;
-      const double r2 = dx * dx + dy * dy + dz * dz;
-      if (r2 >= rsum * rsum) {
-        // Not touching: the contact (if any) has ended and its history is forgotten.
-        for (int c = 0; c < kPairRecord; ++c) r[c] = 0.0;
-        // Eq. 2.34 in a liquid: the lubrication force along n while the gap is in range.
-        if (lube) {
-          const double dist = std::sqrt(r2);
-          const double gap = dist - rsum;
-          if (gap < lp.range * (ri < rj ? ri : rj)) {
-            const double nx = dx / dist, ny = dy / dist, nz = dz / dist;
-            const double vn = -((vxi - p.vx[j]) * nx + (vyi - p.vy[j]) * ny + (vzi - p.vz[j]) * nz);
-            const double f = lubrication::sphere_sphere(ri, rj, gap, vn, lp);
-            r[kFx] = f * nx; r[kFy] = f * ny; r[kFz] = f * nz;
-            fxi += r[kFx]; fyi += r[kFy]; fzi += r[kFz];
-          }
+  const Wrap wrap(box);
+  parallel_for((n + bs - 1) / bs, [=](Index b) {
+    const Index i0 = b * bs, i1 = i0 + bs < n ? i0 + bs : n;
+    // Walls first: they set f and t of the block's particles; the pairs then add to them.
+    for (Index i = i0; i < i1; ++i) wall_forces(p, wh, walls, tab, dt, lube, lp, i);
+    std::uint8_t* __restrict touch = pv.touch;
+    Chunk c;
+    int cnt = 0;
+    int t[kSegment];
+    for (Index e = pv.offset[i0], e1 = pv.offset[i1]; e < e1; e += kSegment) {
+      const int len = e1 - e < kSegment ? static_cast<int>(e1 - e) : kSegment;
+      if (lube) interacting<true>(p, pv, wrap, lp.range, e, len, t);
+      else interacting<false>(p, pv, wrap, lp.range, e, len, t);
+      // Collect the interacting entries into runs; a contact that has ended forgets its history.
+      for (int s = 0; s < len; ++s) {
+        const Index k = e + s;
+        if (touch[k] & ~t[s]) pv.sx[k] = pv.sy[k] = pv.sz[k] = 0.0;
+        touch[k] = static_cast<std::uint8_t>(t[s]);
+        c.k[cnt] = static_cast<std::int32_t>(k);
+        cnt += t[s];
+        if (cnt == kRun) {
+          flush_run(p, pv, wrap, tab, dt, lube, lp, c, cnt);
+          cnt = 0;
         }
-        continue;
       }
-      const double dist = std::sqrt(r2);
-      const double inv = 1.0 / dist;
-      const double nx = dx * inv, ny = dy * inv, nz = dz * inv;  // Eq. 2.42, from j to i
-      const double delta = rsum - dist;                          // Eq. 2.36
-      const double r_eff = ri * rj / rsum;                       // Eq. 2.41
-      const double mj = p.mass[j];
-      const double m_eff = mi * mj / (mi + mj);                  // Eq. 2.44
-      // Surface velocity of i relative to j at the contact: v_i - v_j - (R_i w_i + R_j w_j) x n.
-      const double wjx = p.wx[j], wjy = p.wy[j], wjz = p.wz[j];
-      const double wsx = ri * wxi + rj * wjx, wsy = ri * wyi + rj * wjy, wsz = ri * wzi + rj * wjz;
-      const double vrx = vxi - p.vx[j] - (wsy * nz - wsz * ny);
-      const double vry = vyi - p.vy[j] - (wsz * nx - wsx * nz);
-      const double vrz = vzi - p.vz[j] - (wsx * ny - wsy * nx);
-      double sx = r[kSx], sy = r[kSy], sz = r[kSz];
-      const PairForce pf =
-          hertz_mindlin(tab.at(si, p.species[j]), nx, ny, nz, delta, r_eff, m_eff, ri, rj, vrx, vry,
-                        vrz, wxi - wjx, wyi - wjy, wzi - wjz, dt, sx, sy, sz);
-      r[kSx] = sx; r[kSy] = sy; r[kSz] = sz;
-      double lx = 0.0, ly = 0.0, lz = 0.0;
-      if (lube) {  // Eq. 2.34 through the roughness overlap (sec. 2.4.1)
-        const double vn = -(vrx * nx + vry * ny + vrz * nz);
-        const double f = lubrication::sphere_sphere(ri, rj, -delta, vn, lp);
-        lx = f * nx; ly = f * ny; lz = f * nz;
-      }
-      r[kFx] = pf.fx + lx; r[kFy] = pf.fy + ly; r[kFz] = pf.fz + lz;
-      fxi += lx; fyi += ly; fzi += lz;
-      r[kTbx] = pf.tbx; r[kTby] = pf.tby; r[kTbz] = pf.tbz;
-      fxi += pf.fx; fyi += pf.fy; fzi += pf.fz;
-      txi += pf.tax; tyi += pf.tay; tzi += pf.taz;
     }
-
-    // Particle-wall contacts: same law, the wall's own material pair, R* = R_i, m* = m_i.
-    for (int w = 0; w < walls.n; ++w) {
-      const Index s = i * kMaxWalls + w;
-      const double nx = walls.nx[w], ny = walls.ny[w], nz = walls.nz[w];
-      const double dist = (xi - walls.ox[w]) * nx + (yi - walls.oy[w]) * ny + (zi - walls.oz[w]) * nz;
-      const double delta = ri - dist;
-      if (lube && delta < lp.roughness * ri && -delta < lp.range * ri) {
-        // Eq. 2.34 sphere-wall (R* = R_i), before and through the roughness overlap.
-        const double vn = -(vxi * nx + vyi * ny + vzi * nz);
-        const double f = lubrication::sphere_wall(ri, -delta, vn, lp);
-        fxi += f * nx; fyi += f * ny; fzi += f * nz;
-      }
-      if (delta <= 0.0) {
-        wh.sx[s] = wh.sy[s] = wh.sz[s] = 0.0;
-        continue;
-      }
-      const double wsx = ri * wxi, wsy = ri * wyi, wsz = ri * wzi;
-      const double vrx = vxi - (wsy * nz - wsz * ny);
-      const double vry = vyi - (wsz * nx - wsx * nz);
-      const double vrz = vzi - (wsx * ny - wsy * nx);
-      double sx = wh.sx[s], sy = wh.sy[s], sz = wh.sz[s];
-      const PairForce pf = hertz_mindlin(tab.at(si, walls.material[w]), nx, ny, nz, delta, ri, mi,
-                                         ri, 0.0, vrx, vry, vrz, wxi, wyi, wzi, dt, sx, sy, sz);
-      wh.sx[s] = sx; wh.sy[s] = sy; wh.sz[s] = sz;
-      fxi += pf.fx; fyi += pf.fy; fzi += pf.fz;
-      txi += pf.tax; tyi += pf.tay; tzi += pf.taz;
-    }
-    p.fx[i] = fxi; p.fy[i] = fyi; p.fz[i] = fzi;
-    p.tx[i] = txi; p.ty[i] = tyi; p.tz[i] = tzi;
+    flush_run(p, pv, wrap, tab, dt, lube, lp, c, cnt);
   });
 }
 
-void partner_forces(const ParticleView& p, const PairView& pv)
+void contact_halo(const ParticleView& p, const PairView& pv, double kick_dt, double gx, double gy,
+                  double gz)
 {
   const Index n = p.n;
   parallel_for(n, [=](Index i) {
-    // Newton's third law: -f of every pair where i is the partner, and that pair's torque on i.
+    // Newton's third law for pairs owned in another block: -f and the partner torque of every
+    // halo record of i whose pair interacts this step (a stale record is skipped, not zeroed).
     double fxi = 0, fyi = 0, fzi = 0, txi = 0, tyi = 0, tzi = 0;
-    for (Index m = pv.rev_offset[i]; m < pv.rev_offset[i + 1]; ++m) {
-      const double* __restrict r = pv.rec + pv.rev_k[m] * kPairRecord;
-      fxi -= r[kFx]; fyi -= r[kFy]; fzi -= r[kFz];
-      txi += r[kTbx]; tyi += r[kTby]; tzi += r[kTbz];
+    for (Index m = pv.halo_offset[i]; m < pv.halo_offset[i + 1]; ++m) {
+      const bool on = pv.touch[pv.halo_k[m]] != 0;
+      const double* __restrict r = pv.halo_rec + m * kHaloRecord;
+      fxi -= on ? r[0] : 0.0; fyi -= on ? r[1] : 0.0; fzi -= on ? r[2] : 0.0;
+      txi += on ? r[3] : 0.0; tyi += on ? r[4] : 0.0; tzi += on ? r[5] : 0.0;
     }
-    p.fx[i] += fxi; p.fy[i] += fyi; p.fz[i] += fzi;
-    p.tx[i] += txi; p.ty[i] += tyi; p.tz[i] += tzi;
+    const double fx = p.fx[i] + fxi, fy = p.fy[i] + fyi, fz = p.fz[i] + fzi;
+    const double tx = p.tx[i] + txi, ty = p.ty[i] + tyi, tz = p.tz[i] + tzi;
+    p.fx[i] = fx; p.fy[i] = fy; p.fz[i] = fz;
+    p.tx[i] = tx; p.ty[i] = ty; p.tz[i] = tz;
+    if (kick_dt != 0.0) {  // closing half-kick of velocity Verlet (Eqs. 2.32, 2.33), as kick()
+      const double im = p.inv_mass[i];
+      p.vx[i] += kick_dt * (fx * im + gx);
+      p.vy[i] += kick_dt * (fy * im + gy);
+      p.vz[i] += kick_dt * (fz * im + gz);
+      const double ii = p.inv_inertia[i];
+      p.wx[i] += kick_dt * tx * ii;
+      p.wy[i] += kick_dt * ty * ii;
+      p.wz[i] += kick_dt * tz * ii;
+    }
   });
 }
 
@@ -162,10 +395,7 @@ void history_pack(const ParticleView& p, const PairView& pv, const WallHistoryVi
       slots.sz[base + m] = sz;
       ++m;
     };
-    for (Index k = pv.offset[i]; k < pv.offset[i + 1]; ++k) {
-      const double* r = pv.rec + k * kPairRecord;
-      keep(p.id[pv.j[k]], r[kSx], r[kSy], r[kSz]);
-    }
+    for (Index k = pv.offset[i]; k < pv.offset[i + 1]; ++k) keep(p.id[pv.j[k]], pv.sx[k], pv.sy[k], pv.sz[k]);
     for (int w = 0; w < n_walls; ++w) {
       const Index s = i * kMaxWalls + w;
       keep(wall_partner_id(w), wh.sx[s], wh.sy[s], wh.sz[s]);
@@ -191,9 +421,11 @@ void history_unpack(const ParticleView& p, const PairView& pv, const WallHistory
           return;
         }
     };
+    // Every entry starts as "touching", so the first force pass clears the history of the
+    // entries that are not (their partner ids can repeat a slot's only by a stale match).
     for (Index k = pv.offset[i]; k < pv.offset[i + 1]; ++k) {
-      double* r = pv.rec + k * kPairRecord;
-      find(p.id[pv.j[k]], r[kSx], r[kSy], r[kSz]);
+      find(p.id[pv.j[k]], pv.sx[k], pv.sy[k], pv.sz[k]);
+      pv.touch[k] = 1;
     }
     for (int w = 0; w < kMaxWalls; ++w) {
       const Index s = i * kMaxWalls + w;

@@ -68,18 +68,18 @@ inline PairForce hertz_mindlin(const PairLaw& law, double nx, double ny, double 
   double ftz = -k_t * sz - gamma_t * vtz;
   const double ft2 = ftx * ftx + fty * fty + ftz * ftz;
   const double f_crit = law.mu_s * load;
-  if (ft2 > f_crit * f_crit) {
-    // Sliding: the force sits on the Coulomb limit; the spring is reset so that it, with the
-    // dashpot, gives that force (Luding's truncation keeps the history consistent).
-    const double scale = f_crit / std::sqrt(ft2);
-    ftx *= scale;
-    fty *= scale;
-    ftz *= scale;
-    const double inv_kt = k_t > 0.0 ? 1.0 / k_t : 0.0;
-    sx = -(ftx + gamma_t * vtx) * inv_kt;
-    sy = -(fty + gamma_t * vty) * inv_kt;
-    sz = -(ftz + gamma_t * vtz) * inv_kt;
-  }
+  // Sliding: the force sits on the Coulomb limit; the spring is reset so that it, with the
+  // dashpot, gives that force (Luding's truncation keeps the history consistent). Written as
+  // selects (scale 1 while sticking), so a run of pairs evaluates in SIMD lanes.
+  const double fc2 = f_crit * f_crit;
+  const double scale = ft2 > fc2 ? f_crit / std::sqrt(ft2) : 1.0;
+  ftx *= scale;
+  fty *= scale;
+  ftz *= scale;
+  const double inv_kt = k_t > 0.0 ? 1.0 / k_t : 0.0;
+  sx = ft2 > fc2 ? -(ftx + gamma_t * vtx) * inv_kt : sx;
+  sy = ft2 > fc2 ? -(fty + gamma_t * vty) * inv_kt : sy;
+  sz = ft2 > fc2 ? -(ftz + gamma_t * vtz) * inv_kt : sz;
 
   out.fx = f_n * nx + ftx;
   out.fy = f_n * ny + fty;
@@ -99,20 +99,19 @@ inline PairForce hertz_mindlin(const PairLaw& law, double nx, double ny, double 
   // Constant-torque rolling resistance (Eqs. 2.51, 2.52, 2.56) against the relative rotation; the
   // twisting (normal) part is removed, as in LIGGGHTS' rolling_friction cdt.
   const double wr2 = wrx * wrx + wry * wry + wrz * wrz;
-  if (law.mu_r > 0.0 && wr2 > 0.0) {
-    const double m = law.mu_r * r_eff * std::fabs(load) / std::sqrt(wr2);
-    double mrx = -m * wrx, mry = -m * wry, mrz = -m * wrz;
-    const double mn = mrx * nx + mry * ny + mrz * nz;
-    mrx -= mn * nx;
-    mry -= mn * ny;
-    mrz -= mn * nz;
-    out.tax += mrx;
-    out.tay += mry;
-    out.taz += mrz;
-    out.tbx -= mrx;
-    out.tby -= mry;
-    out.tbz -= mrz;
-  }
+  // (mu_r >= 0: with mu_r = 0 the torque is zero either way.)
+  const double m = wr2 > 0.0 ? law.mu_r * r_eff * std::fabs(load) / std::sqrt(wr2) : 0.0;
+  double mrx = -m * wrx, mry = -m * wry, mrz = -m * wrz;
+  const double mn = mrx * nx + mry * ny + mrz * nz;
+  mrx -= mn * nx;
+  mry -= mn * ny;
+  mrz -= mn * nz;
+  out.tax += mrx;
+  out.tay += mry;
+  out.taz += mrz;
+  out.tbx -= mrx;
+  out.tby -= mry;
+  out.tbz -= mrz;
   return out;
 }
 

@@ -1,6 +1,8 @@
 // kernels/geometry.hpp -- small geometric helpers shared by the kernels.
 #pragma once
 
+#include <cmath>
+
 #include "cakeflow/params.hpp"
 #include "cakeflow/parallel.hpp"
 
@@ -19,6 +21,16 @@ inline double min_image(double d, const Box& box, int axis)
     else if (d < -half) d += box.len[axis];
   }
   return d;
+}
+
+// A centre that crossed a periodic face re-enters from the opposite one (sec. 4.2.1). A step moves
+// a centre by far less than the box, so one conditional shift is exact; the general form is kept
+// for a centre that starts far outside (set-up).
+inline double wrap_position(double x, double lo, double len)
+{
+  double y = x < lo ? x + len : (x >= lo + len ? x - len : x);
+  if (y < lo || y >= lo + len) y = x - len * std::floor((x - lo) / len);
+  return y;
 }
 
 CAKEFLOW_KERNEL_END

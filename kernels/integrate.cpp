@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "cakeflow/kernels.hpp"
+#include "geometry.hpp"
 
 namespace cakeflow::kernels {
 
@@ -34,12 +35,52 @@ void drift(const ParticleView& p, const Box& box, double dt)
     double y = p.y[i] + dt * p.vy[i];
     double z = p.z[i] + dt * p.vz[i];
     // A centre that crosses a periodic face re-enters from the opposite one (sec. 4.2.1).
-    if (px) x -= box.len[0] * std::floor((x - box.lo[0]) / box.len[0]);
-    if (py) y -= box.len[1] * std::floor((y - box.lo[1]) / box.len[1]);
-    if (pz) z -= box.len[2] * std::floor((z - box.lo[2]) / box.len[2]);
+    if (px) x = wrap_position(x, box.lo[0], box.len[0]);
+    if (py) y = wrap_position(y, box.lo[1], box.len[1]);
+    if (pz) z = wrap_position(z, box.lo[2], box.len[2]);
     p.x[i] = x;
     p.y[i] = y;
     p.z[i] = z;
+  });
+}
+
+void kick_drift_blocks(const ParticleView& p, const Box& box, double dt_k, double dt, double gx,
+                       double gy, double gz, const double* x0, const double* y0, const double* z0,
+                       double* block_max)
+{
+  const Index n = p.n;
+  const Index nb = reduction_blocks(n);
+  const int px = box.periodic[0], py = box.periodic[1], pz = box.periodic[2];
+  parallel_for(nb, [=](Index b) {
+    double m = 0.0;
+    const Index end = (b + 1) * kReductionBlock < n ? (b + 1) * kReductionBlock : n;
+    for (Index i = b * kReductionBlock; i < end; ++i) {
+      // Eqs. 2.32, 2.33: the opening half-kick, exactly as kick().
+      const double im = p.inv_mass[i];
+      const double vx = p.vx[i] + dt_k * (p.fx[i] * im + gx);
+      const double vy = p.vy[i] + dt_k * (p.fy[i] * im + gy);
+      const double vz = p.vz[i] + dt_k * (p.fz[i] * im + gz);
+      p.vx[i] = vx; p.vy[i] = vy; p.vz[i] = vz;
+      const double ii = p.inv_inertia[i];
+      p.wx[i] += dt_k * p.tx[i] * ii;
+      p.wy[i] += dt_k * p.ty[i] * ii;
+      p.wz[i] += dt_k * p.tz[i] * ii;
+      // The drift, wrapped as in drift().
+      double x = p.x[i] + dt * vx;
+      double y = p.y[i] + dt * vy;
+      double z = p.z[i] + dt * vz;
+      if (px) x = wrap_position(x, box.lo[0], box.len[0]);
+      if (py) y = wrap_position(y, box.lo[1], box.len[1]);
+      if (pz) z = wrap_position(z, box.lo[2], box.len[2]);
+      p.x[i] = x; p.y[i] = y; p.z[i] = z;
+      // Displacement since the last neighbour build, as max_displacement2_blocks().
+      const double dx = min_image(x - x0[i], box, 0);
+      const double dy = min_image(y - y0[i], box, 1);
+      const double dz = min_image(z - z0[i], box, 2);
+      const double d2 = dx * dx + dy * dy + dz * dz;
+      m = d2 > m ? d2 : m;
+    }
+    block_max[b] = m;
   });
 }
 
@@ -52,10 +93,11 @@ void max_displacement2_blocks(const ParticleView& p, const Box& box, const doubl
     double m = 0.0;
     const Index end = (b + 1) * kReductionBlock < n ? (b + 1) * kReductionBlock : n;
     for (Index i = b * kReductionBlock; i < end; ++i) {
-      double d[3] = {p.x[i] - x0[i], p.y[i] - y0[i], p.z[i] - z0[i]};
-      for (int a = 0; a < 3; ++a)
-        if (box.periodic[a]) d[a] -= box.len[a] * std::nearbyint(d[a] / box.len[a]);
-      const double d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+      // Both centres are inside the box, so the minimum image is one conditional shift.
+      const double dx = min_image(p.x[i] - x0[i], box, 0);
+      const double dy = min_image(p.y[i] - y0[i], box, 1);
+      const double dz = min_image(p.z[i] - z0[i], box, 2);
+      const double d2 = dx * dx + dy * dy + dz * dz;
       m = d2 > m ? d2 : m;
     }
     block_max[b] = m;

@@ -2,6 +2,7 @@
 // grid and the neighbour list, and advances them by velocity Verlet (sec. 2.4, 2.8).
 #pragma once
 
+#include <cstdint>
 #include <functional>
 #include <vector>
 
@@ -30,6 +31,9 @@ class DemSystem {
   double gravity[3] = {0.0, 0.0, -9.81};
   double skin = 0.0;  // neighbour skin [m]; 0: 0.25 x the largest diameter
   LubricationSet lubrication;  // off unless a liquid case enables it (the skin must cover its range)
+  // Particles per contact block (kernels/contact.cpp); 0: the default, 1024 on the host. Results
+  // depend on it only through the order of force sums (round-off), never on the thread count.
+  Index contact_block = 0;
 
   void finalize(bool forces_known = false);
 
@@ -70,6 +74,9 @@ class DemSystem {
   // Device residency (offload builds with a device): enter or leave every array kernels use.
   void map_to_device(bool enter);
   bool displacement_exceeds_skin();
+  bool block_maxima_exceed_skin();
+  // Contact passes; kick_dt != 0 fuses the closing half-kick into the second one.
+  void contact_passes(double kick_dt);
 
   BinGrid grid_;
   std::vector<int> cell_rank_;  // Morton order of the bins (grid_.rank)
@@ -78,8 +85,15 @@ class DemSystem {
   kernels::WallHistoryView wall_history_view();
 
   std::vector<Index> cell_start_, order_, nb_offset_, nb_j_, nb_count_, rev_offset_, rev_k_;
-  // Per neighbour-list entry: tangential history and the pass-1 pair results (kernels/contact.cpp).
-  std::vector<double> pair_rec_;
+  // Per neighbour-list entry: tangential history and the interaction flag; the halo list of the
+  // cross-block entries by partner, with their records (kernels/contact.cpp).
+  std::vector<double> hist_sx_, hist_sy_, hist_sz_;
+  std::vector<std::uint8_t> touch_;
+  std::vector<std::int32_t> owner_, halo_pos_, halo_k_;
+  std::vector<Index> halo_offset_;
+  std::vector<double> halo_rec_;
+  Index block_ = 1024;
+  int uniform_species_ = -1;
   std::vector<double> wall_sx_, wall_sy_, wall_sz_;  // [i * kMaxWalls + w]
   bool have_list_ = false;
   std::vector<Index> colour_start_, block_start_, colour_cells_;  // non-empty blocks by colour

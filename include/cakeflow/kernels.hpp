@@ -2,6 +2,8 @@
 // every buffer and passes views. Each kernel states its one-writer rule.
 #pragma once
 
+#include <cstdint>
+
 #include "cakeflow/params.hpp"
 #include "cakeflow/particles.hpp"
 
@@ -66,21 +68,36 @@ void neighbor_fill(const ParticleView& p, const Box& box, const BinGrid& g, cons
                    double skin, const Index* offset, Index* j_out);
 
 // --- contact.cpp -----------------------------------------------------------------------------
-// The half neighbour list with its per-entry state. Entry k (owner i, partner j[k]) carries a
-// record rec[k * kPairRecord ...] = tangential displacement (Eq. 2.48) and, after pass 1, the pair
-// force on the owner and the torque on the partner (one record per pair: one or two cache lines
-// for the gather of pass 2). rev_k[rev_offset[j] .. rev_offset[j+1]) lists the entries in which j
-// is the partner.
-inline constexpr int kPairRecord = 9;
-enum PairField { kSx = 0, kSy, kSz, kFx, kFy, kFz, kTbx, kTby, kTbz };
+// The half neighbour list with its per-entry state, and the contact blocks.
+//
+// Entry k (owner i, partner j[k]) carries the pair's tangential displacement s[k] (Eq. 2.48) and
+// touch[k], 1 while the pair interacts (in contact, or inside the lubrication range). Particles
+// are cut into fixed blocks of `block` consecutive indices (a constant, never the thread count).
+// A pair whose owner and partner lie in one block is summed inside that block; for every other
+// entry, halo_pos[k] >= 0 is a slot in the halo list, which holds the entries by partner:
+// halo_k[halo_offset[j] .. halo_offset[j+1]) are the cross-block entries in which j is the
+// partner, and halo_rec[kHaloRecord * m ...] the force on the owner and the torque on the partner
+// of the pair in slot m. rev_k[rev_offset[j] .. rev_offset[j+1]) lists every entry in which j is
+// the partner (diagnostics).
+inline constexpr int kHaloRecord = 6;
 
 struct PairView {
   Index n = 0;
+  Index block = 1;
+  int uniform_species = -1;  // >= 0: every particle is of this species
   const Index* __restrict offset = nullptr;
   const Index* __restrict j = nullptr;
+  const std::int32_t* __restrict owner = nullptr;  // per entry: i
   const Index* __restrict rev_offset = nullptr;
   const Index* __restrict rev_k = nullptr;
-  double* __restrict rec = nullptr;
+  std::uint8_t* __restrict touch = nullptr;
+  double* __restrict sx = nullptr;
+  double* __restrict sy = nullptr;
+  double* __restrict sz = nullptr;
+  const std::int32_t* __restrict halo_pos = nullptr;
+  const Index* __restrict halo_offset = nullptr;
+  const std::int32_t* __restrict halo_k = nullptr;
+  double* __restrict halo_rec = nullptr;
 };
 
 // Tangential displacement of particle i's wall contacts: [i * kMaxWalls + w].
@@ -90,16 +107,22 @@ struct WallHistoryView {
   double* __restrict sz = nullptr;
 };
 
-// Contact forces (Eqs. 2.36-2.56) in two passes, atomic-free and barrier-free:
-//  pass 1 (owner_forces): particle i evaluates each pair it owns once, stores the pair's force and
-//    partner torque in the entry's record, adds its walls, and sets f[i], t[i] to its own sum;
-//  pass 2 (partner_forces): particle j adds -f and the torque of every entry where it is the
-//    partner (reverse list), in a fixed order.
-// Pair forces are exactly antisymmetric and every sum has a fixed order: bitwise identical results
-// for any thread count.
-void owner_forces(const ParticleView& p, const PairView& pv, const WallHistoryView& wh,
-                  const Box& box, const WallSet& walls, const ContactTable& tab, double dt, const LubricationSet& lub);
-void partner_forces(const ParticleView& p, const PairView& pv);
+// Contact forces (Eqs. 2.36-2.56) in two passes, atomic-free and with no barrier inside a pass:
+//  pass 1 (contact_forces): one writer per block. A block tests every list entry its particles
+//    own for contact (a distance check), collects the touching pairs into a short compact run,
+//    evaluates the law on the run at once (SIMD), and adds each pair's force and torques to its
+//    own particles; for a partner in another block it writes the pair's halo record instead.
+//    Walls are added per particle. f and t of the block's particles are set, not accumulated.
+//  pass 2 (contact_halo): one writer per particle. j adds -f and the torque of the halo records
+//    in which it is the partner, in slot order, and (kick_dt != 0) applies the closing half-kick
+//    of velocity Verlet, v += kick_dt (f/m + g), w += kick_dt t/I, exactly as kick() does.
+// Pair forces are exactly antisymmetric and every sum has an order fixed by the lists and the
+// block size: bitwise identical results for any thread count.
+void contact_forces(const ParticleView& p, const PairView& pv, const WallHistoryView& wh,
+                    const Box& box, const WallSet& walls, const ContactTable& tab, double dt,
+                    const LubricationSet& lub);
+void contact_halo(const ParticleView& p, const PairView& pv, double kick_dt, double gx, double gy,
+                  double gz);
 
 // History across a rebuild: pack the touching entries and wall contacts of each particle into its
 // slots (before the particles are re-sorted), unpack them by partner id into the new list.
@@ -118,6 +141,11 @@ void contact_stats(const ParticleView& p, const PairView& pv, const Box& box, co
 // in the global frame). Drift: x += dt v, wrapped into the box along periodic axes.
 void kick(const ParticleView& p, double dt_k, double gx, double gy, double gz);
 void drift(const ParticleView& p, const Box& box, double dt);
+// The opening half of a step in one pass: kick(dt_k), drift(dt), and per-block maxima of the
+// squared displacement since the last neighbour build (as max_displacement2_blocks).
+void kick_drift_blocks(const ParticleView& p, const Box& box, double dt_k, double dt, double gx,
+                       double gy, double gz, const double* x0, const double* y0, const double* z0,
+                       double* block_max);
 // Per-block maxima of the squared displacement since the last neighbour build (min image).
 void max_displacement2_blocks(const ParticleView& p, const Box& box, const double* x0,
                               const double* y0, const double* z0, double* block_max);
