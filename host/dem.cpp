@@ -77,6 +77,7 @@ kernels::PairView DemSystem::pair_view()
   v.block = block_;
   v.uniform_species = uniform_species_;
   v.owner = device_ptr(owner_.data());
+  v.partner = device_ptr(partner_.data());
   v.touch = device_ptr(touch_.data());
   v.sx = device_ptr(hist_sx_.data());
   v.sy = device_ptr(hist_sy_.data());
@@ -111,7 +112,7 @@ void DemSystem::map_to_device(bool enter)
   if (enter) particles.device_enter();
   else particles.device_exit();
   op(nb_offset_), op(nb_j_), op(rev_offset_), op(rev_k_), op(touch_);
-  op(hist_sx_), op(hist_sy_), op(hist_sz_), op(owner_), op(halo_pos_), op(halo_offset_), op(halo_k_), op(halo_rec_);
+  op(hist_sx_), op(hist_sy_), op(hist_sz_), op(owner_), op(partner_), op(halo_pos_), op(halo_offset_), op(halo_k_), op(halo_rec_);
   op(wall_sx_), op(wall_sy_), op(wall_sz_), op(x0_), op(y0_), op(z0_), op(blocks_a_), op(blocks_b_);
 }
 
@@ -171,12 +172,16 @@ void DemSystem::build_neighbors()
   uniform_species_ = n > 0 ? particles.species[0] : -1;
   for (Index i = 1; i < n && uniform_species_ >= 0; ++i)
     if (particles.species[i] != uniform_species_) uniform_species_ = -1;
-  block_ = contact_block > 0 ? contact_block : (device::present() ? 64 : 1024);
+  block_ = contact_block > 0 ? contact_block : (device::present() ? 64 : 2048);
   if (entries > INT32_MAX || n > INT32_MAX)
     throw std::runtime_error("neighbour list too large for 32-bit contact indices");
   owner_.resize(std::max<Index>(1, entries));
+  partner_.resize(std::max<Index>(1, entries));
   for (Index i = 0; i < n; ++i)
-    for (Index k = nb_offset_[i]; k < nb_offset_[i + 1]; ++k) owner_[k] = static_cast<std::int32_t>(i);
+    for (Index k = nb_offset_[i]; k < nb_offset_[i + 1]; ++k) {
+      owner_[k] = static_cast<std::int32_t>(i);
+      partner_[k] = static_cast<std::int32_t>(nb_j_[k]);
+    }
   halo_pos_.assign(std::max<Index>(1, entries), -1);
   halo_offset_.assign(n + 1, 0);
   for (Index i = 0; i < n; ++i)

@@ -82,11 +82,11 @@ CAKEFLOW_SIMD_CLONES void interacting(const ParticleView& p, const PairView& pv,
   const double* __restrict z = p.z;
   const double* __restrict rad = p.radius;
   const std::int32_t* __restrict owner = pv.owner + e;
-  const Index* __restrict jl = pv.j + e;
+  const std::int32_t* __restrict jl = pv.partner + e;
   const Wrap w = wrap;
 #pragma omp simd
   for (int s = 0; s < len; ++s) {
-    const Index i = owner[s], j = jl[s];
+    const int i = owner[s], j = jl[s];
     const double dx = w(x[i] - x[j], 0);
     const double dy = w(y[i] - y[j], 1);
     const double dz = w(z[i] - z[j], 2);
@@ -119,7 +119,7 @@ __attribute__((always_inline)) inline void law_loop(const ParticleView& p, const
   const double* __restrict wz = p.wz;
   const int* __restrict species = p.species;
   const std::int32_t* __restrict owner = pv.owner;
-  const Index* __restrict jl = pv.j;
+  const std::int32_t* __restrict jl = pv.partner;
   const double* __restrict hx = pv.sx;
   const double* __restrict hy = pv.sy;
   const double* __restrict hz = pv.sz;
@@ -131,7 +131,7 @@ __attribute__((always_inline)) inline void law_loop(const ParticleView& p, const
 #pragma omp simd
   for (int m = 0; m < cnt; ++m) {
     const int k = c.k[m];
-    const int i = owner[k], j = static_cast<int>(jl[k]);
+    const int i = owner[k], j = jl[k];
     const double dx = w(x[i] - x[j], 0);
     const double dy = w(y[i] - y[j], 1);
     const double dz = w(z[i] - z[j], 2);

@@ -50,33 +50,62 @@ void kick_drift_blocks(const ParticleView& p, const Box& box, double dt_k, doubl
 {
   const Index n = p.n;
   const Index nb = reduction_blocks(n);
-  const int px = box.periodic[0], py = box.periodic[1], pz = box.periodic[2];
   parallel_for(nb, [=](Index b) {
+    double* __restrict x = p.x;
+    double* __restrict y = p.y;
+    double* __restrict z = p.z;
+    double* __restrict vx = p.vx;
+    double* __restrict vy = p.vy;
+    double* __restrict vz = p.vz;
+    double* __restrict wx = p.wx;
+    double* __restrict wy = p.wy;
+    double* __restrict wz = p.wz;
+    const double* __restrict fx = p.fx;
+    const double* __restrict fy = p.fy;
+    const double* __restrict fz = p.fz;
+    const double* __restrict tx = p.tx;
+    const double* __restrict ty = p.ty;
+    const double* __restrict tz = p.tz;
+    const double* __restrict inv_mass = p.inv_mass;
+    const double* __restrict inv_inertia = p.inv_inertia;
+    const double* __restrict ax = x0;
+    const double* __restrict ay = y0;
+    const double* __restrict az = z0;
+    // Box constants; a wall axis gets infinite bounds, so the selects below leave it alone.
+    double lo[3], hi[3], len[3], half[3];
+    for (int a = 0; a < 3; ++a) {
+      const bool per = box.periodic[a] != 0;
+      len[a] = box.len[a];
+      lo[a] = per ? box.lo[a] : -__builtin_inf();
+      hi[a] = per ? box.lo[a] + box.len[a] : __builtin_inf();
+      half[a] = per ? 0.5 * box.len[a] : __builtin_inf();
+    }
     double m = 0.0;
     const Index end = (b + 1) * kReductionBlock < n ? (b + 1) * kReductionBlock : n;
+#pragma omp simd reduction(max : m)
     for (Index i = b * kReductionBlock; i < end; ++i) {
       // Eqs. 2.32, 2.33: the opening half-kick, exactly as kick().
-      const double im = p.inv_mass[i];
-      const double vx = p.vx[i] + dt_k * (p.fx[i] * im + gx);
-      const double vy = p.vy[i] + dt_k * (p.fy[i] * im + gy);
-      const double vz = p.vz[i] + dt_k * (p.fz[i] * im + gz);
-      p.vx[i] = vx; p.vy[i] = vy; p.vz[i] = vz;
-      const double ii = p.inv_inertia[i];
-      p.wx[i] += dt_k * p.tx[i] * ii;
-      p.wy[i] += dt_k * p.ty[i] * ii;
-      p.wz[i] += dt_k * p.tz[i] * ii;
-      // The drift, wrapped as in drift().
-      double x = p.x[i] + dt * vx;
-      double y = p.y[i] + dt * vy;
-      double z = p.z[i] + dt * vz;
-      if (px) x = wrap_position(x, box.lo[0], box.len[0]);
-      if (py) y = wrap_position(y, box.lo[1], box.len[1]);
-      if (pz) z = wrap_position(z, box.lo[2], box.len[2]);
-      p.x[i] = x; p.y[i] = y; p.z[i] = z;
-      // Displacement since the last neighbour build, as max_displacement2_blocks().
-      const double dx = min_image(x - x0[i], box, 0);
-      const double dy = min_image(y - y0[i], box, 1);
-      const double dz = min_image(z - z0[i], box, 2);
+      const double im = inv_mass[i];
+      const double vxi = vx[i] + dt_k * (fx[i] * im + gx);
+      const double vyi = vy[i] + dt_k * (fy[i] * im + gy);
+      const double vzi = vz[i] + dt_k * (fz[i] * im + gz);
+      vx[i] = vxi; vy[i] = vyi; vz[i] = vzi;
+      const double ii = inv_inertia[i];
+      wx[i] += dt_k * tx[i] * ii;
+      wy[i] += dt_k * ty[i] * ii;
+      wz[i] += dt_k * tz[i] * ii;
+      // The drift; a centre inside the box moves far less than the box in a step, so one
+      // conditional shift wraps it (as wrap_position does).
+      double xi = x[i] + dt * vxi, yi = y[i] + dt * vyi, zi = z[i] + dt * vzi;
+      xi = xi < lo[0] ? xi + len[0] : (xi >= hi[0] ? xi - len[0] : xi);
+      yi = yi < lo[1] ? yi + len[1] : (yi >= hi[1] ? yi - len[1] : yi);
+      zi = zi < lo[2] ? zi + len[2] : (zi >= hi[2] ? zi - len[2] : zi);
+      x[i] = xi; y[i] = yi; z[i] = zi;
+      // Displacement since the last neighbour build (minimum image), as max_displacement2_blocks().
+      double dx = xi - ax[i], dy = yi - ay[i], dz = zi - az[i];
+      dx = dx > half[0] ? dx - len[0] : (dx < -half[0] ? dx + len[0] : dx);
+      dy = dy > half[1] ? dy - len[1] : (dy < -half[1] ? dy + len[1] : dy);
+      dz = dz > half[2] ? dz - len[2] : (dz < -half[2] ? dz + len[2] : dz);
       const double d2 = dx * dx + dy * dy + dz * dz;
       m = d2 > m ? d2 : m;
     }

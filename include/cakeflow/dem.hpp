@@ -31,7 +31,7 @@ class DemSystem {
   double gravity[3] = {0.0, 0.0, -9.81};
   double skin = 0.0;  // neighbour skin [m]; 0: 0.25 x the largest diameter
   LubricationSet lubrication;  // off unless a liquid case enables it (the skin must cover its range)
-  // Particles per contact block (kernels/contact.cpp); 0: the default, 1024 on the host. Results
+  // Particles per contact block (kernels/contact.cpp); 0: the default, 2048 on the host. Results
   // depend on it only through the order of force sums (round-off), never on the thread count.
   Index contact_block = 0;
 
@@ -89,7 +89,7 @@ class DemSystem {
   // cross-block entries by partner, with their records (kernels/contact.cpp).
   std::vector<double> hist_sx_, hist_sy_, hist_sz_;
   std::vector<std::uint8_t> touch_;
-  std::vector<std::int32_t> owner_, halo_pos_, halo_k_;
+  std::vector<std::int32_t> owner_, partner_, halo_pos_, halo_k_;
   std::vector<Index> halo_offset_;
   std::vector<double> halo_rec_;
   Index block_ = 1024;

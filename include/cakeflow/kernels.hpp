@@ -87,7 +87,8 @@ struct PairView {
   int uniform_species = -1;  // >= 0: every particle is of this species
   const Index* __restrict offset = nullptr;
   const Index* __restrict j = nullptr;
-  const std::int32_t* __restrict owner = nullptr;  // per entry: i
+  const std::int32_t* __restrict owner = nullptr;    // per entry: i (32-bit, for SIMD gathers)
+  const std::int32_t* __restrict partner = nullptr;  // per entry: j[k] in 32 bits
   const Index* __restrict rev_offset = nullptr;
   const Index* __restrict rev_k = nullptr;
   std::uint8_t* __restrict touch = nullptr;
