@@ -128,7 +128,7 @@ __attribute__((always_inline)) inline void law_loop(const ParticleView& p, const
   // One particle species: its law is loop-invariant (broadcast, not gathered per pair).
   const PairLaw one = laws[(Uniform ? pv.uniform_species : 0) * (n_mat + 1)];
   const Wrap w = wrap;
-#pragma omp simd
+#pragma omp simd simdlen(16)
   for (int m = 0; m < cnt; ++m) {
     const int k = c.k[m];
     const int i = owner[k], j = jl[k];
@@ -138,12 +138,15 @@ __attribute__((always_inline)) inline void law_loop(const ParticleView& p, const
     const double ri = rad[i], rj = rad[j];
     const double rsum = ri + rj;
     const double dist = std::sqrt(dx * dx + dy * dy + dz * dz);
-    const double inv = 1.0 / dist;
+    // 1 / |d|, R* (Eq. 2.41) and m* (Eq. 2.44) from one reciprocal: the divider bounds this loop.
+    const double mi = mass[i], mj = mass[j];
+    const double msum = mi + mj;
+    const double q = 1.0 / (dist * rsum * msum);
+    const double inv = rsum * msum * q;
     const double nx = dx * inv, ny = dy * inv, nz = dz * inv;  // Eq. 2.42, from j to i
     const double delta = rsum - dist;                          // Eq. 2.36
-    const double r_eff = ri * rj / rsum;                       // Eq. 2.41
-    const double mi = mass[i], mj = mass[j];
-    const double m_eff = mi * mj / (mi + mj);                  // Eq. 2.44
+    const double r_eff = ri * rj * (msum * dist * q);          // r_i r_j / (r_i + r_j)
+    const double m_eff = mi * mj * (rsum * dist * q);          // m_i m_j / (m_i + m_j)
     // Surface velocity of i relative to j at the contact: v_i - v_j - (R_i w_i + R_j w_j) x n.
     const double wxi = wx[i], wyi = wy[i], wzi = wz[i];
     const double wjx = wx[j], wjy = wy[j], wjz = wz[j];

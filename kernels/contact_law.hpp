@@ -72,11 +72,18 @@ inline PairForce hertz_mindlin(const PairLaw& law, double nx, double ny, double 
   // dashpot, gives that force (Luding's truncation keeps the history consistent). Written as
   // selects (scale 1 while sticking), so a run of pairs evaluates in SIMD lanes.
   const double fc2 = f_crit * f_crit;
-  const double scale = ft2 > fc2 ? f_crit / std::sqrt(ft2) : 1.0;
+  // Sliding: the force sits on the Coulomb limit; the spring is reset so that it, with the
+  // dashpot, gives that force (Luding's truncation keeps the history consistent). Written as
+  // selects (scale 1 while sticking), so a run of pairs evaluates in SIMD lanes; both quotients,
+  // f_crit / |f_t| and 1 / k_t, come from one reciprocal (the divider bounds this loop).
+  const double ft_norm = std::sqrt(ft2 > fc2 ? ft2 : 1.0);
+  const double kt_safe = k_t > 0.0 ? k_t : 1.0;
+  const double q = 1.0 / (ft_norm * kt_safe);
+  const double scale = ft2 > fc2 ? f_crit * (kt_safe * q) : 1.0;
   ftx *= scale;
   fty *= scale;
   ftz *= scale;
-  const double inv_kt = k_t > 0.0 ? 1.0 / k_t : 0.0;
+  const double inv_kt = k_t > 0.0 ? ft_norm * q : 0.0;
   sx = ft2 > fc2 ? -(ftx + gamma_t * vtx) * inv_kt : sx;
   sy = ft2 > fc2 ? -(fty + gamma_t * vty) * inv_kt : sy;
   sz = ft2 > fc2 ? -(ftz + gamma_t * vtz) * inv_kt : sz;
