@@ -82,6 +82,8 @@ kernels::PairView DemSystem::pair_view()
   v.sx = device_ptr(hist_sx_.data());
   v.sy = device_ptr(hist_sy_.data());
   v.sz = device_ptr(hist_sz_.data());
+  v.near = device_ptr(near_.data());
+  v.near_n = device_ptr(near_n_.data());
   v.halo_pos = device_ptr(halo_pos_.data());
   v.halo_offset = device_ptr(halo_offset_.data());
   v.halo_k = device_ptr(halo_k_.data());
@@ -112,7 +114,7 @@ void DemSystem::map_to_device(bool enter)
   if (enter) particles.device_enter();
   else particles.device_exit();
   op(nb_offset_), op(nb_j_), op(rev_offset_), op(rev_k_), op(touch_);
-  op(hist_sx_), op(hist_sy_), op(hist_sz_), op(owner_), op(partner_), op(halo_pos_), op(halo_offset_), op(halo_k_), op(halo_rec_);
+  op(hist_sx_), op(hist_sy_), op(hist_sz_), op(owner_), op(partner_), op(near_), op(near_n_), op(halo_pos_), op(halo_offset_), op(halo_k_), op(halo_rec_);
   op(wall_sx_), op(wall_sy_), op(wall_sz_), op(x0_), op(y0_), op(z0_), op(blocks_a_), op(blocks_b_);
 }
 
@@ -200,6 +202,10 @@ void DemSystem::build_neighbors()
         }
   }
   halo_rec_.assign(std::max<Index>(1, halo_offset_[n]) * kernels::kHaloRecord, 0.0);
+  near_.assign(std::max<Index>(1, entries), 0);
+  near_n_.assign(std::max<Index>(1, (n + block_ - 1) / block_), 0);
+  near_valid_ = false;
+  max_disp_ = 0.0;
   // The new list picks its history up from the slots by partner id.
   kernels::history_unpack(v, pair_view(), wall_history_view(), walls.n, particles.slot_view());
   have_list_ = true;
@@ -253,6 +259,7 @@ bool DemSystem::block_maxima_exceed_skin()
   device::to_host(blocks_a_.data(), static_cast<Index>(blocks_a_.size()));
   double m = 0.0;
   for (double b : blocks_a_) m = std::max(m, b);
+  max_disp_ = std::sqrt(m);
   return 4.0 * m > skin * skin;  // moved more than skin / 2
 }
 
@@ -260,6 +267,15 @@ void DemSystem::contact_passes(double kick_dt)
 {
   const ParticleView v = particles.view();
   const kernels::PairView pv = pair_view();
+  // The near list holds every pair that can interact while no particle has moved half the
+  // margin from where it was when the list was made; that distance is at most max_disp_ +
+  // near_disp_ (both measured from the neighbour build).
+  const double margin = near_margin > 0.0 ? near_margin : 0.1 * skin;
+  if (!near_valid_ || max_disp_ + near_disp_ >= 0.5 * margin) {
+    kernels::contact_near_list(v, pv, box, lubrication, margin);
+    near_valid_ = true;
+    near_disp_ = max_disp_;
+  }
   kernels::contact_forces(v, pv, wall_history_view(), box, walls, table, dt, lubrication);
   kernels::contact_halo(v, pv, kick_dt, gravity[0], gravity[1], gravity[2]);
 }

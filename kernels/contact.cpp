@@ -71,11 +71,42 @@ struct Chunk {
 };
 
 // Distance check (Eq. 2.36: delta > 0; in a liquid also the lubrication range of Eq. 2.34) of
-// the entries [e, e + len): t[s] = 1 when entry e + s interacts. One flat loop over the entries,
+// the entries ks[0 .. len): t[s] = 1 when entry ks[s] interacts. One flat loop over the entries,
 // owner and partner by index, so it runs in SIMD lanes.
 template <bool Lube>
 CAKEFLOW_SIMD_CLONES void interacting(const ParticleView& p, const PairView& pv, const Wrap& wrap,
-                                      double range, Index e, int len, int* __restrict t)
+                                      double range, const std::int32_t* __restrict ks, int len,
+                                      int* __restrict t)
+{
+  const double* __restrict x = p.x;
+  const double* __restrict y = p.y;
+  const double* __restrict z = p.z;
+  const double* __restrict rad = p.radius;
+  const std::int32_t* __restrict owner = pv.owner;
+  const std::int32_t* __restrict jl = pv.partner;
+  const Wrap w = wrap;
+#pragma omp simd
+  for (int s = 0; s < len; ++s) {
+    const int k = ks[s];
+    const int i = owner[k], j = jl[k];
+    const double dx = w(x[i] - x[j], 0);
+    const double dy = w(y[i] - y[j], 1);
+    const double dz = w(z[i] - z[j], 2);
+    const double ri = rad[i], rj = rad[j];
+    const double rsum = ri + rj;
+    const double r2 = dx * dx + dy * dy + dz * dz;
+    int on = r2 < rsum * rsum;
+    if (Lube) on |= std::sqrt(r2) - rsum < range * (ri < rj ? ri : rj);
+    t[s] = on;
+  }
+}
+
+// The near test of the entries [e, e + len): t[s] = 1 when entry e + s is within `margin` of
+// interacting (gap < margin, plus the lubrication range in a liquid). Squared distances: a
+// conservative superset test needs no square root.
+template <bool Lube>
+CAKEFLOW_SIMD_CLONES void near(const ParticleView& p, const PairView& pv, const Wrap& wrap,
+                               double range, double margin, Index e, int len, int* __restrict t)
 {
   const double* __restrict x = p.x;
   const double* __restrict y = p.y;
@@ -91,11 +122,8 @@ CAKEFLOW_SIMD_CLONES void interacting(const ParticleView& p, const PairView& pv,
     const double dy = w(y[i] - y[j], 1);
     const double dz = w(z[i] - z[j], 2);
     const double ri = rad[i], rj = rad[j];
-    const double rsum = ri + rj;
-    const double r2 = dx * dx + dy * dy + dz * dz;
-    int on = r2 < rsum * rsum;
-    if (Lube) on |= std::sqrt(r2) - rsum < range * (ri < rj ? ri : rj);
-    t[s] = on;
+    const double reach = ri + rj + margin + (Lube ? range * (ri < rj ? ri : rj) : 0.0);
+    t[s] = dx * dx + dy * dy + dz * dz < reach * reach;
   }
 }
 
@@ -327,13 +355,15 @@ void contact_forces(const ParticleView& p, const PairView& pv, const WallHistory
     Chunk c;
     int cnt = 0;
     int t[kSegment];
-    for (Index e = pv.offset[i0], e1 = pv.offset[i1]; e < e1; e += kSegment) {
-      const int len = e1 - e < kSegment ? static_cast<int>(e1 - e) : kSegment;
-      if (lube) interacting<true>(p, pv, wrap, lp.range, e, len, t);
-      else interacting<false>(p, pv, wrap, lp.range, e, len, t);
+    const Index base = pv.offset[i0], nn = pv.near_n[b];
+    for (Index e = 0; e < nn; e += kSegment) {
+      const int len = nn - e < kSegment ? static_cast<int>(nn - e) : kSegment;
+      const std::int32_t* ks = pv.near + base + e;
+      if (lube) interacting<true>(p, pv, wrap, lp.range, ks, len, t);
+      else interacting<false>(p, pv, wrap, lp.range, ks, len, t);
       // Collect the interacting entries into runs; a contact that has ended forgets its history.
       for (int s = 0; s < len; ++s) {
-        const Index k = e + s;
+        const Index k = ks[s];
         if (touch[k] & ~t[s]) pv.sx[k] = pv.sy[k] = pv.sz[k] = 0.0;
         touch[k] = static_cast<std::uint8_t>(t[s]);
         c.k[cnt] = static_cast<std::int32_t>(k);
@@ -345,6 +375,40 @@ void contact_forces(const ParticleView& p, const PairView& pv, const WallHistory
       }
     }
     flush_run(p, pv, wrap, tab, dt, lube, lp, c, cnt);
+  });
+}
+
+void contact_near_list(const ParticleView& p, const PairView& pv, const Box& box,
+                       const LubricationSet& lub, double margin)
+{
+  const Index n = p.n;
+  const Index bs = pv.block;
+  const bool lube = lub.enabled != 0;
+  const double range = lub.range;
+  const Wrap wrap(box);
+  parallel_for((n + bs - 1) / bs, [=](Index b) {
+    const Index i0 = b * bs, i1 = i0 + bs < n ? i0 + bs : n;
+    const Index base = pv.offset[i0];
+    std::int32_t* __restrict out = pv.near + base;
+    std::uint8_t* __restrict touch = pv.touch;
+    Index m = 0;
+    int t[kSegment];
+    for (Index e = base, e1 = pv.offset[i1]; e < e1; e += kSegment) {
+      const int len = e1 - e < kSegment ? static_cast<int>(e1 - e) : kSegment;
+      if (lube) near<true>(p, pv, wrap, range, margin, e, len, t);
+      else near<false>(p, pv, wrap, range, margin, e, len, t);
+      for (int s = 0; s < len; ++s) {
+        const Index k = e + s;
+        out[m] = static_cast<std::int32_t>(k);
+        m += t[s];
+        // Beyond the margin now: not interacting, and no history to keep.
+        if (!t[s] && touch[k]) {
+          touch[k] = 0;
+          pv.sx[k] = pv.sy[k] = pv.sz[k] = 0.0;
+        }
+      }
+    }
+    pv.near_n[b] = static_cast<std::int32_t>(m);
   });
 }
 

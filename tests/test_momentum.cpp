@@ -138,10 +138,13 @@ struct RunResult {
   std::vector<double> state;  // x y z vx vy vz wx wy wz per particle, ordered by id
 };
 
-RunResult run_gas(int threads)
+// `block` and `margin` set DemSystem::contact_block and near_margin (0: the defaults).
+RunResult run_gas(int threads, Index block = 0, double margin = 0.0, long steps = kSteps)
 {
   omp_set_num_threads(threads);
   DemSystem dem;
+  dem.contact_block = block;
+  dem.near_margin = margin;
   build_gas(dem);
   RunResult r;
   r.start = momentum(dem.particles);
@@ -150,7 +153,7 @@ RunResult run_gas(int threads)
   // A touching pair absent from the previous step's set is a new collision.
   const auto t0 = std::chrono::steady_clock::now();
   std::set<std::pair<Id, Id>> active = contact_pairs(dem), now;
-  for (long k = 0; k < kSteps; ++k) {
+  for (long k = 0; k < steps; ++k) {
     dem.step();
     now = contact_pairs(dem);
     for (const auto& pr : now)
@@ -219,4 +222,63 @@ TEST(Momentum, LinearMomentumConservedAndThreadCountIndependent)
   for (std::size_t k = 0; k < r1.state.size(); ++k)
     if (std::memcmp(&r1.state[k], &r2.state[k], sizeof(double)) != 0) ++differing;
   EXPECT_EQ(differing, 0) << "of " << r1.state.size() << " state components";
+}
+
+namespace {
+
+long differing_components(const RunResult& a, const RunResult& b)
+{
+  long d = 0;
+  for (std::size_t k = 0; k < a.state.size(); ++k)
+    if (std::memcmp(&a.state[k], &b.state[k], sizeof(double)) != 0) ++d;
+  return d;
+}
+
+}  // namespace
+
+// The contact pass works in fixed blocks of particles; pairs that cross a block boundary go
+// through the halo records (kernels/contact.cpp). With 64-particle blocks most pairs of the gas
+// cross one: momentum is still conserved to round-off, 1 and 2 threads agree bitwise, and over
+// the first 300 steps the run agrees with the one-block run to round-off (only the order of a
+// particle's force sum can differ, where it has several contacts at once; the gas is chaotic, so
+// much longer runs would amplify that).
+TEST(Momentum, ConservedAndThreadIndependentAcrossContactBlocks)
+{
+  const int saved = omp_get_max_threads();
+  const RunResult b1 = run_gas(1, 64);
+  const RunResult b2 = run_gas(2, 64);
+  const RunResult shortb = run_gas(1, 64, 0.0, 300);
+  const RunResult shortw = run_gas(1, 4096, 0.0, 300);
+  omp_set_num_threads(saved);
+  long double dp2 = 0;
+  for (int c = 0; c < 3; ++c) dp2 += (b1.end.p[c] - b1.start.p[c]) * (b1.end.p[c] - b1.start.p[c]);
+  // As the one-block test above: pair forces cancel exactly, sums round: 1e-12 of sum m|v|.
+  EXPECT_LE(std::sqrt(static_cast<double>(dp2)), 1e-12 * static_cast<double>(b1.start.scale));
+  EXPECT_GT(b1.collisions, kN);
+  EXPECT_EQ(differing_components(b1, b2), 0) << "64-particle blocks, 1 vs 2 threads";
+  // A sum order changes the last bit of a force; over 300 steps (about 0.2 collisions per
+  // particle) that grows by far less than 1e6: 1e-10 of each component's scale is round-off.
+  double worst = 0.0;
+  for (std::size_t k = 0; k < shortb.state.size(); ++k) {
+    const double scale = k % 9 < 3 ? box_length() : (k % 9 < 6 ? 0.1 : 0.1 / kRad[1]);
+    worst = std::max(worst, std::fabs(shortb.state[k] - shortw.state[k]) / scale);
+  }
+  std::printf("64- vs 4096-particle blocks after 300 steps: largest difference %.2e (scaled)\n", worst);
+  EXPECT_LT(worst, 1e-10);
+}
+
+// The contact pass scans only the near list (pairs within a margin of touching), remade when
+// particles may have moved half the margin. The margin can only change how often it is remade:
+// a margin of 1 m (every pair near, made once) and one of 1 nm (remade every step) give the
+// default run to the last bit.
+TEST(Momentum, NearListMarginChangesNoResult)
+{
+  const int saved = omp_get_max_threads();
+  const RunResult def = run_gas(2);
+  const RunResult wide = run_gas(2, 0, 1.0);
+  const RunResult tight = run_gas(2, 0, 1e-9);
+  omp_set_num_threads(saved);
+  EXPECT_GT(def.collisions, kN);
+  EXPECT_EQ(differing_components(def, wide), 0) << "margin 1 m";
+  EXPECT_EQ(differing_components(def, tight), 0) << "margin 1 nm";
 }

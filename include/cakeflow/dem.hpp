@@ -34,6 +34,9 @@ class DemSystem {
   // Particles per contact block (kernels/contact.cpp); 0: the default, 2048 on the host. Results
   // depend on it only through the order of force sums (round-off), never on the thread count.
   Index contact_block = 0;
+  // Margin of the near list that the contact pass scans (kernels::contact_near_list) [m]; 0: a
+  // tenth of the skin. It changes only how often that list is remade, never a result.
+  double near_margin = 0.0;
 
   void finalize(bool forces_known = false);
 
@@ -89,7 +92,11 @@ class DemSystem {
   // cross-block entries by partner, with their records (kernels/contact.cpp).
   std::vector<double> hist_sx_, hist_sy_, hist_sz_;
   std::vector<std::uint8_t> touch_;
-  std::vector<std::int32_t> owner_, partner_, halo_pos_, halo_k_;
+  std::vector<std::int32_t> owner_, partner_, halo_pos_, halo_k_, near_, near_n_;
+  // Near list (kernels::contact_near_list): valid while max displacement since the neighbour
+  // build (max_disp_) plus its value when the near list was made stays below half the margin.
+  bool near_valid_ = false;
+  double near_disp_ = 0.0, max_disp_ = 0.0;
   std::vector<Index> halo_offset_;
   std::vector<double> halo_rec_;
   Index block_ = 1024;

@@ -95,6 +95,8 @@ struct PairView {
   double* __restrict sx = nullptr;
   double* __restrict sy = nullptr;
   double* __restrict sz = nullptr;
+  std::int32_t* __restrict near = nullptr;    // per block: its near entries, from offset[first]
+  std::int32_t* __restrict near_n = nullptr;  // per block: how many
   const std::int32_t* __restrict halo_pos = nullptr;
   const Index* __restrict halo_offset = nullptr;
   const std::int32_t* __restrict halo_k = nullptr;
@@ -124,6 +126,12 @@ void contact_forces(const ParticleView& p, const PairView& pv, const WallHistory
                     const LubricationSet& lub);
 void contact_halo(const ParticleView& p, const PairView& pv, double kick_dt, double gx, double gy,
                   double gz);
+// The near list of every block (one writer per block): the entries whose pair is within
+// `margin` of interacting (gap < margin; in a liquid gap < margin + the lubrication range). Pass
+// 1 checks only these; the others are cleared here (not touching, no history). Valid while no
+// particle has moved margin / 2 since it was made (DemSystem tracks that bound).
+void contact_near_list(const ParticleView& p, const PairView& pv, const Box& box,
+                       const LubricationSet& lub, double margin);
 
 // History across a rebuild: pack the touching entries and wall contacts of each particle into its
 // slots (before the particles are re-sorted), unpack them by partner id into the new list.
