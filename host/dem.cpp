@@ -116,6 +116,7 @@ void DemSystem::map_to_device(bool enter)
   op(nb_offset_), op(nb_j_), op(rev_offset_), op(rev_k_), op(touch_);
   op(hist_sx_), op(hist_sy_), op(hist_sz_), op(owner_), op(partner_), op(near_), op(near_n_), op(halo_pos_), op(halo_offset_), op(halo_k_), op(halo_rec_);
   op(wall_sx_), op(wall_sy_), op(wall_sz_), op(x0_), op(y0_), op(z0_), op(blocks_a_), op(blocks_b_);
+  op(xr_), op(yr_), op(zr_), op(blocks_r_);
 }
 
 void DemSystem::sync_host()
@@ -174,7 +175,10 @@ void DemSystem::build_neighbors()
   uniform_species_ = n > 0 ? particles.species[0] : -1;
   for (Index i = 1; i < n && uniform_species_ >= 0; ++i)
     if (particles.species[i] != uniform_species_) uniform_species_ = -1;
-  block_ = contact_block > 0 ? contact_block : (device::present() ? 64 : 2048);
+  // Blocks of up to 2048 particles, at least 8 of them (for the threads) down to 128 particles:
+  // a function of n only, never of the thread count.
+  block_ = contact_block > 0 ? contact_block
+                             : (device::present() ? 64 : std::clamp<Index>(n / 8, 128, 2048));
   if (entries > INT32_MAX || n > INT32_MAX)
     throw std::runtime_error("neighbour list too large for 32-bit contact indices");
   owner_.resize(std::max<Index>(1, entries));
@@ -205,7 +209,7 @@ void DemSystem::build_neighbors()
   near_.assign(std::max<Index>(1, entries), 0);
   near_n_.assign(std::max<Index>(1, (n + block_ - 1) / block_), 0);
   near_valid_ = false;
-  max_disp_ = 0.0;
+  near_disp_ = 0.0;
   // The new list picks its history up from the slots by partner id.
   kernels::history_unpack(v, pair_view(), wall_history_view(), walls.n, particles.slot_view());
   have_list_ = true;
@@ -239,6 +243,10 @@ void DemSystem::build_neighbors()
   z0_ = particles.z;
   blocks_a_.assign(reduction_blocks(n), 0.0);
   blocks_b_.assign(reduction_blocks(n), 0.0);
+  blocks_r_.assign(reduction_blocks(n), 0.0);
+  xr_ = x0_;
+  yr_ = y0_;
+  zr_ = z0_;
   need_build_ = false;
   ++builds_;
   map_to_device(true);
@@ -259,7 +267,6 @@ bool DemSystem::block_maxima_exceed_skin()
   device::to_host(blocks_a_.data(), static_cast<Index>(blocks_a_.size()));
   double m = 0.0;
   for (double b : blocks_a_) m = std::max(m, b);
-  max_disp_ = std::sqrt(m);
   return 4.0 * m > skin * skin;  // moved more than skin / 2
 }
 
@@ -268,13 +275,13 @@ void DemSystem::contact_passes(double kick_dt)
   const ParticleView v = particles.view();
   const kernels::PairView pv = pair_view();
   // The near list holds every pair that can interact while no particle has moved half the
-  // margin from where it was when the list was made; that distance is at most max_disp_ +
-  // near_disp_ (both measured from the neighbour build).
+  // margin from where it was when the list was made (near_disp_, from kick_drift_blocks, measures that).
   const double margin = near_margin > 0.0 ? near_margin : 0.1 * skin;
-  if (!near_valid_ || max_disp_ + near_disp_ >= 0.5 * margin) {
-    kernels::contact_near_list(v, pv, box, lubrication, margin);
+  if (!near_valid_ || near_disp_ >= 0.5 * margin) {
+    kernels::contact_near_list(v, pv, box, lubrication, margin, device::device_ptr(xr_.data()),
+                               device::device_ptr(yr_.data()), device::device_ptr(zr_.data()));
     near_valid_ = true;
-    near_disp_ = max_disp_;
+    near_disp_ = 0.0;
   }
   kernels::contact_forces(v, pv, wall_history_view(), box, walls, table, dt, lubrication);
   kernels::contact_halo(v, pv, kick_dt, gravity[0], gravity[1], gravity[2]);
@@ -283,6 +290,7 @@ void DemSystem::contact_passes(double kick_dt)
 void DemSystem::compute_forces()
 {
   if (need_build_ || displacement_exceeds_skin()) build_neighbors();
+  near_valid_ = false;  // called after external edits too: remake the near list
   contact_passes(0.0);
   if (extra_forces) extra_forces(*this);
 }
@@ -296,8 +304,16 @@ void DemSystem::step()
   if (!rebuild) {
     kernels::kick_drift_blocks(v, box, 0.5 * dt, dt, gravity[0], gravity[1], gravity[2],
                                device::device_ptr(x0_.data()), device::device_ptr(y0_.data()),
-                               device::device_ptr(z0_.data()), device::device_ptr(blocks_a_.data()));
+                               device::device_ptr(z0_.data()), device::device_ptr(blocks_a_.data()),
+                               device::device_ptr(xr_.data()), device::device_ptr(yr_.data()),
+                               device::device_ptr(zr_.data()), device::device_ptr(blocks_r_.data()));
     rebuild = n > 0 && block_maxima_exceed_skin();
+    if (!rebuild && n > 0) {
+      device::to_host(blocks_r_.data(), static_cast<Index>(blocks_r_.size()));
+      double m = 0.0;
+      for (double b : blocks_r_) m = std::max(m, b);
+      near_disp_ = std::sqrt(m);
+    }
   } else {
     kernels::kick(v, 0.5 * dt, gravity[0], gravity[1], gravity[2]);
     kernels::drift(v, box, dt);

@@ -1,15 +1,17 @@
 // kernels/contact.cpp -- particle-particle and particle-wall contact forces (sec. 2.4.2).
 //
 // Two passes over the half neighbour list (each pair listed once, under its lower-id owner):
-//   contact_forces  one writer per block of `pv.block` consecutive particles. For each particle the
-//                   block checks the distance of every entry it owns; the touching pairs go into a
-//                   short run (a Chunk, on the stack), and when the run is full the contact law of
-//                   Eqs. 2.36-2.56 is evaluated over it at once (law_run: SIMD lanes, the pairs'
-//                   state gathered from the particle arrays), then the run's forces are added: to
-//                   both particles when the partner is in the block, to the owner and the halo
-//                   record otherwise. Walls are added per particle.
+//   contact_forces  one writer per block of `pv.block` consecutive particles. The block checks the
+//                   distance of every entry of its near list (interacting(): SIMD lanes); the
+//                   touching pairs go into a short run (a Chunk, on the stack), and when the run
+//                   is full the contact law of Eqs. 2.36-2.56 is evaluated over it at once
+//                   (law_run: SIMD lanes, the pairs' state gathered from the particle arrays);
+//                   then the run's forces are added: to both particles when the partner is in
+//                   the block, to the owner and the partner's halo record otherwise. Walls are
+//                   added per particle.
 //   contact_halo    one writer per particle: j adds -f (and the torque) of the halo records where
 //                   it is the partner, and optionally the closing half-kick.
+// contact_near_list (re)makes each block's near list: the entries within a margin of touching.
 // No atomics, no colours, no barriers inside a pass; the order of every sum is fixed by the lists
 // and the block size, never by the thread count.
 #include <cmath>
@@ -379,7 +381,8 @@ void contact_forces(const ParticleView& p, const PairView& pv, const WallHistory
 }
 
 void contact_near_list(const ParticleView& p, const PairView& pv, const Box& box,
-                       const LubricationSet& lub, double margin)
+                       const LubricationSet& lub, double margin, double* x_ref, double* y_ref,
+                       double* z_ref)
 {
   const Index n = p.n;
   const Index bs = pv.block;
@@ -409,6 +412,12 @@ void contact_near_list(const ParticleView& p, const PairView& pv, const Box& box
       }
     }
     pv.near_n[b] = static_cast<std::int32_t>(m);
+    // The positions the list was made at: displacements are measured from here.
+    for (Index i = i0; i < i1; ++i) {
+      x_ref[i] = p.x[i];
+      y_ref[i] = p.y[i];
+      z_ref[i] = p.z[i];
+    }
   });
 }
 

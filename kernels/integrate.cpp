@@ -46,7 +46,8 @@ void drift(const ParticleView& p, const Box& box, double dt)
 
 void kick_drift_blocks(const ParticleView& p, const Box& box, double dt_k, double dt, double gx,
                        double gy, double gz, const double* x0, const double* y0, const double* z0,
-                       double* block_max)
+                       double* block_max, const double* xr, const double* yr, const double* zr,
+                       double* block_max_ref)
 {
   const Index n = p.n;
   const Index nb = reduction_blocks(n);
@@ -71,6 +72,9 @@ void kick_drift_blocks(const ParticleView& p, const Box& box, double dt_k, doubl
     const double* __restrict ax = x0;
     const double* __restrict ay = y0;
     const double* __restrict az = z0;
+    const double* __restrict bx = xr;
+    const double* __restrict by = yr;
+    const double* __restrict bz = zr;
     // Box constants; a wall axis gets infinite bounds, so the selects below leave it alone.
     double lo[3], hi[3], len[3], half[3];
     for (int a = 0; a < 3; ++a) {
@@ -80,9 +84,9 @@ void kick_drift_blocks(const ParticleView& p, const Box& box, double dt_k, doubl
       hi[a] = per ? box.lo[a] + box.len[a] : __builtin_inf();
       half[a] = per ? 0.5 * box.len[a] : __builtin_inf();
     }
-    double m = 0.0;
+    double m = 0.0, mr = 0.0;
     const Index end = (b + 1) * kReductionBlock < n ? (b + 1) * kReductionBlock : n;
-#pragma omp simd reduction(max : m)
+#pragma omp simd reduction(max : m, mr)
     for (Index i = b * kReductionBlock; i < end; ++i) {
       // Eqs. 2.32, 2.33: the opening half-kick, exactly as kick().
       const double im = inv_mass[i];
@@ -108,8 +112,16 @@ void kick_drift_blocks(const ParticleView& p, const Box& box, double dt_k, doubl
       dz = dz > half[2] ? dz - len[2] : (dz < -half[2] ? dz + len[2] : dz);
       const double d2 = dx * dx + dy * dy + dz * dz;
       m = d2 > m ? d2 : m;
+      // And from the positions the contact near list was made at.
+      double ex = xi - bx[i], ey = yi - by[i], ez = zi - bz[i];
+      ex = ex > half[0] ? ex - len[0] : (ex < -half[0] ? ex + len[0] : ex);
+      ey = ey > half[1] ? ey - len[1] : (ey < -half[1] ? ey + len[1] : ey);
+      ez = ez > half[2] ? ez - len[2] : (ez < -half[2] ? ez + len[2] : ez);
+      const double e2 = ex * ex + ey * ey + ez * ez;
+      mr = e2 > mr ? e2 : mr;
     }
     block_max[b] = m;
+    block_max_ref[b] = mr;
   });
 }
 

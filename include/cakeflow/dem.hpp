@@ -93,10 +93,11 @@ class DemSystem {
   std::vector<double> hist_sx_, hist_sy_, hist_sz_;
   std::vector<std::uint8_t> touch_;
   std::vector<std::int32_t> owner_, partner_, halo_pos_, halo_k_, near_, near_n_;
-  // Near list (kernels::contact_near_list): valid while max displacement since the neighbour
-  // build (max_disp_) plus its value when the near list was made stays below half the margin.
+  // Near list (kernels::contact_near_list), made at the positions xr_, yr_, zr_: valid while the
+  // largest displacement from there (near_disp_) is below half its margin.
   bool near_valid_ = false;
-  double near_disp_ = 0.0, max_disp_ = 0.0;
+  double near_disp_ = 0.0;
+  std::vector<double> xr_, yr_, zr_, blocks_r_;
   std::vector<Index> halo_offset_;
   std::vector<double> halo_rec_;
   Index block_ = 1024;

@@ -129,9 +129,11 @@ void contact_halo(const ParticleView& p, const PairView& pv, double kick_dt, dou
 // The near list of every block (one writer per block): the entries whose pair is within
 // `margin` of interacting (gap < margin; in a liquid gap < margin + the lubrication range). Pass
 // 1 checks only these; the others are cleared here (not touching, no history). Valid while no
-// particle has moved margin / 2 since it was made (DemSystem tracks that bound).
+// particle has moved margin / 2 since it was made: the positions it was made at go to x_ref (one
+// writer per particle), and kick_drift_blocks measures displacements from there.
 void contact_near_list(const ParticleView& p, const PairView& pv, const Box& box,
-                       const LubricationSet& lub, double margin);
+                       const LubricationSet& lub, double margin, double* x_ref, double* y_ref,
+                       double* z_ref);
 
 // History across a rebuild: pack the touching entries and wall contacts of each particle into its
 // slots (before the particles are re-sorted), unpack them by partner id into the new list.
@@ -151,10 +153,12 @@ void contact_stats(const ParticleView& p, const PairView& pv, const Box& box, co
 void kick(const ParticleView& p, double dt_k, double gx, double gy, double gz);
 void drift(const ParticleView& p, const Box& box, double dt);
 // The opening half of a step in one pass: kick(dt_k), drift(dt), and per-block maxima of the
-// squared displacement since the last neighbour build (as max_displacement2_blocks).
+// squared displacement since the last neighbour build (as max_displacement2_blocks), and the
+// same from the positions x_ref the contact near list was made at.
 void kick_drift_blocks(const ParticleView& p, const Box& box, double dt_k, double dt, double gx,
                        double gy, double gz, const double* x0, const double* y0, const double* z0,
-                       double* block_max);
+                       double* block_max, const double* xr, const double* yr, const double* zr,
+                       double* block_max_ref);
 // Per-block maxima of the squared displacement since the last neighbour build (min image).
 void max_displacement2_blocks(const ParticleView& p, const Box& box, const double* x0,
                               const double* y0, const double* z0, double* block_max);
