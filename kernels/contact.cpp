@@ -72,6 +72,29 @@ struct Chunk {
   double sx[kRun], sy[kRun], sz[kRun];
 };
 
+// The particle state a pair reads, as plain pointers in registers (copied from the views once
+// per loop, so the stores of a loop body cannot make the compiler reload them).
+struct State {
+  const double *x, *y, *z, *rad, *mass, *vx, *vy, *vz, *wx, *wy, *wz;
+  const std::int32_t *owner, *partner;
+  Wrap wrap;
+  State(const ParticleView& p, const PairView& pv, const Wrap& w)
+      : x(p.x), y(p.y), z(p.z), rad(p.radius), mass(p.mass), vx(p.vx), vy(p.vy), vz(p.vz),
+        wx(p.wx), wy(p.wy), wz(p.wz), owner(pv.owner), partner(pv.partner), wrap(w)
+  {
+  }
+};
+
+// Minimum-image separation d = x_i - x_j of a pair and the radii.
+struct Separation {
+  double dx, dy, dz, ri, rj;
+};
+__attribute__((always_inline)) inline Separation separation(const State& st, int i, int j)
+{
+  return {st.wrap(st.x[i] - st.x[j], 0), st.wrap(st.y[i] - st.y[j], 1),
+          st.wrap(st.z[i] - st.z[j], 2), st.rad[i], st.rad[j]};
+}
+
 // Distance check (Eq. 2.36: delta > 0; in a liquid also the lubrication range of Eq. 2.34) of
 // the entries ks[0 .. len): t[s] = 1 when entry ks[s] interacts. One flat loop over the entries,
 // owner and partner by index, so it runs in SIMD lanes.
@@ -80,25 +103,15 @@ CAKEFLOW_SIMD_CLONES void interacting(const ParticleView& p, const PairView& pv,
                                       double range, const std::int32_t* __restrict ks, int len,
                                       int* __restrict t)
 {
-  const double* __restrict x = p.x;
-  const double* __restrict y = p.y;
-  const double* __restrict z = p.z;
-  const double* __restrict rad = p.radius;
-  const std::int32_t* __restrict owner = pv.owner;
-  const std::int32_t* __restrict jl = pv.partner;
-  const Wrap w = wrap;
+  const State st(p, pv, wrap);
 #pragma omp simd
   for (int s = 0; s < len; ++s) {
     const int k = ks[s];
-    const int i = owner[k], j = jl[k];
-    const double dx = w(x[i] - x[j], 0);
-    const double dy = w(y[i] - y[j], 1);
-    const double dz = w(z[i] - z[j], 2);
-    const double ri = rad[i], rj = rad[j];
-    const double rsum = ri + rj;
-    const double r2 = dx * dx + dy * dy + dz * dz;
+    const Separation d = separation(st, st.owner[k], st.partner[k]);
+    const double rsum = d.ri + d.rj;
+    const double r2 = d.dx * d.dx + d.dy * d.dy + d.dz * d.dz;
     int on = r2 < rsum * rsum;
-    if (Lube) on |= std::sqrt(r2) - rsum < range * (ri < rj ? ri : rj);
+    if (Lube) on |= std::sqrt(r2) - rsum < range * (d.ri < d.rj ? d.ri : d.rj);
     t[s] = on;
   }
 }
@@ -110,46 +123,75 @@ template <bool Lube>
 CAKEFLOW_SIMD_CLONES void near(const ParticleView& p, const PairView& pv, const Wrap& wrap,
                                double range, double margin, Index e, int len, int* __restrict t)
 {
-  const double* __restrict x = p.x;
-  const double* __restrict y = p.y;
-  const double* __restrict z = p.z;
-  const double* __restrict rad = p.radius;
-  const std::int32_t* __restrict owner = pv.owner + e;
-  const std::int32_t* __restrict jl = pv.partner + e;
-  const Wrap w = wrap;
+  const State st(p, pv, wrap);
 #pragma omp simd
   for (int s = 0; s < len; ++s) {
-    const int i = owner[s], j = jl[s];
-    const double dx = w(x[i] - x[j], 0);
-    const double dy = w(y[i] - y[j], 1);
-    const double dz = w(z[i] - z[j], 2);
-    const double ri = rad[i], rj = rad[j];
-    const double reach = ri + rj + margin + (Lube ? range * (ri < rj ? ri : rj) : 0.0);
-    t[s] = dx * dx + dy * dy + dz * dz < reach * reach;
+    const Separation d = separation(st, st.owner[e + s], st.partner[e + s]);
+    const double reach = d.ri + d.rj + margin + (Lube ? range * (d.ri < d.rj ? d.ri : d.rj) : 0.0);
+    t[s] = d.dx * d.dx + d.dy * d.dy + d.dz * d.dz < reach * reach;
   }
+}
+
+// What the law needs of a pair (i, j) in contact or near it: n from j to i (Eq. 2.42), |d|, the
+// overlap (Eq. 2.36), R* (Eq. 2.41), m* (Eq. 2.44), the velocity of i's surface relative to j's
+// at the contact, v_i - v_j - (R_i w_i + R_j w_j) x n, and w_i - w_j.
+struct Kinematics {
+  double nx, ny, nz, dist, delta, r_eff, m_eff, ri, rj;
+  double vrx, vry, vrz, wrx, wry, wrz;
+};
+__attribute__((always_inline)) inline Kinematics kinematics(const State& st, int i, int j)
+{
+  Kinematics g;
+  const Separation d = separation(st, i, j);
+  const double rsum = d.ri + d.rj;
+  g.ri = d.ri;
+  g.rj = d.rj;
+  g.dist = std::sqrt(d.dx * d.dx + d.dy * d.dy + d.dz * d.dz);
+  // 1 / |d|, R* and m* from one reciprocal: the divider bounds the SIMD law.
+  const double mi = st.mass[i], mj = st.mass[j];
+  const double msum = mi + mj;
+  const double q = 1.0 / (g.dist * rsum * msum);
+  const double inv = rsum * msum * q;
+  g.nx = d.dx * inv;
+  g.ny = d.dy * inv;
+  g.nz = d.dz * inv;
+  g.delta = rsum - g.dist;
+  g.r_eff = d.ri * d.rj * (msum * g.dist * q);  // r_i r_j / (r_i + r_j)
+  g.m_eff = mi * mj * (rsum * g.dist * q);      // m_i m_j / (m_i + m_j)
+  const double wxi = st.wx[i], wyi = st.wy[i], wzi = st.wz[i];
+  const double wxj = st.wx[j], wyj = st.wy[j], wzj = st.wz[j];
+  const double wsx = d.ri * wxi + d.rj * wxj, wsy = d.ri * wyi + d.rj * wyj, wsz = d.ri * wzi + d.rj * wzj;
+  g.vrx = st.vx[i] - st.vx[j] - (wsy * g.nz - wsz * g.ny);
+  g.vry = st.vy[i] - st.vy[j] - (wsz * g.nx - wsx * g.nz);
+  g.vrz = st.vz[i] - st.vz[j] - (wsx * g.ny - wsy * g.nx);
+  g.wrx = wxi - wxj;
+  g.wry = wyi - wyj;
+  g.wrz = wzi - wzj;
+  return g;
+}
+
+// Stores the law's results for pair m of a run.
+__attribute__((always_inline)) inline void store(Chunk& __restrict c, int m, int i, int j,
+                                                 const PairForce& pf, double fnx, double fny,
+                                                 double fnz, double sx, double sy, double sz)
+{
+  c.i[m] = i; c.j[m] = j;
+  c.sx[m] = sx; c.sy[m] = sy; c.sz[m] = sz;
+  c.fx[m] = pf.fx + fnx; c.fy[m] = pf.fy + fny; c.fz[m] = pf.fz + fnz;
+  c.tax[m] = pf.tax; c.tay[m] = pf.tay; c.taz[m] = pf.taz;
+  c.tbx[m] = pf.tbx; c.tby[m] = pf.tby; c.tbz[m] = pf.tbz;
 }
 
 // Eqs. 2.36-2.56 for every pair of a run of touching pairs (dry). The loop body is the law of one
 // pair, free of branches, so the compiler maps consecutive pairs onto SIMD lanes; the particles'
-// state and the stored history come in by index (gathers). n points from j to i (Eq. 2.42).
+// state and the stored history come in by index (gathers).
 template <bool Uniform>
-__attribute__((always_inline)) inline void law_loop(const ParticleView& p, const PairView& pv, const Wrap& wrap,
-                     const ContactTable& tab, double dt, Chunk& __restrict c, int cnt)
+__attribute__((always_inline)) inline void law_loop(const ParticleView& p, const PairView& pv,
+                                                    const Wrap& wrap, const ContactTable& tab,
+                                                    double dt, Chunk& __restrict c, int cnt)
 {
-  const double* __restrict x = p.x;
-  const double* __restrict y = p.y;
-  const double* __restrict z = p.z;
-  const double* __restrict rad = p.radius;
-  const double* __restrict mass = p.mass;
-  const double* __restrict vx = p.vx;
-  const double* __restrict vy = p.vy;
-  const double* __restrict vz = p.vz;
-  const double* __restrict wx = p.wx;
-  const double* __restrict wy = p.wy;
-  const double* __restrict wz = p.wz;
+  const State st(p, pv, wrap);
   const int* __restrict species = p.species;
-  const std::int32_t* __restrict owner = pv.owner;
-  const std::int32_t* __restrict jl = pv.partner;
   const double* __restrict hx = pv.sx;
   const double* __restrict hy = pv.sy;
   const double* __restrict hz = pv.sz;
@@ -157,42 +199,16 @@ __attribute__((always_inline)) inline void law_loop(const ParticleView& p, const
   const int n_mat = tab.n_mat;
   // One particle species: its law is loop-invariant (broadcast, not gathered per pair).
   const PairLaw one = laws[(Uniform ? pv.uniform_species : 0) * (n_mat + 1)];
-  const Wrap w = wrap;
 #pragma omp simd simdlen(16)
   for (int m = 0; m < cnt; ++m) {
     const int k = c.k[m];
-    const int i = owner[k], j = jl[k];
-    const double dx = w(x[i] - x[j], 0);
-    const double dy = w(y[i] - y[j], 1);
-    const double dz = w(z[i] - z[j], 2);
-    const double ri = rad[i], rj = rad[j];
-    const double rsum = ri + rj;
-    const double dist = std::sqrt(dx * dx + dy * dy + dz * dz);
-    // 1 / |d|, R* (Eq. 2.41) and m* (Eq. 2.44) from one reciprocal: the divider bounds this loop.
-    const double mi = mass[i], mj = mass[j];
-    const double msum = mi + mj;
-    const double q = 1.0 / (dist * rsum * msum);
-    const double inv = rsum * msum * q;
-    const double nx = dx * inv, ny = dy * inv, nz = dz * inv;  // Eq. 2.42, from j to i
-    const double delta = rsum - dist;                          // Eq. 2.36
-    const double r_eff = ri * rj * (msum * dist * q);          // r_i r_j / (r_i + r_j)
-    const double m_eff = mi * mj * (rsum * dist * q);          // m_i m_j / (m_i + m_j)
-    // Surface velocity of i relative to j at the contact: v_i - v_j - (R_i w_i + R_j w_j) x n.
-    const double wxi = wx[i], wyi = wy[i], wzi = wz[i];
-    const double wjx = wx[j], wjy = wy[j], wjz = wz[j];
-    const double wsx = ri * wxi + rj * wjx, wsy = ri * wyi + rj * wjy, wsz = ri * wzi + rj * wjz;
-    const double vrx = vx[i] - vx[j] - (wsy * nz - wsz * ny);
-    const double vry = vy[i] - vy[j] - (wsz * nx - wsx * nz);
-    const double vrz = vz[i] - vz[j] - (wsx * ny - wsy * nx);
+    const int i = st.owner[k], j = st.partner[k];
+    const Kinematics g = kinematics(st, i, j);
     double sx = hx[k], sy = hy[k], sz = hz[k];
-    const PairForce pf = hertz_mindlin(Uniform ? one : laws[species[i] * n_mat + species[j]], nx, ny, nz, delta,
-                                       r_eff, m_eff, ri, rj, vrx, vry, vrz, wxi - wjx, wyi - wjy,
-                                       wzi - wjz, dt, sx, sy, sz);
-    c.i[m] = i; c.j[m] = j;
-    c.sx[m] = sx; c.sy[m] = sy; c.sz[m] = sz;
-    c.fx[m] = pf.fx; c.fy[m] = pf.fy; c.fz[m] = pf.fz;
-    c.tax[m] = pf.tax; c.tay[m] = pf.tay; c.taz[m] = pf.taz;
-    c.tbx[m] = pf.tbx; c.tby[m] = pf.tby; c.tbz[m] = pf.tbz;
+    const PairForce pf = hertz_mindlin(Uniform ? one : laws[species[i] * n_mat + species[j]], g.nx,
+                                       g.ny, g.nz, g.delta, g.r_eff, g.m_eff, g.ri, g.rj, g.vrx,
+                                       g.vry, g.vrz, g.wrx, g.wry, g.wrz, dt, sx, sy, sz);
+    store(c, m, i, j, pf, 0.0, 0.0, 0.0, sx, sy, sz);
   }
 }
 
@@ -210,48 +226,23 @@ void law_run_lubricated(const ParticleView& p, const PairView& pv, const Wrap& w
                         const ContactTable& tab, double dt,
                         const lubrication::LubricationParams& lp, Chunk& c, int cnt)
 {
+  const State st(p, pv, wrap);
   for (int m = 0; m < cnt; ++m) {
     const int k = c.k[m];
-    const int i = pv.owner[k], j = static_cast<int>(pv.j[k]);
-    c.i[m] = i; c.j[m] = j;
-    const double dx = wrap(p.x[i] - p.x[j], 0);
-    const double dy = wrap(p.y[i] - p.y[j], 1);
-    const double dz = wrap(p.z[i] - p.z[j], 2);
-    const double ri = p.radius[i], rj = p.radius[j];
-    const double rsum = ri + rj;
-    const double r2 = dx * dx + dy * dy + dz * dz;
-    const double dist = std::sqrt(r2);
-    if (r2 >= rsum * rsum) {
-      const double nx = dx / dist, ny = dy / dist, nz = dz / dist;
-      const double vn = -((p.vx[i] - p.vx[j]) * nx + (p.vy[i] - p.vy[j]) * ny + (p.vz[i] - p.vz[j]) * nz);
-      const double f = lubrication::sphere_sphere(ri, rj, dist - rsum, vn, lp);
-      c.fx[m] = f * nx; c.fy[m] = f * ny; c.fz[m] = f * nz;
-      c.tax[m] = c.tay[m] = c.taz[m] = c.tbx[m] = c.tby[m] = c.tbz[m] = 0.0;
-      c.sx[m] = c.sy[m] = c.sz[m] = 0.0;
+    const int i = st.owner[k], j = st.partner[k];
+    const Kinematics g = kinematics(st, i, j);
+    const double vn = -(g.vrx * g.nx + g.vry * g.ny + g.vrz * g.nz);  // approach speed
+    const double f = lubrication::sphere_sphere(g.ri, g.rj, -g.delta, vn, lp);
+    if (g.delta <= 0.0) {  // inside the range, not in contact: Eq. 2.34 alone
+      const PairForce none{0, 0, 0, 0, 0, 0, 0, 0, 0};
+      store(c, m, i, j, none, f * g.nx, f * g.ny, f * g.nz, 0.0, 0.0, 0.0);
       continue;
     }
-    const double inv = 1.0 / dist;
-    const double nx = dx * inv, ny = dy * inv, nz = dz * inv;
-    const double delta = rsum - dist;
-    const double r_eff = ri * rj / rsum;
-    const double mi = p.mass[i], mj = p.mass[j];
-    const double m_eff = mi * mj / (mi + mj);
-    const double wxi = p.wx[i], wyi = p.wy[i], wzi = p.wz[i];
-    const double wjx = p.wx[j], wjy = p.wy[j], wjz = p.wz[j];
-    const double wsx = ri * wxi + rj * wjx, wsy = ri * wyi + rj * wjy, wsz = ri * wzi + rj * wjz;
-    const double vrx = p.vx[i] - p.vx[j] - (wsy * nz - wsz * ny);
-    const double vry = p.vy[i] - p.vy[j] - (wsz * nx - wsx * nz);
-    const double vrz = p.vz[i] - p.vz[j] - (wsx * ny - wsy * nx);
     double sx = pv.sx[k], sy = pv.sy[k], sz = pv.sz[k];
-    const PairForce pf = hertz_mindlin(tab.pair[p.species[i] * tab.n_mat + p.species[j]], nx, ny, nz,
-                                       delta, r_eff, m_eff, ri, rj, vrx, vry, vrz, wxi - wjx,
-                                       wyi - wjy, wzi - wjz, dt, sx, sy, sz);
-    const double vn = -(vrx * nx + vry * ny + vrz * nz);
-    const double f = lubrication::sphere_sphere(ri, rj, -delta, vn, lp);
-    c.sx[m] = sx; c.sy[m] = sy; c.sz[m] = sz;
-    c.fx[m] = pf.fx + f * nx; c.fy[m] = pf.fy + f * ny; c.fz[m] = pf.fz + f * nz;
-    c.tax[m] = pf.tax; c.tay[m] = pf.tay; c.taz[m] = pf.taz;
-    c.tbx[m] = pf.tbx; c.tby[m] = pf.tby; c.tbz[m] = pf.tbz;
+    const PairForce pf = hertz_mindlin(tab.pair[p.species[i] * tab.n_mat + p.species[j]], g.nx,
+                                       g.ny, g.nz, g.delta, g.r_eff, g.m_eff, g.ri, g.rj, g.vrx,
+                                       g.vry, g.vrz, g.wrx, g.wry, g.wrz, dt, sx, sy, sz);
+    store(c, m, i, j, pf, f * g.nx, f * g.ny, f * g.nz, sx, sy, sz);
   }
 }
 

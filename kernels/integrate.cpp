@@ -44,6 +44,20 @@ void drift(const ParticleView& p, const Box& box, double dt)
   });
 }
 
+namespace {
+CAKEFLOW_KERNEL_BEGIN
+// |d|^2 of a displacement under the minimum image (one conditional shift per axis; an infinite
+// half-length leaves a wall axis alone).
+inline double moved2(double dx, double dy, double dz, const double* half, const double* len)
+{
+  dx = dx > half[0] ? dx - len[0] : (dx < -half[0] ? dx + len[0] : dx);
+  dy = dy > half[1] ? dy - len[1] : (dy < -half[1] ? dy + len[1] : dy);
+  dz = dz > half[2] ? dz - len[2] : (dz < -half[2] ? dz + len[2] : dz);
+  return dx * dx + dy * dy + dz * dz;
+}
+CAKEFLOW_KERNEL_END
+}  // namespace
+
 void kick_drift_blocks(const ParticleView& p, const Box& box, double dt_k, double dt, double gx,
                        double gy, double gz, const double* x0, const double* y0, const double* z0,
                        double* block_max, const double* xr, const double* yr, const double* zr,
@@ -105,19 +119,11 @@ void kick_drift_blocks(const ParticleView& p, const Box& box, double dt_k, doubl
       yi = yi < lo[1] ? yi + len[1] : (yi >= hi[1] ? yi - len[1] : yi);
       zi = zi < lo[2] ? zi + len[2] : (zi >= hi[2] ? zi - len[2] : zi);
       x[i] = xi; y[i] = yi; z[i] = zi;
-      // Displacement since the last neighbour build (minimum image), as max_displacement2_blocks().
-      double dx = xi - ax[i], dy = yi - ay[i], dz = zi - az[i];
-      dx = dx > half[0] ? dx - len[0] : (dx < -half[0] ? dx + len[0] : dx);
-      dy = dy > half[1] ? dy - len[1] : (dy < -half[1] ? dy + len[1] : dy);
-      dz = dz > half[2] ? dz - len[2] : (dz < -half[2] ? dz + len[2] : dz);
-      const double d2 = dx * dx + dy * dy + dz * dz;
+      // Squared displacements (minimum image) since the last neighbour build, as
+      // max_displacement2_blocks(), and since the contact near list was made.
+      const double d2 = moved2(xi - ax[i], yi - ay[i], zi - az[i], half, len);
+      const double e2 = moved2(xi - bx[i], yi - by[i], zi - bz[i], half, len);
       m = d2 > m ? d2 : m;
-      // And from the positions the contact near list was made at.
-      double ex = xi - bx[i], ey = yi - by[i], ez = zi - bz[i];
-      ex = ex > half[0] ? ex - len[0] : (ex < -half[0] ? ex + len[0] : ex);
-      ey = ey > half[1] ? ey - len[1] : (ey < -half[1] ? ey + len[1] : ey);
-      ez = ez > half[2] ? ez - len[2] : (ez < -half[2] ? ez + len[2] : ez);
-      const double e2 = ex * ex + ey * ey + ez * ez;
       mr = e2 > mr ? e2 : mr;
     }
     block_max[b] = m;
