@@ -6,6 +6,8 @@
 //
 //   bench_dem                                   run the benchmarks
 //   bench_dem export-liggghts R FILE            write the R x R bed as a LIGGGHTS data file
+//
+// CAKEFLOW_CONTACT_BLOCK=N sets DemSystem::contact_block (particles per contact block) for a run.
 #include <benchmark/benchmark.h>
 
 #include <omp.h>
