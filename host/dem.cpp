@@ -83,6 +83,8 @@ kernels::PairView DemSystem::pair_view()
   v.sy = device_ptr(hist_sy_.data());
   v.sz = device_ptr(hist_sz_.data());
   v.near = device_ptr(near_.data());
+  v.near_i = device_ptr(near_i_.data());
+  v.near_j = device_ptr(near_j_.data());
   v.near_n = device_ptr(near_n_.data());
   v.halo_pos = device_ptr(halo_pos_.data());
   v.halo_offset = device_ptr(halo_offset_.data());
@@ -94,7 +96,8 @@ kernels::PairView DemSystem::pair_view()
 kernels::WallHistoryView DemSystem::wall_history_view()
 {
   using device::device_ptr;
-  return {device_ptr(wall_sx_.data()), device_ptr(wall_sy_.data()), device_ptr(wall_sz_.data())};
+  return {device_ptr(wall_sx_.data()), device_ptr(wall_sy_.data()), device_ptr(wall_sz_.data()),
+          particles.size()};
 }
 
 void DemSystem::pack_history()
@@ -114,7 +117,7 @@ void DemSystem::map_to_device(bool enter)
   if (enter) particles.device_enter();
   else particles.device_exit();
   op(nb_offset_), op(nb_j_), op(rev_offset_), op(rev_k_), op(touch_);
-  op(hist_sx_), op(hist_sy_), op(hist_sz_), op(owner_), op(partner_), op(near_), op(near_n_), op(halo_pos_), op(halo_offset_), op(halo_k_), op(halo_rec_);
+  op(hist_sx_), op(hist_sy_), op(hist_sz_), op(owner_), op(partner_), op(near_), op(near_i_), op(near_j_), op(near_n_), op(halo_pos_), op(halo_offset_), op(halo_k_), op(halo_rec_);
   op(wall_sx_), op(wall_sy_), op(wall_sz_), op(x0_), op(y0_), op(z0_), op(blocks_a_), op(blocks_b_);
   op(xr_), op(yr_), op(zr_), op(blocks_r_);
 }
@@ -206,7 +209,7 @@ void DemSystem::build_neighbors()
         }
   }
   halo_rec_.assign(std::max<Index>(1, halo_offset_[n]) * kernels::kHaloRecord, 0.0);
-  near_.assign(std::max<Index>(1, entries), 0);
+  for (auto* a : {&near_, &near_i_, &near_j_}) a->assign(std::max<Index>(1, entries), 0);
   near_n_.assign(std::max<Index>(1, (n + block_ - 1) / block_), 0);
   near_valid_ = false;
   near_disp_ = 0.0;

@@ -96,18 +96,18 @@ __attribute__((always_inline)) inline Separation separation(const State& st, int
 }
 
 // Distance check (Eq. 2.36: delta > 0; in a liquid also the lubrication range of Eq. 2.34) of
-// the entries ks[0 .. len): t[s] = 1 when entry ks[s] interacts. One flat loop over the entries,
-// owner and partner by index, so it runs in SIMD lanes.
+// the near pairs (is[s], js[s]), s in [0, len): t[s] = 1 when the pair interacts. One flat loop
+// with the owner and partner read in order, so it runs in SIMD lanes.
 template <bool Lube>
 CAKEFLOW_SIMD_CLONES void interacting(const ParticleView& p, const PairView& pv, const Wrap& wrap,
-                                      double range, const std::int32_t* __restrict ks, int len,
+                                      double range, const std::int32_t* __restrict is,
+                                      const std::int32_t* __restrict js, int len,
                                       int* __restrict t)
 {
   const State st(p, pv, wrap);
 #pragma omp simd
   for (int s = 0; s < len; ++s) {
-    const int k = ks[s];
-    const Separation d = separation(st, st.owner[k], st.partner[k]);
+    const Separation d = separation(st, is[s], js[s]);
     const double rsum = d.ri + d.rj;
     const double r2 = d.dx * d.dx + d.dy * d.dy + d.dz * d.dz;
     int on = r2 < rsum * rsum;
@@ -171,11 +171,10 @@ __attribute__((always_inline)) inline Kinematics kinematics(const State& st, int
 }
 
 // Stores the law's results for pair m of a run.
-__attribute__((always_inline)) inline void store(Chunk& __restrict c, int m, int i, int j,
-                                                 const PairForce& pf, double fnx, double fny,
-                                                 double fnz, double sx, double sy, double sz)
+__attribute__((always_inline)) inline void store(Chunk& __restrict c, int m, const PairForce& pf,
+                                                 double fnx, double fny, double fnz, double sx,
+                                                 double sy, double sz)
 {
-  c.i[m] = i; c.j[m] = j;
   c.sx[m] = sx; c.sy[m] = sy; c.sz[m] = sz;
   c.fx[m] = pf.fx + fnx; c.fy[m] = pf.fy + fny; c.fz[m] = pf.fz + fnz;
   c.tax[m] = pf.tax; c.tay[m] = pf.tay; c.taz[m] = pf.taz;
@@ -201,14 +200,13 @@ __attribute__((always_inline)) inline void law_loop(const ParticleView& p, const
   const PairLaw one = laws[(Uniform ? pv.uniform_species : 0) * (n_mat + 1)];
 #pragma omp simd simdlen(16)
   for (int m = 0; m < cnt; ++m) {
-    const int k = c.k[m];
-    const int i = st.owner[k], j = st.partner[k];
+    const int k = c.k[m], i = c.i[m], j = c.j[m];
     const Kinematics g = kinematics(st, i, j);
     double sx = hx[k], sy = hy[k], sz = hz[k];
     const PairForce pf = hertz_mindlin(Uniform ? one : laws[species[i] * n_mat + species[j]], g.nx,
                                        g.ny, g.nz, g.delta, g.r_eff, g.m_eff, g.ri, g.rj, g.vrx,
                                        g.vry, g.vrz, g.wrx, g.wry, g.wrz, dt, sx, sy, sz);
-    store(c, m, i, j, pf, 0.0, 0.0, 0.0, sx, sy, sz);
+    store(c, m, pf, 0.0, 0.0, 0.0, sx, sy, sz);
   }
 }
 
@@ -228,21 +226,20 @@ void law_run_lubricated(const ParticleView& p, const PairView& pv, const Wrap& w
 {
   const State st(p, pv, wrap);
   for (int m = 0; m < cnt; ++m) {
-    const int k = c.k[m];
-    const int i = st.owner[k], j = st.partner[k];
+    const int k = c.k[m], i = c.i[m], j = c.j[m];
     const Kinematics g = kinematics(st, i, j);
     const double vn = -(g.vrx * g.nx + g.vry * g.ny + g.vrz * g.nz);  // approach speed
     const double f = lubrication::sphere_sphere(g.ri, g.rj, -g.delta, vn, lp);
     if (g.delta <= 0.0) {  // inside the range, not in contact: Eq. 2.34 alone
       const PairForce none{0, 0, 0, 0, 0, 0, 0, 0, 0};
-      store(c, m, i, j, none, f * g.nx, f * g.ny, f * g.nz, 0.0, 0.0, 0.0);
+      store(c, m, none, f * g.nx, f * g.ny, f * g.nz, 0.0, 0.0, 0.0);
       continue;
     }
     double sx = pv.sx[k], sy = pv.sy[k], sz = pv.sz[k];
     const PairForce pf = hertz_mindlin(tab.pair[p.species[i] * tab.n_mat + p.species[j]], g.nx,
                                        g.ny, g.nz, g.delta, g.r_eff, g.m_eff, g.ri, g.rj, g.vrx,
                                        g.vry, g.vrz, g.wrx, g.wry, g.wrz, dt, sx, sy, sz);
-    store(c, m, i, j, pf, f * g.nx, f * g.ny, f * g.nz, sx, sy, sz);
+    store(c, m, pf, f * g.nx, f * g.ny, f * g.nz, sx, sy, sz);
   }
 }
 
@@ -266,11 +263,20 @@ inline void flush_run(const ParticleView& p, const PairView& pv, const Wrap& wra
   double* __restrict hz = pv.sz;
   const std::int32_t* __restrict halo_pos = pv.halo_pos;
   double* __restrict halo_rec = pv.halo_rec;
+  // The run is sorted by owner and no pair is its own partner: the owner's sums stay in registers
+  // while it owns the pairs, added in the same order as one at a time.
+  Index cur = c.i[0];
+  double ofx = fx[cur], ofy = fy[cur], ofz = fz[cur], otx = tx[cur], oty = ty[cur], otz = tz[cur];
   for (int m = 0; m < cnt; ++m) {
     const Index i = c.i[m], j = c.j[m], k = c.k[m];
+    if (i != cur) {
+      fx[cur] = ofx; fy[cur] = ofy; fz[cur] = ofz; tx[cur] = otx; ty[cur] = oty; tz[cur] = otz;
+      cur = i;
+      ofx = fx[i]; ofy = fy[i]; ofz = fz[i]; otx = tx[i]; oty = ty[i]; otz = tz[i];
+    }
     hx[k] = c.sx[m]; hy[k] = c.sy[m]; hz[k] = c.sz[m];
-    fx[i] += c.fx[m]; fy[i] += c.fy[m]; fz[i] += c.fz[m];
-    tx[i] += c.tax[m]; ty[i] += c.tay[m]; tz[i] += c.taz[m];
+    ofx += c.fx[m]; ofy += c.fy[m]; ofz += c.fz[m];
+    otx += c.tax[m]; oty += c.tay[m]; otz += c.taz[m];
     const std::int32_t h = halo_pos[k];
     if (h < 0) {  // Newton's third law inside the block
       fx[j] -= c.fx[m]; fy[j] -= c.fy[m]; fz[j] -= c.fz[m];
@@ -281,6 +287,7 @@ inline void flush_run(const ParticleView& p, const PairView& pv, const Wrap& wra
       r[3] = c.tbx[m]; r[4] = c.tby[m]; r[5] = c.tbz[m];
     }
   }
+  fx[cur] = ofx; fy[cur] = ofy; fz[cur] = ofz; tx[cur] = otx; ty[cur] = oty; tz[cur] = otz;
 }
 
 // Particle-wall contacts of particle i: the same law with the wall's own material pair,
@@ -294,7 +301,7 @@ inline void wall_forces(const ParticleView& p, const WallHistoryView& wh, const 
   const double vxi = p.vx[i], vyi = p.vy[i], vzi = p.vz[i];
   const double wxi = p.wx[i], wyi = p.wy[i], wzi = p.wz[i];
   for (int w = 0; w < walls.n; ++w) {
-    const Index s = i * kMaxWalls + w;
+    const Index s = w * wh.stride + i;
     const double nx = walls.nx[w], ny = walls.ny[w], nz = walls.nz[w];
     const double dist = (xi - walls.ox[w]) * nx + (yi - walls.oy[w]) * ny + (zi - walls.oz[w]) * nz;
     const double delta = ri - dist;
@@ -352,14 +359,18 @@ void contact_forces(const ParticleView& p, const PairView& pv, const WallHistory
     for (Index e = 0; e < nn; e += kSegment) {
       const int len = nn - e < kSegment ? static_cast<int>(nn - e) : kSegment;
       const std::int32_t* ks = pv.near + base + e;
-      if (lube) interacting<true>(p, pv, wrap, lp.range, ks, len, t);
-      else interacting<false>(p, pv, wrap, lp.range, ks, len, t);
+      const std::int32_t* is = pv.near_i + base + e;
+      const std::int32_t* js = pv.near_j + base + e;
+      if (lube) interacting<true>(p, pv, wrap, lp.range, is, js, len, t);
+      else interacting<false>(p, pv, wrap, lp.range, is, js, len, t);
       // Collect the interacting entries into runs; a contact that has ended forgets its history.
       for (int s = 0; s < len; ++s) {
         const Index k = ks[s];
         if (touch[k] & ~t[s]) pv.sx[k] = pv.sy[k] = pv.sz[k] = 0.0;
         touch[k] = static_cast<std::uint8_t>(t[s]);
         c.k[cnt] = static_cast<std::int32_t>(k);
+        c.i[cnt] = is[s];
+        c.j[cnt] = js[s];
         cnt += t[s];
         if (cnt == kRun) {
           flush_run(p, pv, wrap, tab, dt, lube, lp, c, cnt);
@@ -384,6 +395,8 @@ void contact_near_list(const ParticleView& p, const PairView& pv, const Box& box
     const Index i0 = b * bs, i1 = i0 + bs < n ? i0 + bs : n;
     const Index base = pv.offset[i0];
     std::int32_t* __restrict out = pv.near + base;
+    std::int32_t* __restrict out_i = pv.near_i + base;
+    std::int32_t* __restrict out_j = pv.near_j + base;
     std::uint8_t* __restrict touch = pv.touch;
     Index m = 0;
     int t[kSegment];
@@ -394,6 +407,8 @@ void contact_near_list(const ParticleView& p, const PairView& pv, const Box& box
       for (int s = 0; s < len; ++s) {
         const Index k = e + s;
         out[m] = static_cast<std::int32_t>(k);
+        out_i[m] = pv.owner[k];
+        out_j[m] = pv.partner[k];
         m += t[s];
         // Beyond the margin now: not interacting, and no history to keep.
         if (!t[s] && touch[k]) {
@@ -464,7 +479,7 @@ void history_pack(const ParticleView& p, const PairView& pv, const WallHistoryVi
     };
     for (Index k = pv.offset[i]; k < pv.offset[i + 1]; ++k) keep(p.id[pv.j[k]], pv.sx[k], pv.sy[k], pv.sz[k]);
     for (int w = 0; w < n_walls; ++w) {
-      const Index s = i * kMaxWalls + w;
+      const Index s = w * wh.stride + i;
       keep(wall_partner_id(w), wh.sx[s], wh.sy[s], wh.sz[s]);
     }
     slots.n[i] = m;
@@ -495,7 +510,7 @@ void history_unpack(const ParticleView& p, const PairView& pv, const WallHistory
       pv.touch[k] = 1;
     }
     for (int w = 0; w < kMaxWalls; ++w) {
-      const Index s = i * kMaxWalls + w;
+      const Index s = w * wh.stride + i;
       if (w < n_walls) find(wall_partner_id(w), wh.sx[s], wh.sy[s], wh.sz[s]);
       else wh.sx[s] = wh.sy[s] = wh.sz[s] = 0.0;
     }

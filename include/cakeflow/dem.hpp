@@ -92,7 +92,7 @@ class DemSystem {
   // cross-block entries by partner, with their records (kernels/contact.cpp).
   std::vector<double> hist_sx_, hist_sy_, hist_sz_;
   std::vector<std::uint8_t> touch_;
-  std::vector<std::int32_t> owner_, partner_, halo_pos_, halo_k_, near_, near_n_;
+  std::vector<std::int32_t> owner_, partner_, halo_pos_, halo_k_, near_, near_i_, near_j_, near_n_;
   // Near list (kernels::contact_near_list), made at the positions xr_, yr_, zr_: valid while the
   // largest displacement from there (near_disp_) is below half its margin.
   bool near_valid_ = false;
@@ -102,7 +102,7 @@ class DemSystem {
   std::vector<double> halo_rec_;
   Index block_ = 1024;
   int uniform_species_ = -1;
-  std::vector<double> wall_sx_, wall_sy_, wall_sz_;  // [i * kMaxWalls + w]
+  std::vector<double> wall_sx_, wall_sy_, wall_sz_;  // [w * n + i]
   bool have_list_ = false;
   std::vector<Index> colour_start_, block_start_, colour_cells_;  // non-empty blocks by colour
   std::vector<double> x0_, y0_, z0_, blocks_a_, blocks_b_;

@@ -96,6 +96,8 @@ struct PairView {
   double* __restrict sy = nullptr;
   double* __restrict sz = nullptr;
   std::int32_t* __restrict near = nullptr;    // per block: its near entries, from offset[first]
+  std::int32_t* __restrict near_i = nullptr;  // ... their owners and partners, alongside (read in
+  std::int32_t* __restrict near_j = nullptr;  //     order, not gathered by entry)
   std::int32_t* __restrict near_n = nullptr;  // per block: how many
   const std::int32_t* __restrict halo_pos = nullptr;
   const Index* __restrict halo_offset = nullptr;
@@ -103,11 +105,13 @@ struct PairView {
   double* __restrict halo_rec = nullptr;
 };
 
-// Tangential displacement of particle i's wall contacts: [i * kMaxWalls + w].
+// Tangential displacement of particle i's wall contacts: [w * stride + i] (stride = n), so a
+// pass over the particles streams only the walls that exist.
 struct WallHistoryView {
   double* __restrict sx = nullptr;
   double* __restrict sy = nullptr;
   double* __restrict sz = nullptr;
+  Index stride = 0;
 };
 
 // Contact forces (Eqs. 2.36-2.56) in two passes, atomic-free and with no barrier inside a pass:
