@@ -85,11 +85,16 @@ kernels::PairView DemSystem::pair_view()
   v.near = device_ptr(near_.data());
   v.near_i = device_ptr(near_i_.data());
   v.near_j = device_ptr(near_j_.data());
+  v.nsx = device_ptr(near_sx_.data());
+  v.nsy = device_ptr(near_sy_.data());
+  v.nsz = device_ptr(near_sz_.data());
+  v.ntouch = device_ptr(near_touch_.data());
+  v.nhalo = device_ptr(near_halo_.data());
   v.near_n = device_ptr(near_n_.data());
   v.halo_pos = device_ptr(halo_pos_.data());
   v.halo_offset = device_ptr(halo_offset_.data());
-  v.halo_k = device_ptr(halo_k_.data());
   v.halo_rec = device_ptr(halo_rec_.data());
+  v.stamp = pass_stamp_;
   return v;
 }
 
@@ -100,8 +105,14 @@ kernels::WallHistoryView DemSystem::wall_history_view()
           particles.size()};
 }
 
+void DemSystem::near_writeback()
+{
+  if (near_live_ && have_list_) kernels::contact_near_writeback(particles.view(), pair_view());
+}
+
 void DemSystem::pack_history()
 {
+  near_writeback();
   if (have_list_)
     kernels::history_pack(particles.view(), pair_view(), wall_history_view(), walls.n, particles.slot_view());
   sync_host();
@@ -117,7 +128,8 @@ void DemSystem::map_to_device(bool enter)
   if (enter) particles.device_enter();
   else particles.device_exit();
   op(nb_offset_), op(nb_j_), op(rev_offset_), op(rev_k_), op(touch_);
-  op(hist_sx_), op(hist_sy_), op(hist_sz_), op(owner_), op(partner_), op(near_), op(near_i_), op(near_j_), op(near_n_), op(halo_pos_), op(halo_offset_), op(halo_k_), op(halo_rec_);
+  op(hist_sx_), op(hist_sy_), op(hist_sz_), op(owner_), op(partner_), op(near_), op(near_i_), op(near_j_), op(near_n_), op(halo_pos_), op(halo_offset_), op(halo_rec_);
+  op(near_sx_), op(near_sy_), op(near_sz_), op(near_touch_), op(near_halo_);
   op(wall_sx_), op(wall_sy_), op(wall_sz_), op(x0_), op(y0_), op(z0_), op(blocks_a_), op(blocks_b_);
   op(xr_), op(yr_), op(zr_), op(blocks_r_);
 }
@@ -125,6 +137,7 @@ void DemSystem::map_to_device(bool enter)
 void DemSystem::sync_host()
 {
   if (!device::present()) return;
+  near_writeback();
   particles.to_host();
   for (auto* v : {&hist_sx_, &hist_sy_, &hist_sz_, &wall_sx_, &wall_sy_, &wall_sz_})
     device::to_host(v->data(), static_cast<Index>(v->size()));
@@ -197,19 +210,18 @@ void DemSystem::build_neighbors()
     for (Index k = nb_offset_[i]; k < nb_offset_[i + 1]; ++k)
       if (nb_j_[k] / block_ != i / block_) ++halo_offset_[nb_j_[k] + 1];
   for (Index i = 0; i < n; ++i) halo_offset_[i + 1] += halo_offset_[i];
-  halo_k_.resize(std::max<Index>(1, halo_offset_[n]));
   {
     std::vector<Index> cursor(halo_offset_.begin(), halo_offset_.end() - 1);
     for (Index i = 0; i < n; ++i)
       for (Index k = nb_offset_[i]; k < nb_offset_[i + 1]; ++k)
-        if (nb_j_[k] / block_ != i / block_) {
-          const Index m = cursor[nb_j_[k]]++;
-          halo_k_[m] = static_cast<std::int32_t>(k);
-          halo_pos_[k] = static_cast<std::int32_t>(m);
-        }
+        if (nb_j_[k] / block_ != i / block_) halo_pos_[k] = static_cast<std::int32_t>(cursor[nb_j_[k]]++);
   }
   halo_rec_.assign(std::max<Index>(1, halo_offset_[n]) * kernels::kHaloRecord, 0.0);
-  for (auto* a : {&near_, &near_i_, &near_j_}) a->assign(std::max<Index>(1, entries), 0);
+  pass_stamp_ = 1.0;  // every record starts stale (stamp 0)
+  for (auto* a : {&near_, &near_i_, &near_j_, &near_halo_}) a->assign(std::max<Index>(1, entries), 0);
+  for (auto* a : {&near_sx_, &near_sy_, &near_sz_}) a->assign(std::max<Index>(1, entries), 0.0);
+  near_touch_.assign(std::max<Index>(1, entries), 0);
+  near_live_ = false;  // the entries hold the history now (history_unpack below)
   near_n_.assign(std::max<Index>(1, (n + block_ - 1) / block_), 0);
   near_valid_ = false;
   near_disp_ = 0.0;
@@ -276,16 +288,20 @@ bool DemSystem::block_maxima_exceed_skin()
 void DemSystem::contact_passes(double kick_dt)
 {
   const ParticleView v = particles.view();
-  const kernels::PairView pv = pair_view();
+  kernels::PairView pv = pair_view();
   // The near list holds every pair that can interact while no particle has moved half the
   // margin from where it was when the list was made (near_disp_, from kick_drift_blocks, measures that).
   const double margin = near_margin > 0.0 ? near_margin : 0.1 * skin;
   if (!near_valid_ || near_disp_ >= 0.5 * margin) {
-    kernels::contact_near_list(v, pv, box, lubrication, margin, device::device_ptr(xr_.data()),
-                               device::device_ptr(yr_.data()), device::device_ptr(zr_.data()));
+    kernels::contact_near_list(v, pv, box, lubrication, margin, near_live_,
+                               device::device_ptr(xr_.data()), device::device_ptr(yr_.data()),
+                               device::device_ptr(zr_.data()));
     near_valid_ = true;
+    near_live_ = true;
     near_disp_ = 0.0;
   }
+  pass_stamp_ += 1.0;
+  pv.stamp = pass_stamp_;
   kernels::contact_forces(v, pv, wall_history_view(), box, walls, table, dt, lubrication);
   kernels::contact_halo(v, pv, kick_dt, gravity[0], gravity[1], gravity[2]);
 }

@@ -2,16 +2,19 @@
 //
 // Two passes over the half neighbour list (each pair listed once, under its lower-id owner):
 //   contact_forces  one writer per block of `pv.block` consecutive particles. The block checks the
-//                   distance of every entry of its near list (interacting(): SIMD lanes); the
+//                   distance of every pair of its near list (interacting(): SIMD lanes); the
 //                   touching pairs go into a short run (a Chunk, on the stack), and when the run
 //                   is full the contact law of Eqs. 2.36-2.56 is evaluated over it at once
 //                   (law_run: SIMD lanes, the pairs' state gathered from the particle arrays);
 //                   then the run's forces are added: to both particles when the partner is in
-//                   the block, to the owner and the partner's halo record otherwise. Walls are
-//                   added per particle.
+//                   the block, to the owner and the pair's stamped halo record otherwise. Walls
+//                   are added per particle.
 //   contact_halo    one writer per particle: j adds -f (and the torque) of the halo records where
-//                   it is the partner, and optionally the closing half-kick.
-// contact_near_list (re)makes each block's near list: the entries within a margin of touching.
+//                   it is the partner that carry this pass's stamp, and optionally the closing
+//                   half-kick.
+// contact_near_list (re)makes each block's near list: the entries within a margin of touching,
+// copied (owner, partner, history, flag, halo slot) into compact arrays that pass 1 streams in
+// order; contact_near_writeback returns the state to the entries before a rebuild or a pack.
 // No atomics, no colours, no barriers inside a pass; the order of every sum is fixed by the lists
 // and the block size, never by the thread count.
 #include <cmath>
@@ -191,9 +194,9 @@ __attribute__((always_inline)) inline void law_loop(const ParticleView& p, const
 {
   const State st(p, pv, wrap);
   const int* __restrict species = p.species;
-  const double* __restrict hx = pv.sx;
-  const double* __restrict hy = pv.sy;
-  const double* __restrict hz = pv.sz;
+  const double* __restrict hx = pv.nsx;
+  const double* __restrict hy = pv.nsy;
+  const double* __restrict hz = pv.nsz;
   const PairLaw* __restrict laws = tab.pair;
   const int n_mat = tab.n_mat;
   // One particle species: its law is loop-invariant (broadcast, not gathered per pair).
@@ -235,7 +238,7 @@ void law_run_lubricated(const ParticleView& p, const PairView& pv, const Wrap& w
       store(c, m, none, f * g.nx, f * g.ny, f * g.nz, 0.0, 0.0, 0.0);
       continue;
     }
-    double sx = pv.sx[k], sy = pv.sy[k], sz = pv.sz[k];
+    double sx = pv.nsx[k], sy = pv.nsy[k], sz = pv.nsz[k];
     const PairForce pf = hertz_mindlin(tab.pair[p.species[i] * tab.n_mat + p.species[j]], g.nx,
                                        g.ny, g.nz, g.delta, g.r_eff, g.m_eff, g.ri, g.rj, g.vrx,
                                        g.vry, g.vrz, g.wrx, g.wry, g.wrz, dt, sx, sy, sz);
@@ -258,11 +261,12 @@ inline void flush_run(const ParticleView& p, const PairView& pv, const Wrap& wra
   double* __restrict tx = p.tx;
   double* __restrict ty = p.ty;
   double* __restrict tz = p.tz;
-  double* __restrict hx = pv.sx;
-  double* __restrict hy = pv.sy;
-  double* __restrict hz = pv.sz;
-  const std::int32_t* __restrict halo_pos = pv.halo_pos;
+  double* __restrict hx = pv.nsx;
+  double* __restrict hy = pv.nsy;
+  double* __restrict hz = pv.nsz;
+  const std::int32_t* __restrict halo_pos = pv.nhalo;
   double* __restrict halo_rec = pv.halo_rec;
+  const double stamp = pv.stamp;
   // The run is sorted by owner and no pair is its own partner: the owner's sums stay in registers
   // while it owns the pairs, added in the same order as one at a time.
   Index cur = c.i[0];
@@ -285,6 +289,7 @@ inline void flush_run(const ParticleView& p, const PairView& pv, const Wrap& wra
       double* __restrict r = halo_rec + static_cast<Index>(h) * kHaloRecord;
       r[0] = c.fx[m]; r[1] = c.fy[m]; r[2] = c.fz[m];
       r[3] = c.tbx[m]; r[4] = c.tby[m]; r[5] = c.tbz[m];
+      r[6] = stamp;
     }
   }
   fx[cur] = ofx; fy[cur] = ofy; fz[cur] = ofz; tx[cur] = otx; ty[cur] = oty; tz[cur] = otz;
@@ -351,24 +356,24 @@ void contact_forces(const ParticleView& p, const PairView& pv, const WallHistory
     const Index i0 = b * bs, i1 = i0 + bs < n ? i0 + bs : n;
     // Walls first: they set f and t of the block's particles; the pairs then add to them.
     for (Index i = i0; i < i1; ++i) wall_forces(p, wh, walls, tab, dt, lube, lp, i);
-    std::uint8_t* __restrict touch = pv.touch;
+    std::uint8_t* __restrict touch = pv.ntouch;
     Chunk c;
     int cnt = 0;
     int t[kSegment];
     const Index base = pv.offset[i0], nn = pv.near_n[b];
     for (Index e = 0; e < nn; e += kSegment) {
       const int len = nn - e < kSegment ? static_cast<int>(nn - e) : kSegment;
-      const std::int32_t* ks = pv.near + base + e;
       const std::int32_t* is = pv.near_i + base + e;
       const std::int32_t* js = pv.near_j + base + e;
       if (lube) interacting<true>(p, pv, wrap, lp.range, is, js, len, t);
       else interacting<false>(p, pv, wrap, lp.range, is, js, len, t);
-      // Collect the interacting entries into runs; a contact that has ended forgets its history.
+      // Collect the interacting near entries into runs; a contact that has ended forgets its
+      // history.
       for (int s = 0; s < len; ++s) {
-        const Index k = ks[s];
-        if (touch[k] & ~t[s]) pv.sx[k] = pv.sy[k] = pv.sz[k] = 0.0;
-        touch[k] = static_cast<std::uint8_t>(t[s]);
-        c.k[cnt] = static_cast<std::int32_t>(k);
+        const Index q = base + e + s;
+        if (touch[q] & ~t[s]) pv.nsx[q] = pv.nsy[q] = pv.nsz[q] = 0.0;
+        touch[q] = static_cast<std::uint8_t>(t[s]);
+        c.k[cnt] = static_cast<std::int32_t>(q);
         c.i[cnt] = is[s];
         c.j[cnt] = js[s];
         cnt += t[s];
@@ -383,20 +388,26 @@ void contact_forces(const ParticleView& p, const PairView& pv, const WallHistory
 }
 
 void contact_near_list(const ParticleView& p, const PairView& pv, const Box& box,
-                       const LubricationSet& lub, double margin, double* x_ref, double* y_ref,
-                       double* z_ref)
+                       const LubricationSet& lub, double margin, bool live, double* x_ref,
+                       double* y_ref, double* z_ref)
 {
   const Index n = p.n;
   const Index bs = pv.block;
   const bool lube = lub.enabled != 0;
   const double range = lub.range;
   const Wrap wrap(box);
+  if (live) contact_near_writeback(p, pv);
   parallel_for((n + bs - 1) / bs, [=](Index b) {
     const Index i0 = b * bs, i1 = i0 + bs < n ? i0 + bs : n;
     const Index base = pv.offset[i0];
     std::int32_t* __restrict out = pv.near + base;
     std::int32_t* __restrict out_i = pv.near_i + base;
     std::int32_t* __restrict out_j = pv.near_j + base;
+    double* __restrict out_sx = pv.nsx + base;
+    double* __restrict out_sy = pv.nsy + base;
+    double* __restrict out_sz = pv.nsz + base;
+    std::uint8_t* __restrict out_touch = pv.ntouch + base;
+    std::int32_t* __restrict out_halo = pv.nhalo + base;
     std::uint8_t* __restrict touch = pv.touch;
     Index m = 0;
     int t[kSegment];
@@ -406,15 +417,20 @@ void contact_near_list(const ParticleView& p, const PairView& pv, const Box& box
       else near<false>(p, pv, wrap, range, margin, e, len, t);
       for (int s = 0; s < len; ++s) {
         const Index k = e + s;
-        out[m] = static_cast<std::int32_t>(k);
-        out_i[m] = pv.owner[k];
-        out_j[m] = pv.partner[k];
-        m += t[s];
         // Beyond the margin now: not interacting, and no history to keep.
         if (!t[s] && touch[k]) {
           touch[k] = 0;
           pv.sx[k] = pv.sy[k] = pv.sz[k] = 0.0;
         }
+        out[m] = static_cast<std::int32_t>(k);
+        out_i[m] = pv.owner[k];
+        out_j[m] = pv.partner[k];
+        out_sx[m] = pv.sx[k];
+        out_sy[m] = pv.sy[k];
+        out_sz[m] = pv.sz[k];
+        out_touch[m] = touch[k];
+        out_halo[m] = pv.halo_pos[k];
+        m += t[s];
       }
     }
     pv.near_n[b] = static_cast<std::int32_t>(m);
@@ -427,17 +443,34 @@ void contact_near_list(const ParticleView& p, const PairView& pv, const Box& box
   });
 }
 
+void contact_near_writeback(const ParticleView& p, const PairView& pv)
+{
+  const Index n = p.n;
+  const Index bs = pv.block;
+  parallel_for((n + bs - 1) / bs, [=](Index b) {
+    const Index base = pv.offset[b * bs];
+    for (Index q = base, q1 = base + pv.near_n[b]; q < q1; ++q) {
+      const Index k = pv.near[q];
+      pv.sx[k] = pv.nsx[q];
+      pv.sy[k] = pv.nsy[q];
+      pv.sz[k] = pv.nsz[q];
+      pv.touch[k] = pv.ntouch[q];
+    }
+  });
+}
+
 void contact_halo(const ParticleView& p, const PairView& pv, double kick_dt, double gx, double gy,
                   double gz)
 {
   const Index n = p.n;
   parallel_for(n, [=](Index i) {
     // Newton's third law for pairs owned in another block: -f and the partner torque of every
-    // halo record of i whose pair interacts this step (a stale record is skipped, not zeroed).
+    // halo record of i written in this pass (an older one is stale: skipped, not zeroed).
+    const double stamp = pv.stamp;
     double fxi = 0, fyi = 0, fzi = 0, txi = 0, tyi = 0, tzi = 0;
     for (Index m = pv.halo_offset[i]; m < pv.halo_offset[i + 1]; ++m) {
-      const bool on = pv.touch[pv.halo_k[m]] != 0;
       const double* __restrict r = pv.halo_rec + m * kHaloRecord;
+      const bool on = r[6] == stamp;
       fxi -= on ? r[0] : 0.0; fyi -= on ? r[1] : 0.0; fzi -= on ? r[2] : 0.0;
       txi += on ? r[3] : 0.0; tyi += on ? r[4] : 0.0; tzi += on ? r[5] : 0.0;
     }

@@ -92,14 +92,21 @@ class DemSystem {
   // cross-block entries by partner, with their records (kernels/contact.cpp).
   std::vector<double> hist_sx_, hist_sy_, hist_sz_;
   std::vector<std::uint8_t> touch_;
-  std::vector<std::int32_t> owner_, partner_, halo_pos_, halo_k_, near_, near_i_, near_j_, near_n_;
+  std::vector<std::int32_t> owner_, partner_, halo_pos_, near_, near_i_, near_j_, near_n_, near_halo_;
   // Near list (kernels::contact_near_list), made at the positions xr_, yr_, zr_: valid while the
   // largest displacement from there (near_disp_) is below half its margin.
   bool near_valid_ = false;
   double near_disp_ = 0.0;
   std::vector<double> xr_, yr_, zr_, blocks_r_;
+  // The near entries' state (history, flag), live between a near-list make and the next
+  // neighbour build: near_live_ (then the entries' own arrays are stale until a writeback).
+  std::vector<double> near_sx_, near_sy_, near_sz_;
+  std::vector<std::uint8_t> near_touch_;
+  bool near_live_ = false;
+  void near_writeback();
   std::vector<Index> halo_offset_;
   std::vector<double> halo_rec_;
+  double pass_stamp_ = 1.0;  // stamp of the current contact pass (halo records)
   Index block_ = 1024;
   int uniform_species_ = -1;
   std::vector<double> wall_sx_, wall_sy_, wall_sz_;  // [w * n + i]

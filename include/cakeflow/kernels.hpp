@@ -75,11 +75,16 @@ void neighbor_fill(const ParticleView& p, const Box& box, const BinGrid& g, cons
 // are cut into fixed blocks of `block` consecutive indices (a constant, never the thread count).
 // A pair whose owner and partner lie in one block is summed inside that block; for every other
 // entry, halo_pos[k] >= 0 is a slot in the halo list, which holds the entries by partner:
-// halo_k[halo_offset[j] .. halo_offset[j+1]) are the cross-block entries in which j is the
-// partner, and halo_rec[kHaloRecord * m ...] the force on the owner and the torque on the partner
-// of the pair in slot m. rev_k[rev_offset[j] .. rev_offset[j+1]) lists every entry in which j is
-// the partner (diagnostics).
-inline constexpr int kHaloRecord = 6;
+// slots halo_offset[j] .. halo_offset[j+1] are the cross-block entries in which j is the
+// partner, in entry order, and halo_rec[kHaloRecord * m ...] holds the force on the owner, the
+// torque on the partner and the stamp of the contact pass that wrote slot m (an older stamp: the
+// pair did not interact in this pass). rev_k[rev_offset[j] .. rev_offset[j+1]) lists every entry
+// in which j is the partner (diagnostics).
+//
+// The near list of a block (entries within a margin of interacting) is a compact copy: near[q]
+// is the entry, near_i/near_j its owner and partner, and ns*, ntouch, nhalo its history, flag and
+// halo slot while the copy is live; contact_near_writeback returns them to the entries.
+inline constexpr int kHaloRecord = 8;  // fx, fy, fz, tx, ty, tz, stamp, pad: one cache line
 
 struct PairView {
   Index n = 0;
@@ -98,11 +103,16 @@ struct PairView {
   std::int32_t* __restrict near = nullptr;    // per block: its near entries, from offset[first]
   std::int32_t* __restrict near_i = nullptr;  // ... their owners and partners, alongside (read in
   std::int32_t* __restrict near_j = nullptr;  //     order, not gathered by entry)
+  double* __restrict nsx = nullptr;            // ... their history, interaction flag and halo
+  double* __restrict nsy = nullptr;            //     slot (the live copy, see above)
+  double* __restrict nsz = nullptr;
+  std::uint8_t* __restrict ntouch = nullptr;
+  std::int32_t* __restrict nhalo = nullptr;
   std::int32_t* __restrict near_n = nullptr;  // per block: how many
   const std::int32_t* __restrict halo_pos = nullptr;
   const Index* __restrict halo_offset = nullptr;
-  const std::int32_t* __restrict halo_k = nullptr;
   double* __restrict halo_rec = nullptr;
+  double stamp = 1.0;  // this contact pass's stamp (above every earlier one since the list was built)
 };
 
 // Tangential displacement of particle i's wall contacts: [w * stride + i] (stride = n), so a
@@ -131,13 +141,17 @@ void contact_forces(const ParticleView& p, const PairView& pv, const WallHistory
 void contact_halo(const ParticleView& p, const PairView& pv, double kick_dt, double gx, double gy,
                   double gz);
 // The near list of every block (one writer per block): the entries whose pair is within
-// `margin` of interacting (gap < margin; in a liquid gap < margin + the lubrication range). Pass
-// 1 checks only these; the others are cleared here (not touching, no history). Valid while no
-// particle has moved margin / 2 since it was made: the positions it was made at go to x_ref (one
-// writer per particle), and kick_drift_blocks measures displacements from there.
+// `margin` of interacting (gap < margin; in a liquid gap < margin + the lubrication range),
+// copied with their state into the compact near arrays. Pass 1 works on these alone; the other
+// entries are cleared here (not touching, no history). Valid while no particle has moved
+// margin / 2 since it was made: the positions it was made at go to x_ref (one writer per
+// particle), and kick_drift_blocks measures displacements from there. `live`: the near arrays
+// hold the current state (written back to the entries first).
 void contact_near_list(const ParticleView& p, const PairView& pv, const Box& box,
-                       const LubricationSet& lub, double margin, double* x_ref, double* y_ref,
-                       double* z_ref);
+                       const LubricationSet& lub, double margin, bool live, double* x_ref,
+                       double* y_ref, double* z_ref);
+// Returns the near arrays' history and flags to their entries (one writer per block).
+void contact_near_writeback(const ParticleView& p, const PairView& pv);
 
 // History across a rebuild: pack the touching entries and wall contacts of each particle into its
 // slots (before the particles are re-sorted), unpack them by partner id into the new list.
