@@ -77,7 +77,10 @@ void BM_DemStepSettledBed(benchmark::State& state)
   double contacts = 0;
   for (int k : coord) contacts += k;
   contacts *= 0.5;
-  for (auto _ : state) dem.step();
+  // Steps in batches, as the case loops run them (DemSystem::advance: the end of each step is
+  // fused with the opening of the next; the last of a batch ends as step() does).
+  constexpr long kBatch = 50;
+  while (state.KeepRunningBatch(kBatch)) dem.advance(kBatch);
   const double n = static_cast<double>(dem.particles.size());
   state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * n));
   state.counters["particles"] = n;

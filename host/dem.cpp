@@ -94,6 +94,7 @@ kernels::PairView DemSystem::pair_view()
   v.halo_pos = device_ptr(halo_pos_.data());
   v.halo_offset = device_ptr(halo_offset_.data());
   v.halo_rec = device_ptr(halo_rec_.data());
+  v.hot = device_ptr(hot_.data());
   v.stamp = pass_stamp_;
   return v;
 }
@@ -131,7 +132,7 @@ void DemSystem::map_to_device(bool enter)
   op(hist_sx_), op(hist_sy_), op(hist_sz_), op(owner_), op(partner_), op(near_), op(near_i_), op(near_j_), op(near_n_), op(halo_pos_), op(halo_offset_), op(halo_rec_);
   op(near_sx_), op(near_sy_), op(near_sz_), op(near_touch_), op(near_halo_);
   op(wall_sx_), op(wall_sy_), op(wall_sz_), op(x0_), op(y0_), op(z0_), op(blocks_a_), op(blocks_b_);
-  op(xr_), op(yr_), op(zr_), op(blocks_r_);
+  op(xr_), op(yr_), op(zr_), op(blocks_r_), op(hot_);
 }
 
 void DemSystem::sync_host()
@@ -262,6 +263,8 @@ void DemSystem::build_neighbors()
   xr_ = x0_;
   yr_ = y0_;
   zr_ = z0_;
+  hot_.resize(std::max<Index>(1, n) * kernels::kHotRecord);
+  kernels::hot_pack(v, hot_.data());
   need_build_ = false;
   ++builds_;
   map_to_device(true);
@@ -285,7 +288,15 @@ bool DemSystem::block_maxima_exceed_skin()
   return 4.0 * m > skin * skin;  // moved more than skin / 2
 }
 
-void DemSystem::contact_passes(double kick_dt)
+kernels::DriftTrack DemSystem::drift_track()
+{
+  using device::device_ptr;
+  return {device_ptr(x0_.data()),       device_ptr(y0_.data()), device_ptr(z0_.data()),
+          device_ptr(blocks_a_.data()), device_ptr(xr_.data()), device_ptr(yr_.data()),
+          device_ptr(zr_.data()),       device_ptr(blocks_r_.data()), device_ptr(hot_.data())};
+}
+
+void DemSystem::contact_passes(double kick_dt, bool open_next)
 {
   const ParticleView v = particles.view();
   kernels::PairView pv = pair_view();
@@ -303,36 +314,56 @@ void DemSystem::contact_passes(double kick_dt)
   pass_stamp_ += 1.0;
   pv.stamp = pass_stamp_;
   kernels::contact_forces(v, pv, wall_history_view(), box, walls, table, dt, lubrication);
-  kernels::contact_halo(v, pv, kick_dt, gravity[0], gravity[1], gravity[2]);
+  if (open_next) {
+    kernels::contact_halo_step(v, pv, box, kick_dt, dt, gravity[0], gravity[1], gravity[2],
+                               drift_track());
+    opened_ = true;
+  } else {
+    kernels::contact_halo(v, pv, kick_dt, gravity[0], gravity[1], gravity[2]);
+  }
 }
 
 void DemSystem::compute_forces()
 {
   if (need_build_ || displacement_exceeds_skin()) build_neighbors();
+  else kernels::hot_pack(particles.view(), device::device_ptr(hot_.data()));  // after external edits
   near_valid_ = false;  // called after external edits too: remake the near list
+  opened_ = false;
   contact_passes(0.0);
   if (extra_forces) extra_forces(*this);
 }
 
-void DemSystem::step()
+bool DemSystem::opened_needs_build()
+{
+  if (particles.size() == 0) return false;
+  if (block_maxima_exceed_skin()) return true;
+  device::to_host(blocks_r_.data(), static_cast<Index>(blocks_r_.size()));
+  double m = 0.0;
+  for (double b : blocks_r_) m = std::max(m, b);
+  near_disp_ = std::sqrt(m);
+  return false;
+}
+
+void DemSystem::step() { step_impl(false); }
+
+void DemSystem::advance(long nsteps)
+{
+  for (long s = 0; s < nsteps; ++s) step_impl(s + 1 < nsteps && !extra_forces);
+}
+
+void DemSystem::step_impl(bool open_next)
 {
   ParticleView v = particles.view();
   const Index n = particles.size();
-  // Opening half-kick and drift; with a current list, in one pass with the skin check.
+  // Opening half-kick and drift (done already when the last step ended with them); with a
+  // current list, in one pass with the skin check.
   bool rebuild = need_build_ || static_cast<Index>(x0_.size()) != n;
-  if (!rebuild) {
-    kernels::kick_drift_blocks(v, box, 0.5 * dt, dt, gravity[0], gravity[1], gravity[2],
-                               device::device_ptr(x0_.data()), device::device_ptr(y0_.data()),
-                               device::device_ptr(z0_.data()), device::device_ptr(blocks_a_.data()),
-                               device::device_ptr(xr_.data()), device::device_ptr(yr_.data()),
-                               device::device_ptr(zr_.data()), device::device_ptr(blocks_r_.data()));
-    rebuild = n > 0 && block_maxima_exceed_skin();
-    if (!rebuild && n > 0) {
-      device::to_host(blocks_r_.data(), static_cast<Index>(blocks_r_.size()));
-      double m = 0.0;
-      for (double b : blocks_r_) m = std::max(m, b);
-      near_disp_ = std::sqrt(m);
-    }
+  if (opened_) {
+    opened_ = false;
+    rebuild = rebuild || opened_needs_build();
+  } else if (!rebuild) {
+    kernels::kick_drift_blocks(v, box, 0.5 * dt, dt, gravity[0], gravity[1], gravity[2], drift_track());
+    rebuild = opened_needs_build();
   } else {
     kernels::kick(v, 0.5 * dt, gravity[0], gravity[1], gravity[2]);
     kernels::drift(v, box, dt);
@@ -345,7 +376,7 @@ void DemSystem::step()
     extra_forces(*this);
     kernels::kick(particles.view(), 0.5 * dt, gravity[0], gravity[1], gravity[2]);
   } else {
-    contact_passes(0.5 * dt);
+    contact_passes(0.5 * dt, open_next);
   }
   ++steps_;
   time_ = time_origin_ + (steps_ - steps_origin_) * dt;  // no drift from summing dt

@@ -103,7 +103,14 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
                                  std::to_string(fluid->stable_dt(c.courant)) + " s at t = " +
                                  std::to_string(dem.time()) + " s (Eq. 2.66); reduce time.fluid_dt");
     }
-    dem.step();
+    // The steps up to the next fluid step, output, check or the end in one batch (advance fuses
+    // the end of each step with the opening of the next).
+    const long k0 = dem.steps_done();
+    long batch = std::min({series_every - k0 % series_every, check_every - k0 % check_every,
+                           snap_every - k0 % snap_every, ckpt_every - k0 % ckpt_every});
+    if (coupling) batch = std::min(batch, n_c - (k0 - s0) % n_c);
+    batch = std::max(1L, std::min(batch, std::lround((c.end - dem.time()) / c.dt)));
+    dem.advance(batch);
     const long k = dem.steps_done();
     if (k % series_every == 0 || k % check_every == 0) {
       const StepStats e = dem.energies();

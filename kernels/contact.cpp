@@ -5,7 +5,7 @@
 //                   distance of every pair of its near list (interacting(): SIMD lanes); the
 //                   touching pairs go into a short run (a Chunk, on the stack), and when the run
 //                   is full the contact law of Eqs. 2.36-2.56 is evaluated over it at once
-//                   (law_run: SIMD lanes, the pairs' state gathered from the particle arrays);
+//                   (law_run: SIMD lanes, the pairs' state gathered from the hot records);
 //                   then the run's forces are added: to both particles when the partner is in
 //                   the block, to the owner and the pair's stamped halo record otherwise. Walls
 //                   are added per particle.
@@ -23,6 +23,7 @@
 #include "cakeflow/kernels.hpp"
 #include "contact_law.hpp"
 #include "geometry.hpp"
+#include "halo.hpp"
 #include "lubrication_law.hpp"
 
 namespace cakeflow::kernels {
@@ -78,14 +79,15 @@ struct Chunk {
 // The particle state a pair reads, as plain pointers in registers (copied from the views once
 // per loop, so the stores of a loop body cannot make the compiler reload them).
 struct State {
-  const double *x, *y, *z, *rad, *mass, *vx, *vy, *vz, *wx, *wy, *wz;
+  const double* hot;
   const std::int32_t *owner, *partner;
   Wrap wrap;
-  State(const ParticleView& p, const PairView& pv, const Wrap& w)
-      : x(p.x), y(p.y), z(p.z), rad(p.radius), mass(p.mass), vx(p.vx), vy(p.vy), vz(p.vz),
-        wx(p.wx), wy(p.wy), wz(p.wz), owner(pv.owner), partner(pv.partner), wrap(w)
+  State(const ParticleView&, const PairView& pv, const Wrap& w)
+      : hot(pv.hot), owner(pv.owner), partner(pv.partner), wrap(w)
   {
   }
+  // Field f of particle i's hot record.
+  double at(int i, int f) const { return hot[kHotRecord * static_cast<Index>(i) + f]; }
 };
 
 // Minimum-image separation d = x_i - x_j of a pair and the radii.
@@ -94,8 +96,8 @@ struct Separation {
 };
 __attribute__((always_inline)) inline Separation separation(const State& st, int i, int j)
 {
-  return {st.wrap(st.x[i] - st.x[j], 0), st.wrap(st.y[i] - st.y[j], 1),
-          st.wrap(st.z[i] - st.z[j], 2), st.rad[i], st.rad[j]};
+  return {st.wrap(st.at(i, kHotX) - st.at(j, kHotX), 0), st.wrap(st.at(i, kHotY) - st.at(j, kHotY), 1),
+          st.wrap(st.at(i, kHotZ) - st.at(j, kHotZ), 2), st.at(i, kHotR), st.at(j, kHotR)};
 }
 
 // Distance check (Eq. 2.36: delta > 0; in a liquid also the lubrication range of Eq. 2.34) of
@@ -151,7 +153,7 @@ __attribute__((always_inline)) inline Kinematics kinematics(const State& st, int
   g.rj = d.rj;
   g.dist = std::sqrt(d.dx * d.dx + d.dy * d.dy + d.dz * d.dz);
   // 1 / |d|, R* and m* from one reciprocal: the divider bounds the SIMD law.
-  const double mi = st.mass[i], mj = st.mass[j];
+  const double mi = st.at(i, kHotM), mj = st.at(j, kHotM);
   const double msum = mi + mj;
   const double q = 1.0 / (g.dist * rsum * msum);
   const double inv = rsum * msum * q;
@@ -161,12 +163,12 @@ __attribute__((always_inline)) inline Kinematics kinematics(const State& st, int
   g.delta = rsum - g.dist;
   g.r_eff = d.ri * d.rj * (msum * g.dist * q);  // r_i r_j / (r_i + r_j)
   g.m_eff = mi * mj * (rsum * g.dist * q);      // m_i m_j / (m_i + m_j)
-  const double wxi = st.wx[i], wyi = st.wy[i], wzi = st.wz[i];
-  const double wxj = st.wx[j], wyj = st.wy[j], wzj = st.wz[j];
+  const double wxi = st.at(i, kHotWx), wyi = st.at(i, kHotWy), wzi = st.at(i, kHotWz);
+  const double wxj = st.at(j, kHotWx), wyj = st.at(j, kHotWy), wzj = st.at(j, kHotWz);
   const double wsx = d.ri * wxi + d.rj * wxj, wsy = d.ri * wyi + d.rj * wyj, wsz = d.ri * wzi + d.rj * wzj;
-  g.vrx = st.vx[i] - st.vx[j] - (wsy * g.nz - wsz * g.ny);
-  g.vry = st.vy[i] - st.vy[j] - (wsz * g.nx - wsx * g.nz);
-  g.vrz = st.vz[i] - st.vz[j] - (wsx * g.ny - wsy * g.nx);
+  g.vrx = st.at(i, kHotVx) - st.at(j, kHotVx) - (wsy * g.nz - wsz * g.ny);
+  g.vry = st.at(i, kHotVy) - st.at(j, kHotVy) - (wsz * g.nx - wsx * g.nz);
+  g.vrz = st.at(i, kHotVz) - st.at(j, kHotVz) - (wsx * g.ny - wsy * g.nx);
   g.wrx = wxi - wxj;
   g.wry = wyi - wyj;
   g.wrz = wzi - wzj;
@@ -186,7 +188,7 @@ __attribute__((always_inline)) inline void store(Chunk& __restrict c, int m, con
 
 // Eqs. 2.36-2.56 for every pair of a run of touching pairs (dry). The loop body is the law of one
 // pair, free of branches, so the compiler maps consecutive pairs onto SIMD lanes; the particles'
-// state and the stored history come in by index (gathers).
+// hot records and the stored history come in by index (gathers).
 template <bool Uniform>
 __attribute__((always_inline)) inline void law_loop(const ParticleView& p, const PairView& pv,
                                                     const Wrap& wrap, const ContactTable& tab,
@@ -297,14 +299,15 @@ inline void flush_run(const ParticleView& p, const PairView& pv, const Wrap& wra
 
 // Particle-wall contacts of particle i: the same law with the wall's own material pair,
 // R* = R_i, m* = m_i; in a liquid Eq. 2.34 sphere-wall before and through the roughness overlap.
-inline void wall_forces(const ParticleView& p, const WallHistoryView& wh, const WallSet& walls,
+inline void wall_forces(const ParticleView& p, const PairView& pv, const WallHistoryView& wh, const WallSet& walls,
                         const ContactTable& tab, double dt, bool lube,
                         const lubrication::LubricationParams& lp, Index i)
 {
   double fxi = 0, fyi = 0, fzi = 0, txi = 0, tyi = 0, tzi = 0;
-  const double xi = p.x[i], yi = p.y[i], zi = p.z[i], ri = p.radius[i];
-  const double vxi = p.vx[i], vyi = p.vy[i], vzi = p.vz[i];
-  const double wxi = p.wx[i], wyi = p.wy[i], wzi = p.wz[i];
+  const double* __restrict hr = pv.hot + kHotRecord * i;
+  const double xi = hr[kHotX], yi = hr[kHotY], zi = hr[kHotZ], ri = hr[kHotR];
+  const double vxi = hr[kHotVx], vyi = hr[kHotVy], vzi = hr[kHotVz];
+  const double wxi = hr[kHotWx], wyi = hr[kHotWy], wzi = hr[kHotWz];
   for (int w = 0; w < walls.n; ++w) {
     const Index s = w * wh.stride + i;
     const double nx = walls.nx[w], ny = walls.ny[w], nz = walls.nz[w];
@@ -325,7 +328,7 @@ inline void wall_forces(const ParticleView& p, const WallHistoryView& wh, const 
     const double vrz = vzi - (wsx * ny - wsy * nx);
     double sx = wh.sx[s], sy = wh.sy[s], sz = wh.sz[s];
     const PairForce pf = hertz_mindlin(tab.at(p.species[i], walls.material[w]), nx, ny, nz, delta,
-                                       ri, p.mass[i], ri, 0.0, vrx, vry, vrz, wxi, wyi, wzi, dt, sx,
+                                       ri, hr[kHotM], ri, 0.0, vrx, vry, vrz, wxi, wyi, wzi, dt, sx,
                                        sy, sz);
     wh.sx[s] = sx; wh.sy[s] = sy; wh.sz[s] = sz;
     fxi += pf.fx; fyi += pf.fy; fzi += pf.fz;
@@ -355,7 +358,7 @@ void contact_forces(const ParticleView& p, const PairView& pv, const WallHistory
   parallel_for((n + bs - 1) / bs, [=](Index b) {
     const Index i0 = b * bs, i1 = i0 + bs < n ? i0 + bs : n;
     // Walls first: they set f and t of the block's particles; the pairs then add to them.
-    for (Index i = i0; i < i1; ++i) wall_forces(p, wh, walls, tab, dt, lube, lp, i);
+    for (Index i = i0; i < i1; ++i) wall_forces(p, pv, wh, walls, tab, dt, lube, lp, i);
     std::uint8_t* __restrict touch = pv.ntouch;
     Chunk c;
     int cnt = 0;
@@ -464,18 +467,9 @@ void contact_halo(const ParticleView& p, const PairView& pv, double kick_dt, dou
 {
   const Index n = p.n;
   parallel_for(n, [=](Index i) {
-    // Newton's third law for pairs owned in another block: -f and the partner torque of every
-    // halo record of i written in this pass (an older one is stale: skipped, not zeroed).
-    const double stamp = pv.stamp;
-    double fxi = 0, fyi = 0, fzi = 0, txi = 0, tyi = 0, tzi = 0;
-    for (Index m = pv.halo_offset[i]; m < pv.halo_offset[i + 1]; ++m) {
-      const double* __restrict r = pv.halo_rec + m * kHaloRecord;
-      const bool on = r[6] == stamp;
-      fxi -= on ? r[0] : 0.0; fyi -= on ? r[1] : 0.0; fzi -= on ? r[2] : 0.0;
-      txi += on ? r[3] : 0.0; tyi += on ? r[4] : 0.0; tzi += on ? r[5] : 0.0;
-    }
-    const double fx = p.fx[i] + fxi, fy = p.fy[i] + fyi, fz = p.fz[i] + fzi;
-    const double tx = p.tx[i] + txi, ty = p.ty[i] + tyi, tz = p.tz[i] + tzi;
+    const HaloSum h = halo_sum(pv, i);
+    const double fx = p.fx[i] + h.fx, fy = p.fy[i] + h.fy, fz = p.fz[i] + h.fz;
+    const double tx = p.tx[i] + h.tx, ty = p.ty[i] + h.ty, tz = p.tz[i] + h.tz;
     p.fx[i] = fx; p.fy[i] = fy; p.fz[i] = fz;
     p.tx[i] = tx; p.ty[i] = ty; p.tz[i] = tz;
     if (kick_dt != 0.0) {  // closing half-kick of velocity Verlet (Eqs. 2.32, 2.33), as kick()
@@ -488,6 +482,16 @@ void contact_halo(const ParticleView& p, const PairView& pv, double kick_dt, dou
       p.wy[i] += kick_dt * ty * ii;
       p.wz[i] += kick_dt * tz * ii;
     }
+  });
+}
+
+void hot_pack(const ParticleView& p, double* hot)
+{
+  parallel_for(p.n, [=](Index i) {
+    double* __restrict r = hot + kHotRecord * i;
+    r[kHotX] = p.x[i]; r[kHotY] = p.y[i]; r[kHotZ] = p.z[i]; r[kHotR] = p.radius[i];
+    r[kHotVx] = p.vx[i]; r[kHotVy] = p.vy[i]; r[kHotVz] = p.vz[i]; r[kHotM] = p.mass[i];
+    r[kHotWx] = p.wx[i]; r[kHotWy] = p.wy[i]; r[kHotWz] = p.wz[i]; r[11] = 0.0;
   });
 }
 

@@ -6,6 +6,7 @@
 
 #include "cakeflow/kernels.hpp"
 #include "geometry.hpp"
+#include "halo.hpp"
 
 namespace cakeflow::kernels {
 
@@ -58,39 +59,14 @@ inline double moved2(double dx, double dy, double dz, const double* half, const 
 CAKEFLOW_KERNEL_END
 }  // namespace
 
-void kick_drift_blocks(const ParticleView& p, const Box& box, double dt_k, double dt, double gx,
-                       double gy, double gz, const double* x0, const double* y0, const double* z0,
-                       double* block_max, const double* xr, const double* yr, const double* zr,
-                       double* block_max_ref)
-{
-  const Index n = p.n;
-  const Index nb = reduction_blocks(n);
-  parallel_for(nb, [=](Index b) {
-    double* __restrict x = p.x;
-    double* __restrict y = p.y;
-    double* __restrict z = p.z;
-    double* __restrict vx = p.vx;
-    double* __restrict vy = p.vy;
-    double* __restrict vz = p.vz;
-    double* __restrict wx = p.wx;
-    double* __restrict wy = p.wy;
-    double* __restrict wz = p.wz;
-    const double* __restrict fx = p.fx;
-    const double* __restrict fy = p.fy;
-    const double* __restrict fz = p.fz;
-    const double* __restrict tx = p.tx;
-    const double* __restrict ty = p.ty;
-    const double* __restrict tz = p.tz;
-    const double* __restrict inv_mass = p.inv_mass;
-    const double* __restrict inv_inertia = p.inv_inertia;
-    const double* __restrict ax = x0;
-    const double* __restrict ay = y0;
-    const double* __restrict az = z0;
-    const double* __restrict bx = xr;
-    const double* __restrict by = yr;
-    const double* __restrict bz = zr;
-    // Box constants; a wall axis gets infinite bounds, so the selects below leave it alone.
-    double lo[3], hi[3], len[3], half[3];
+namespace {
+CAKEFLOW_KERNEL_BEGIN
+// Box constants for the drift and the displacements; a wall axis gets infinite bounds, so the
+// selects leave it alone.
+struct DriftBox {
+  double lo[3], hi[3], len[3], half[3];
+  explicit DriftBox(const Box& box)
+  {
     for (int a = 0; a < 3; ++a) {
       const bool per = box.periodic[a] != 0;
       len[a] = box.len[a];
@@ -98,36 +74,94 @@ void kick_drift_blocks(const ParticleView& p, const Box& box, double dt_k, doubl
       hi[a] = per ? box.lo[a] + box.len[a] : __builtin_inf();
       half[a] = per ? 0.5 * box.len[a] : __builtin_inf();
     }
+  }
+};
+
+// The opening half-kick (Eqs. 2.32, 2.33, exactly as kick()) and the drift of particle i under
+// force (fx, fy, fz) and torque (tx, ty, tz), from velocities (vx, ..., wz); writes the new state
+// to the SoA arrays and the hot record, and raises the block's displacement maxima (since the last
+// neighbour build, as max_displacement2_blocks(), and since the near list was made).
+__attribute__((always_inline)) inline void open_step(const ParticleView& p, const DriftBox& bx,
+                                                     const DriftTrack& tr, Index i, double dt_k,
+                                                     double dt, double gx, double gy, double gz,
+                                                     double fx, double fy, double fz, double tx,
+                                                     double ty, double tz, double vx, double vy,
+                                                     double vz, double wx, double wy, double wz,
+                                                     double& m, double& mr)
+{
+  const double im = p.inv_mass[i];
+  const double vxi = vx + dt_k * (fx * im + gx);
+  const double vyi = vy + dt_k * (fy * im + gy);
+  const double vzi = vz + dt_k * (fz * im + gz);
+  const double ii = p.inv_inertia[i];
+  const double wxi = wx + dt_k * tx * ii;
+  const double wyi = wy + dt_k * ty * ii;
+  const double wzi = wz + dt_k * tz * ii;
+  // The drift; a centre inside the box moves far less than the box in a step, so one conditional
+  // shift wraps it (as wrap_position does).
+  double xi = p.x[i] + dt * vxi, yi = p.y[i] + dt * vyi, zi = p.z[i] + dt * vzi;
+  xi = xi < bx.lo[0] ? xi + bx.len[0] : (xi >= bx.hi[0] ? xi - bx.len[0] : xi);
+  yi = yi < bx.lo[1] ? yi + bx.len[1] : (yi >= bx.hi[1] ? yi - bx.len[1] : yi);
+  zi = zi < bx.lo[2] ? zi + bx.len[2] : (zi >= bx.hi[2] ? zi - bx.len[2] : zi);
+  p.vx[i] = vxi; p.vy[i] = vyi; p.vz[i] = vzi;
+  p.wx[i] = wxi; p.wy[i] = wyi; p.wz[i] = wzi;
+  p.x[i] = xi; p.y[i] = yi; p.z[i] = zi;
+  double* __restrict h = tr.hot + kHotRecord * i;
+  h[kHotX] = xi; h[kHotY] = yi; h[kHotZ] = zi;
+  h[kHotVx] = vxi; h[kHotVy] = vyi; h[kHotVz] = vzi;
+  h[kHotWx] = wxi; h[kHotWy] = wyi; h[kHotWz] = wzi;
+  const double d2 = moved2(xi - tr.x0[i], yi - tr.y0[i], zi - tr.z0[i], bx.half, bx.len);
+  const double e2 = moved2(xi - tr.xr[i], yi - tr.yr[i], zi - tr.zr[i], bx.half, bx.len);
+  m = d2 > m ? d2 : m;
+  mr = e2 > mr ? e2 : mr;
+}
+CAKEFLOW_KERNEL_END
+}  // namespace
+
+void kick_drift_blocks(const ParticleView& p, const Box& box, double dt_k, double dt, double gx,
+                       double gy, double gz, const DriftTrack& track)
+{
+  const Index n = p.n;
+  const Index nb = reduction_blocks(n);
+  const DriftBox bx(box);
+  parallel_for(nb, [=](Index b) {
     double m = 0.0, mr = 0.0;
     const Index end = (b + 1) * kReductionBlock < n ? (b + 1) * kReductionBlock : n;
-#pragma omp simd reduction(max : m, mr)
+    for (Index i = b * kReductionBlock; i < end; ++i)
+      open_step(p, bx, track, i, dt_k, dt, gx, gy, gz, p.fx[i], p.fy[i], p.fz[i], p.tx[i], p.ty[i],
+                p.tz[i], p.vx[i], p.vy[i], p.vz[i], p.wx[i], p.wy[i], p.wz[i], m, mr);
+    track.block_max[b] = m;
+    track.block_max_ref[b] = mr;
+  });
+}
+
+void contact_halo_step(const ParticleView& p, const PairView& pv, const Box& box, double kick_dt,
+                       double dt, double gx, double gy, double gz, const DriftTrack& track)
+{
+  const Index n = p.n;
+  const Index nb = reduction_blocks(n);
+  const DriftBox bx(box);
+  parallel_for(nb, [=](Index b) {
+    double m = 0.0, mr = 0.0;
+    const Index end = (b + 1) * kReductionBlock < n ? (b + 1) * kReductionBlock : n;
     for (Index i = b * kReductionBlock; i < end; ++i) {
-      // Eqs. 2.32, 2.33: the opening half-kick, exactly as kick().
-      const double im = inv_mass[i];
-      const double vxi = vx[i] + dt_k * (fx[i] * im + gx);
-      const double vyi = vy[i] + dt_k * (fy[i] * im + gy);
-      const double vzi = vz[i] + dt_k * (fz[i] * im + gz);
-      vx[i] = vxi; vy[i] = vyi; vz[i] = vzi;
-      const double ii = inv_inertia[i];
-      wx[i] += dt_k * tx[i] * ii;
-      wy[i] += dt_k * ty[i] * ii;
-      wz[i] += dt_k * tz[i] * ii;
-      // The drift; a centre inside the box moves far less than the box in a step, so one
-      // conditional shift wraps it (as wrap_position does).
-      double xi = x[i] + dt * vxi, yi = y[i] + dt * vyi, zi = z[i] + dt * vzi;
-      xi = xi < lo[0] ? xi + len[0] : (xi >= hi[0] ? xi - len[0] : xi);
-      yi = yi < lo[1] ? yi + len[1] : (yi >= hi[1] ? yi - len[1] : yi);
-      zi = zi < lo[2] ? zi + len[2] : (zi >= hi[2] ? zi - len[2] : zi);
-      x[i] = xi; y[i] = yi; z[i] = zi;
-      // Squared displacements (minimum image) since the last neighbour build, as
-      // max_displacement2_blocks(), and since the contact near list was made.
-      const double d2 = moved2(xi - ax[i], yi - ay[i], zi - az[i], half, len);
-      const double e2 = moved2(xi - bx[i], yi - by[i], zi - bz[i], half, len);
-      m = d2 > m ? d2 : m;
-      mr = e2 > mr ? e2 : mr;
+      // The total force and torque (contact_halo), the closing half-kick (as contact_halo), then
+      // the next step's opening half-kick and drift with the same force.
+      const HaloSum h = halo_sum(pv, i);
+      const double fx = p.fx[i] + h.fx, fy = p.fy[i] + h.fy, fz = p.fz[i] + h.fz;
+      const double tx = p.tx[i] + h.tx, ty = p.ty[i] + h.ty, tz = p.tz[i] + h.tz;
+      const double im = p.inv_mass[i], ii = p.inv_inertia[i];
+      const double vx = p.vx[i] + kick_dt * (fx * im + gx);
+      const double vy = p.vy[i] + kick_dt * (fy * im + gy);
+      const double vz = p.vz[i] + kick_dt * (fz * im + gz);
+      const double wx = p.wx[i] + kick_dt * tx * ii;
+      const double wy = p.wy[i] + kick_dt * ty * ii;
+      const double wz = p.wz[i] + kick_dt * tz * ii;
+      open_step(p, bx, track, i, kick_dt, dt, gx, gy, gz, fx, fy, fz, tx, ty, tz, vx, vy, vz, wx,
+                wy, wz, m, mr);
     }
-    block_max[b] = m;
-    block_max_ref[b] = mr;
+    track.block_max[b] = m;
+    track.block_max_ref[b] = mr;
   });
 }
 

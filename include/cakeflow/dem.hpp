@@ -3,13 +3,34 @@
 #pragma once
 
 #include <cstdint>
+#include <cstddef>
 #include <functional>
+#include <new>
 #include <vector>
 
 #include "cakeflow/kernels.hpp"
 #include "cakeflow/particles.hpp"
 
 namespace cakeflow {
+
+// Allocates on `Align`-byte boundaries (the hot records start on a cache line).
+template <class T, std::size_t Align>
+struct AlignedAllocator {
+  using value_type = T;
+  template <class U>
+  struct rebind {
+    using other = AlignedAllocator<U, Align>;
+  };
+  AlignedAllocator() = default;
+  template <class U>
+  AlignedAllocator(const AlignedAllocator<U, Align>&) noexcept {}
+  T* allocate(std::size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t(Align))); }
+  void deallocate(T* p, std::size_t) noexcept { ::operator delete(p, std::align_val_t(Align)); }
+  template <class U>
+  bool operator==(const AlignedAllocator<U, Align>&) const noexcept { return true; }
+  template <class U>
+  bool operator!=(const AlignedAllocator<U, Align>&) const noexcept { return false; }
+};
 
 struct StepStats {
   double ke_trans = 0.0;
@@ -44,6 +65,12 @@ class DemSystem {
   // `extra_forces`, if set, adds non-contact forces (fluid coupling) after the contact pass.
   void step();
   std::function<void(DemSystem&)> extra_forces;
+  // `nsteps` steps, the same as calling step() nsteps times (bitwise), but each step without
+  // extra_forces ends in one pass with the next one's opening half-kick and drift
+  // (kernels::contact_halo_step), so the particle state is streamed twice per step, not three
+  // times. Nothing can observe the particles between those steps; afterwards they are as after
+  // step().
+  void advance(long nsteps);
 
   // Diagnostics (host reductions over fixed blocks: deterministic).
   StepStats energies();
@@ -78,8 +105,14 @@ class DemSystem {
   void map_to_device(bool enter);
   bool displacement_exceeds_skin();
   bool block_maxima_exceed_skin();
-  // Contact passes; kick_dt != 0 fuses the closing half-kick into the second one.
-  void contact_passes(double kick_dt);
+  // Contact passes; kick_dt != 0 fuses the closing half-kick into the second one, and
+  // open_next also the next step's opening half-kick and drift (then opened_ is set).
+  void contact_passes(double kick_dt, bool open_next = false);
+  void step_impl(bool open_next);
+  // After an opening half-kick and drift: whether the skin is used up (else near_disp_ is set).
+  bool opened_needs_build();
+  kernels::DriftTrack drift_track();
+  bool opened_ = false;  // this step's opening half-kick and drift are done (advance)
 
   BinGrid grid_;
   std::vector<int> cell_rank_;  // Morton order of the bins (grid_.rank)
@@ -106,6 +139,8 @@ class DemSystem {
   void near_writeback();
   std::vector<Index> halo_offset_;
   std::vector<double> halo_rec_;
+  // The hot records (kernels::kHotRecord per particle), on cache-line boundaries.
+  std::vector<double, AlignedAllocator<double, 64>> hot_;
   double pass_stamp_ = 1.0;  // stamp of the current contact pass (halo records)
   Index block_ = 1024;
   int uniform_species_ = -1;

@@ -86,6 +86,14 @@ void neighbor_fill(const ParticleView& p, const Box& box, const BinGrid& g, cons
 // halo slot while the copy is live; contact_near_writeback returns them to the entries.
 inline constexpr int kHaloRecord = 8;  // fx, fy, fz, tx, ty, tz, stamp, pad: one cache line
 
+// The particles' hot record: what the contact pass reads of a particle, kHotRecord doubles from
+// hot[kHotRecord * i] (x, y, z, r, vx, vy, vz, m, wx, wy, wz, pad), kept in step with the SoA arrays
+// by the pass that moves the particles (kick_drift_blocks, contact_halo_step) or by hot_pack. A
+// partner then costs the contact pass two adjacent cache lines instead of one line in each of
+// eleven arrays, and a block streams one record array instead of eleven.
+inline constexpr int kHotRecord = 12;
+enum HotField : int { kHotX = 0, kHotY, kHotZ, kHotR, kHotVx, kHotVy, kHotVz, kHotM, kHotWx, kHotWy, kHotWz };
+
 struct PairView {
   Index n = 0;
   Index block = 1;
@@ -112,6 +120,7 @@ struct PairView {
   const std::int32_t* __restrict halo_pos = nullptr;
   const Index* __restrict halo_offset = nullptr;
   double* __restrict halo_rec = nullptr;
+  const double* __restrict hot = nullptr;  // the particles' hot records (kHotRecord)
   double stamp = 1.0;  // this contact pass's stamp (above every earlier one since the list was built)
 };
 
@@ -140,6 +149,8 @@ void contact_forces(const ParticleView& p, const PairView& pv, const WallHistory
                     const LubricationSet& lub);
 void contact_halo(const ParticleView& p, const PairView& pv, double kick_dt, double gx, double gy,
                   double gz);
+// Fills the hot records from the SoA arrays (one writer per particle).
+void hot_pack(const ParticleView& p, double* hot);
 // The near list of every block (one writer per block): the entries whose pair is within
 // `margin` of interacting (gap < margin; in a liquid gap < margin + the lubrication range),
 // copied with their state into the compact near arrays. Pass 1 works on these alone; the other
@@ -173,10 +184,23 @@ void drift(const ParticleView& p, const Box& box, double dt);
 // The opening half of a step in one pass: kick(dt_k), drift(dt), and per-block maxima of the
 // squared displacement since the last neighbour build (as max_displacement2_blocks), and the
 // same from the positions x_ref the contact near list was made at.
+// The moved particles' hot records are written alongside.
+struct DriftTrack {
+  const double *x0, *y0, *z0;  // positions at the last neighbour build
+  double* block_max;           // out: per block, max |x - x0|^2
+  const double *xr, *yr, *zr;  // positions the near list was made at
+  double* block_max_ref;       // out: per block, max |x - xr|^2
+  double* hot;                 // out: the hot records (kHotRecord)
+};
 void kick_drift_blocks(const ParticleView& p, const Box& box, double dt_k, double dt, double gx,
-                       double gy, double gz, const double* x0, const double* y0, const double* z0,
-                       double* block_max, const double* xr, const double* yr, const double* zr,
-                       double* block_max_ref);
+                       double gy, double gz, const DriftTrack& track);
+// The end of one step and the opening of the next in one pass over the particles (by reduction
+// block): the halo sums of contact_halo (f and t are not stored: the next contact pass sets
+// them), the closing half-kick kick_dt of this step, then exactly kick_drift_blocks(kick_dt, dt)
+// of the next. The end-of-step velocities are never stored, so only a step with no observer
+// after it (DemSystem::advance) ends this way.
+void contact_halo_step(const ParticleView& p, const PairView& pv, const Box& box, double kick_dt,
+                       double dt, double gx, double gy, double gz, const DriftTrack& track);
 // Per-block maxima of the squared displacement since the last neighbour build (min image).
 void max_displacement2_blocks(const ParticleView& p, const Box& box, const double* x0,
                               const double* y0, const double* z0, double* block_max);
