@@ -70,7 +70,7 @@ void BM_DemStepSettledBed(benchmark::State& state)
   DemSystem dem;
   if (const char* b = std::getenv("CAKEFLOW_CONTACT_BLOCK")) dem.contact_block = std::atol(b);
   replicate(c, bed, static_cast<int>(state.range(0)), dem);
-  for (int k = 0; k < 200; ++k) dem.step();  // let the copied bed re-seat its history
+  dem.advance(200);  // let the copied bed re-seat its history
   std::vector<int> coord;
   std::vector<double> ovl;
   dem.contact_stats(coord, ovl);

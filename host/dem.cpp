@@ -111,8 +111,16 @@ void DemSystem::near_writeback()
   if (near_live_ && have_list_) kernels::contact_near_writeback(particles.view(), pair_view());
 }
 
+void DemSystem::hot_sync()
+{
+  if (!hot_ahead_) return;
+  kernels::hot_unpack(particles.view(), device::device_ptr(hot_.data()));
+  hot_ahead_ = false;
+}
+
 void DemSystem::pack_history()
 {
+  hot_sync();
   near_writeback();
   if (have_list_)
     kernels::history_pack(particles.view(), pair_view(), wall_history_view(), walls.n, particles.slot_view());
@@ -137,6 +145,7 @@ void DemSystem::map_to_device(bool enter)
 
 void DemSystem::sync_host()
 {
+  hot_sync();
   if (!device::present()) return;
   near_writeback();
   particles.to_host();
@@ -318,8 +327,10 @@ void DemSystem::contact_passes(double kick_dt, bool open_next)
     kernels::contact_halo_step(v, pv, box, kick_dt, dt, gravity[0], gravity[1], gravity[2],
                                drift_track());
     opened_ = true;
+    hot_ahead_ = true;
   } else {
-    kernels::contact_halo(v, pv, kick_dt, gravity[0], gravity[1], gravity[2]);
+    kernels::contact_halo(v, pv, kick_dt, gravity[0], gravity[1], gravity[2], hot_ahead_);
+    hot_ahead_ = false;
   }
 }
 
@@ -368,7 +379,10 @@ void DemSystem::step_impl(bool open_next)
     kernels::kick(v, 0.5 * dt, gravity[0], gravity[1], gravity[2]);
     kernels::drift(v, box, dt);
   }
-  if (rebuild) build_neighbors();
+  if (rebuild) {
+    hot_sync();  // the re-sort moves the SoA arrays
+    build_neighbors();
+  }
   // Forces, then the closing half-kick: fused into the last contact pass unless non-contact
   // forces (fluid coupling) still have to be added.
   if (extra_forces) {

@@ -439,10 +439,20 @@ void contact_near_list(const ParticleView& p, const PairView& pv, const Box& box
     pv.near_n[b] = static_cast<std::int32_t>(m);
     // The positions the list was made at: displacements are measured from here.
     for (Index i = i0; i < i1; ++i) {
-      x_ref[i] = p.x[i];
-      y_ref[i] = p.y[i];
-      z_ref[i] = p.z[i];
+      x_ref[i] = pv.hot[kHotRecord * i + kHotX];
+      y_ref[i] = pv.hot[kHotRecord * i + kHotY];
+      z_ref[i] = pv.hot[kHotRecord * i + kHotZ];
     }
+  });
+}
+
+void hot_unpack(const ParticleView& p, const double* hot)
+{
+  parallel_for(p.n, [=](Index i) {
+    const double* __restrict r = hot + kHotRecord * i;
+    p.x[i] = r[kHotX]; p.y[i] = r[kHotY]; p.z[i] = r[kHotZ];
+    p.vx[i] = r[kHotVx]; p.vy[i] = r[kHotVy]; p.vz[i] = r[kHotVz];
+    p.wx[i] = r[kHotWx]; p.wy[i] = r[kHotWy]; p.wz[i] = r[kHotWz];
   });
 }
 
@@ -463,10 +473,16 @@ void contact_near_writeback(const ParticleView& p, const PairView& pv)
 }
 
 void contact_halo(const ParticleView& p, const PairView& pv, double kick_dt, double gx, double gy,
-                  double gz)
+                  double gz, bool from_hot)
 {
   const Index n = p.n;
   parallel_for(n, [=](Index i) {
+    if (from_hot) {  // the hot records are ahead of the SoA copies (contact_halo_step)
+      const double* __restrict r = pv.hot + kHotRecord * i;
+      p.x[i] = r[kHotX]; p.y[i] = r[kHotY]; p.z[i] = r[kHotZ];
+      p.vx[i] = r[kHotVx]; p.vy[i] = r[kHotVy]; p.vz[i] = r[kHotVz];
+      p.wx[i] = r[kHotWx]; p.wy[i] = r[kHotWy]; p.wz[i] = r[kHotWz];
+    }
     const HaloSum h = halo_sum(pv, i);
     const double fx = p.fx[i] + h.fx, fy = p.fy[i] + h.fy, fz = p.fz[i] + h.fz;
     const double tx = p.tx[i] + h.tx, ty = p.ty[i] + h.ty, tz = p.tz[i] + h.tz;

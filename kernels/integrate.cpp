@@ -78,16 +78,18 @@ struct DriftBox {
 };
 
 // The opening half-kick (Eqs. 2.32, 2.33, exactly as kick()) and the drift of particle i under
-// force (fx, fy, fz) and torque (tx, ty, tz), from velocities (vx, ..., wz); writes the new state
-// to the SoA arrays and the hot record, and raises the block's displacement maxima (since the last
+// force (fx, fy, fz) and torque (tx, ty, tz), from position (x, y, z) and velocities (vx, ..., wz);
+// writes the new state to the hot record (and with WriteSoA to the SoA arrays), and raises the block's displacement maxima (since the last
 // neighbour build, as max_displacement2_blocks(), and since the near list was made).
+template <bool WriteSoA>
 __attribute__((always_inline)) inline void open_step(const ParticleView& p, const DriftBox& bx,
                                                      const DriftTrack& tr, Index i, double dt_k,
                                                      double dt, double gx, double gy, double gz,
                                                      double fx, double fy, double fz, double tx,
-                                                     double ty, double tz, double vx, double vy,
-                                                     double vz, double wx, double wy, double wz,
-                                                     double& m, double& mr)
+                                                     double ty, double tz, double x, double y,
+                                                     double z, double vx, double vy, double vz,
+                                                     double wx, double wy, double wz, double& m,
+                                                     double& mr)
 {
   const double im = p.inv_mass[i];
   const double vxi = vx + dt_k * (fx * im + gx);
@@ -99,13 +101,15 @@ __attribute__((always_inline)) inline void open_step(const ParticleView& p, cons
   const double wzi = wz + dt_k * tz * ii;
   // The drift; a centre inside the box moves far less than the box in a step, so one conditional
   // shift wraps it (as wrap_position does).
-  double xi = p.x[i] + dt * vxi, yi = p.y[i] + dt * vyi, zi = p.z[i] + dt * vzi;
+  double xi = x + dt * vxi, yi = y + dt * vyi, zi = z + dt * vzi;
   xi = xi < bx.lo[0] ? xi + bx.len[0] : (xi >= bx.hi[0] ? xi - bx.len[0] : xi);
   yi = yi < bx.lo[1] ? yi + bx.len[1] : (yi >= bx.hi[1] ? yi - bx.len[1] : yi);
   zi = zi < bx.lo[2] ? zi + bx.len[2] : (zi >= bx.hi[2] ? zi - bx.len[2] : zi);
-  p.vx[i] = vxi; p.vy[i] = vyi; p.vz[i] = vzi;
-  p.wx[i] = wxi; p.wy[i] = wyi; p.wz[i] = wzi;
-  p.x[i] = xi; p.y[i] = yi; p.z[i] = zi;
+  if (WriteSoA) {
+    p.vx[i] = vxi; p.vy[i] = vyi; p.vz[i] = vzi;
+    p.wx[i] = wxi; p.wy[i] = wyi; p.wz[i] = wzi;
+    p.x[i] = xi; p.y[i] = yi; p.z[i] = zi;
+  }
   double* __restrict h = tr.hot + kHotRecord * i;
   h[kHotX] = xi; h[kHotY] = yi; h[kHotZ] = zi;
   h[kHotVx] = vxi; h[kHotVy] = vyi; h[kHotVz] = vzi;
@@ -128,8 +132,9 @@ void kick_drift_blocks(const ParticleView& p, const Box& box, double dt_k, doubl
     double m = 0.0, mr = 0.0;
     const Index end = (b + 1) * kReductionBlock < n ? (b + 1) * kReductionBlock : n;
     for (Index i = b * kReductionBlock; i < end; ++i)
-      open_step(p, bx, track, i, dt_k, dt, gx, gy, gz, p.fx[i], p.fy[i], p.fz[i], p.tx[i], p.ty[i],
-                p.tz[i], p.vx[i], p.vy[i], p.vz[i], p.wx[i], p.wy[i], p.wz[i], m, mr);
+      open_step<true>(p, bx, track, i, dt_k, dt, gx, gy, gz, p.fx[i], p.fy[i], p.fz[i], p.tx[i],
+                      p.ty[i], p.tz[i], p.x[i], p.y[i], p.z[i], p.vx[i], p.vy[i], p.vz[i], p.wx[i],
+                      p.wy[i], p.wz[i], m, mr);
     track.block_max[b] = m;
     track.block_max_ref[b] = mr;
   });
@@ -147,18 +152,21 @@ void contact_halo_step(const ParticleView& p, const PairView& pv, const Box& box
     for (Index i = b * kReductionBlock; i < end; ++i) {
       // The total force and torque (contact_halo), the closing half-kick (as contact_halo), then
       // the next step's opening half-kick and drift with the same force.
+      // The state comes from the hot record and goes back only there (DriftTrack: the SoA
+      // copies of x, v, w are behind until hot_unpack or the closing contact_halo).
       const HaloSum h = halo_sum(pv, i);
       const double fx = p.fx[i] + h.fx, fy = p.fy[i] + h.fy, fz = p.fz[i] + h.fz;
       const double tx = p.tx[i] + h.tx, ty = p.ty[i] + h.ty, tz = p.tz[i] + h.tz;
       const double im = p.inv_mass[i], ii = p.inv_inertia[i];
-      const double vx = p.vx[i] + kick_dt * (fx * im + gx);
-      const double vy = p.vy[i] + kick_dt * (fy * im + gy);
-      const double vz = p.vz[i] + kick_dt * (fz * im + gz);
-      const double wx = p.wx[i] + kick_dt * tx * ii;
-      const double wy = p.wy[i] + kick_dt * ty * ii;
-      const double wz = p.wz[i] + kick_dt * tz * ii;
-      open_step(p, bx, track, i, kick_dt, dt, gx, gy, gz, fx, fy, fz, tx, ty, tz, vx, vy, vz, wx,
-                wy, wz, m, mr);
+      const double* __restrict r = track.hot + kHotRecord * i;
+      const double vx = r[kHotVx] + kick_dt * (fx * im + gx);
+      const double vy = r[kHotVy] + kick_dt * (fy * im + gy);
+      const double vz = r[kHotVz] + kick_dt * (fz * im + gz);
+      const double wx = r[kHotWx] + kick_dt * tx * ii;
+      const double wy = r[kHotWy] + kick_dt * ty * ii;
+      const double wz = r[kHotWz] + kick_dt * tz * ii;
+      open_step<false>(p, bx, track, i, kick_dt, dt, gx, gy, gz, fx, fy, fz, tx, ty, tz,
+                       r[kHotX], r[kHotY], r[kHotZ], vx, vy, vz, wx, wy, wz, m, mr);
     }
     track.block_max[b] = m;
     track.block_max_ref[b] = mr;

@@ -138,8 +138,10 @@ struct RunResult {
   std::vector<double> state;  // x y z vx vy vz wx wy wz per particle, ordered by id
 };
 
-// `block` and `margin` set DemSystem::contact_block and near_margin (0: the defaults).
-RunResult run_gas(int threads, Index block = 0, double margin = 0.0, long steps = kSteps)
+// `block` and `margin` set DemSystem::contact_block and near_margin (0: the defaults); batch > 0
+// runs the steps through DemSystem::advance in batches of that many (no per-step observation).
+RunResult run_gas(int threads, Index block = 0, double margin = 0.0, long steps = kSteps,
+                  long batch = 0)
 {
   omp_set_num_threads(threads);
   DemSystem dem;
@@ -153,7 +155,8 @@ RunResult run_gas(int threads, Index block = 0, double margin = 0.0, long steps 
   // A touching pair absent from the previous step's set is a new collision.
   const auto t0 = std::chrono::steady_clock::now();
   std::set<std::pair<Id, Id>> active = contact_pairs(dem), now;
-  for (long k = 0; k < steps; ++k) {
+  for (long k = 0; k < steps && batch > 0; k += batch) dem.advance(std::min(batch, steps - k));
+  for (long k = 0; k < steps && batch <= 0; ++k) {
     dem.step();
     now = contact_pairs(dem);
     for (const auto& pr : now)
@@ -281,4 +284,22 @@ TEST(Momentum, NearListMarginChangesNoResult)
   EXPECT_GT(def.collisions, kN);
   EXPECT_EQ(differing_components(def, wide), 0) << "margin 1 m";
   EXPECT_EQ(differing_components(def, tight), 0) << "margin 1 nm";
+}
+
+// DemSystem::advance fuses the end of each step with the opening of the next and keeps the state
+// in the hot records between them; it must be the same computation as step() after step(), to the
+// last bit, through neighbour rebuilds inside a batch and for batches of any length. Tolerance:
+// none.
+TEST(Momentum, AdvanceInBatchesEqualsSingleSteps)
+{
+  const int saved = omp_get_max_threads();
+  const RunResult single = run_gas(2);
+  const RunResult odd = run_gas(2, 0, 0.0, kSteps, 173);
+  const RunResult whole = run_gas(1, 0, 0.0, kSteps, kSteps);
+  omp_set_num_threads(saved);
+  EXPECT_GT(single.builds, 2) << "rebuilds must fall inside batches";
+  EXPECT_EQ(odd.builds, single.builds);
+  EXPECT_EQ(whole.builds, single.builds);
+  EXPECT_EQ(differing_components(single, odd), 0) << "batches of 173 steps";
+  EXPECT_EQ(differing_components(single, whole), 0) << "one batch of every step, 1 thread";
 }

@@ -113,6 +113,8 @@ class DemSystem {
   bool opened_needs_build();
   kernels::DriftTrack drift_track();
   bool opened_ = false;  // this step's opening half-kick and drift are done (advance)
+  bool hot_ahead_ = false;  // the hot records hold x, v, w; the SoA copies are behind
+  void hot_sync();          // brings the SoA copies up (hot_unpack) if they are behind
 
   BinGrid grid_;
   std::vector<int> cell_rank_;  // Morton order of the bins (grid_.rank)

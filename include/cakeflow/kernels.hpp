@@ -147,10 +147,13 @@ struct WallHistoryView {
 void contact_forces(const ParticleView& p, const PairView& pv, const WallHistoryView& wh,
                     const Box& box, const WallSet& walls, const ContactTable& tab, double dt,
                     const LubricationSet& lub);
+// from_hot: the hot records are ahead of the SoA arrays (after contact_halo_step); x, v, w are
+// copied from them first.
 void contact_halo(const ParticleView& p, const PairView& pv, double kick_dt, double gx, double gy,
-                  double gz);
-// Fills the hot records from the SoA arrays (one writer per particle).
+                  double gz, bool from_hot = false);
+// Fills the hot records from the SoA arrays, and back (x, v, w) (one writer per particle).
 void hot_pack(const ParticleView& p, double* hot);
+void hot_unpack(const ParticleView& p, const double* hot);
 // The near list of every block (one writer per block): the entries whose pair is within
 // `margin` of interacting (gap < margin; in a liquid gap < margin + the lubrication range),
 // copied with their state into the compact near arrays. Pass 1 works on these alone; the other
@@ -197,8 +200,10 @@ void kick_drift_blocks(const ParticleView& p, const Box& box, double dt_k, doubl
 // The end of one step and the opening of the next in one pass over the particles (by reduction
 // block): the halo sums of contact_halo (f and t are not stored: the next contact pass sets
 // them), the closing half-kick kick_dt of this step, then exactly kick_drift_blocks(kick_dt, dt)
-// of the next. The end-of-step velocities are never stored, so only a step with no observer
-// after it (DemSystem::advance) ends this way.
+// of the next. The state is read from and written to the hot records only: the SoA x, v, w stay
+// behind (hot_unpack, or contact_halo with from_hot, brings them up), and the end-of-step
+// velocities are never stored, so only a step with no observer after it (DemSystem::advance)
+// ends this way.
 void contact_halo_step(const ParticleView& p, const PairView& pv, const Box& box, double kick_dt,
                        double dt, double gx, double gy, double gz, const DriftTrack& track);
 // Per-block maxima of the squared displacement since the last neighbour build (min image).
