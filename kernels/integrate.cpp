@@ -122,54 +122,55 @@ __attribute__((always_inline)) inline void open_step(const ParticleView& p, cons
 CAKEFLOW_KERNEL_END
 }  // namespace
 
+namespace {
+// Runs per(i, m, mr) over the particles by reduction block, then stores each block's maxima of
+// the squared displacements (m: since the neighbour build, mr: since the near list was made).
+template <class PerParticle>
+void drift_blocks(Index n, const DriftTrack& track, PerParticle per)
+{
+  parallel_for(reduction_blocks(n), [=](Index b) {
+    double m = 0.0, mr = 0.0;
+    const Index end = (b + 1) * kReductionBlock < n ? (b + 1) * kReductionBlock : n;
+    for (Index i = b * kReductionBlock; i < end; ++i) per(i, m, mr);
+    track.block_max[b] = m;
+    track.block_max_ref[b] = mr;
+  });
+}
+}  // namespace
+
 void kick_drift_blocks(const ParticleView& p, const Box& box, double dt_k, double dt, double gx,
                        double gy, double gz, const DriftTrack& track)
 {
-  const Index n = p.n;
-  const Index nb = reduction_blocks(n);
   const DriftBox bx(box);
-  parallel_for(nb, [=](Index b) {
-    double m = 0.0, mr = 0.0;
-    const Index end = (b + 1) * kReductionBlock < n ? (b + 1) * kReductionBlock : n;
-    for (Index i = b * kReductionBlock; i < end; ++i)
-      open_step<true>(p, bx, track, i, dt_k, dt, gx, gy, gz, p.fx[i], p.fy[i], p.fz[i], p.tx[i],
-                      p.ty[i], p.tz[i], p.x[i], p.y[i], p.z[i], p.vx[i], p.vy[i], p.vz[i], p.wx[i],
-                      p.wy[i], p.wz[i], m, mr);
-    track.block_max[b] = m;
-    track.block_max_ref[b] = mr;
+  drift_blocks(p.n, track, [=](Index i, double& m, double& mr) {
+    open_step<true>(p, bx, track, i, dt_k, dt, gx, gy, gz, p.fx[i], p.fy[i], p.fz[i], p.tx[i],
+                    p.ty[i], p.tz[i], p.x[i], p.y[i], p.z[i], p.vx[i], p.vy[i], p.vz[i], p.wx[i],
+                    p.wy[i], p.wz[i], m, mr);
   });
 }
 
 void contact_halo_step(const ParticleView& p, const PairView& pv, const Box& box, double kick_dt,
                        double dt, double gx, double gy, double gz, const DriftTrack& track)
 {
-  const Index n = p.n;
-  const Index nb = reduction_blocks(n);
   const DriftBox bx(box);
-  parallel_for(nb, [=](Index b) {
-    double m = 0.0, mr = 0.0;
-    const Index end = (b + 1) * kReductionBlock < n ? (b + 1) * kReductionBlock : n;
-    for (Index i = b * kReductionBlock; i < end; ++i) {
-      // The total force and torque (contact_halo), the closing half-kick (as contact_halo), then
-      // the next step's opening half-kick and drift with the same force.
-      // The state comes from the hot record and goes back only there (DriftTrack: the SoA
-      // copies of x, v, w are behind until hot_unpack or the closing contact_halo).
-      const HaloSum h = halo_sum(pv, i);
-      const double fx = p.fx[i] + h.fx, fy = p.fy[i] + h.fy, fz = p.fz[i] + h.fz;
-      const double tx = p.tx[i] + h.tx, ty = p.ty[i] + h.ty, tz = p.tz[i] + h.tz;
-      const double im = p.inv_mass[i], ii = p.inv_inertia[i];
-      const double* __restrict r = track.hot + kHotRecord * i;
-      const double vx = r[kHotVx] + kick_dt * (fx * im + gx);
-      const double vy = r[kHotVy] + kick_dt * (fy * im + gy);
-      const double vz = r[kHotVz] + kick_dt * (fz * im + gz);
-      const double wx = r[kHotWx] + kick_dt * tx * ii;
-      const double wy = r[kHotWy] + kick_dt * ty * ii;
-      const double wz = r[kHotWz] + kick_dt * tz * ii;
-      open_step<false>(p, bx, track, i, kick_dt, dt, gx, gy, gz, fx, fy, fz, tx, ty, tz,
-                       r[kHotX], r[kHotY], r[kHotZ], vx, vy, vz, wx, wy, wz, m, mr);
-    }
-    track.block_max[b] = m;
-    track.block_max_ref[b] = mr;
+  drift_blocks(p.n, track, [=](Index i, double& m, double& mr) {
+    // The total force and torque (contact_halo), the closing half-kick (as contact_halo), then
+    // the next step's opening half-kick and drift with the same force. The state comes from the
+    // hot record and goes back only there (the SoA copies of x, v, w are behind until
+    // hot_unpack or the closing contact_halo).
+    const HaloSum h = halo_sum(pv, i);
+    const double fx = p.fx[i] + h.fx, fy = p.fy[i] + h.fy, fz = p.fz[i] + h.fz;
+    const double tx = p.tx[i] + h.tx, ty = p.ty[i] + h.ty, tz = p.tz[i] + h.tz;
+    const double im = p.inv_mass[i], ii = p.inv_inertia[i];
+    const double* __restrict r = track.hot + kHotRecord * i;
+    const double vx = r[kHotVx] + kick_dt * (fx * im + gx);
+    const double vy = r[kHotVy] + kick_dt * (fy * im + gy);
+    const double vz = r[kHotVz] + kick_dt * (fz * im + gz);
+    const double wx = r[kHotWx] + kick_dt * tx * ii;
+    const double wy = r[kHotWy] + kick_dt * ty * ii;
+    const double wz = r[kHotWz] + kick_dt * tz * ii;
+    open_step<false>(p, bx, track, i, kick_dt, dt, gx, gy, gz, fx, fy, fz, tx, ty, tz, r[kHotX],
+                     r[kHotY], r[kHotZ], vx, vy, vz, wx, wy, wz, m, mr);
   });
 }
 
