@@ -35,10 +35,10 @@ Coupling::Coupling(DemSystem& dem, FluidSolver& fluid, const DragParams& d, int 
     if (rmax >= fluid.grid.h[a])
       throw std::runtime_error("fluid cell size " + std::to_string(fluid.grid.h[a]) +
                                " m is not larger than the largest particle radius");
-  dem.extra_forces = [this](DemSystem& s) {
-    kernels::add_fluid_forces(s.particles.view(), particle_view(), drag);
-  };
+  dem.fluid_forces = particle_view();
 }
+
+Coupling::~Coupling() { dem_.fluid_forces = ParticleFluidView{}; }
 
 ParticleFluidView Coupling::particle_view()
 {

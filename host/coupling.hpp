@@ -8,8 +8,9 @@
 //     each cell (Eq. 2.75 split);
 //  3. advance the fluid (FluidSolver::step);
 //  4. sample the new fluid (velocity, void fraction, <d>, grad p - div tau) at the particles and
-//     freeze it for the N_c DEM steps that follow, in which DemSystem::extra_forces adds the drag
-//     (re-evaluated at every DEM step) and the pressure / stress force (Eqs. 2.8-2.10).
+//     freeze it for the N_c DEM steps that follow, whose closing contact passes add the drag
+//     (re-evaluated at every DEM step, DemSystem::fluid_forces) and the pressure / stress force
+//     (Eqs. 2.8-2.10).
 // The fluid receives -sum(drag) through the same coefficients the particles use.
 #pragma once
 
@@ -24,6 +25,9 @@ namespace cakeflow {
 class Coupling {
  public:
   Coupling(DemSystem& dem, FluidSolver& fluid, const DragParams& drag, int big_species);
+  ~Coupling();
+  Coupling(const Coupling&) = delete;
+  Coupling& operator=(const Coupling&) = delete;
 
   // Steps 1-4 above for a fluid step dt_f; call before the N_c DEM steps of the interval.
   void fluid_step(double dt_f);

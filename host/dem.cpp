@@ -140,7 +140,7 @@ void DemSystem::map_to_device(bool enter)
   op(hist_sx_), op(hist_sy_), op(hist_sz_), op(owner_), op(partner_), op(near_), op(near_i_), op(near_j_), op(near_n_), op(halo_pos_), op(halo_offset_), op(halo_rec_);
   op(near_sx_), op(near_sy_), op(near_sz_), op(near_touch_), op(near_halo_);
   op(wall_sx_), op(wall_sy_), op(wall_sz_), op(x0_), op(y0_), op(z0_), op(blocks_a_), op(blocks_b_);
-  op(xr_), op(yr_), op(zr_), op(blocks_r_), op(hot_);
+  op(xr_), op(yr_), op(zr_), op(blocks_m_), op(blocks_r_), op(hot_);
 }
 
 void DemSystem::sync_host()
@@ -268,7 +268,8 @@ void DemSystem::build_neighbors()
   z0_ = particles.z;
   blocks_a_.assign(reduction_blocks(n), 0.0);
   blocks_b_.assign(reduction_blocks(n), 0.0);
-  blocks_r_.assign(reduction_blocks(n), 0.0);
+  blocks_m_.assign(max_blocks(n), 0.0);
+  blocks_r_.assign(max_blocks(n), 0.0);
   xr_ = x0_;
   yr_ = y0_;
   zr_ = z0_;
@@ -285,15 +286,15 @@ bool DemSystem::displacement_exceeds_skin()
   if (n == 0) return false;
   kernels::max_displacement2_blocks(particles.view(), box, device::device_ptr(x0_.data()),
                                     device::device_ptr(y0_.data()), device::device_ptr(z0_.data()),
-                                    device::device_ptr(blocks_a_.data()));
+                                    device::device_ptr(blocks_m_.data()));
   return block_maxima_exceed_skin();
 }
 
 bool DemSystem::block_maxima_exceed_skin()
 {
-  device::to_host(blocks_a_.data(), static_cast<Index>(blocks_a_.size()));
+  device::to_host(blocks_m_.data(), static_cast<Index>(blocks_m_.size()));
   double m = 0.0;
-  for (double b : blocks_a_) m = std::max(m, b);
+  for (double b : blocks_m_) m = std::max(m, b);
   return 4.0 * m > skin * skin;  // moved more than skin / 2
 }
 
@@ -301,7 +302,7 @@ kernels::DriftTrack DemSystem::drift_track()
 {
   using device::device_ptr;
   return {device_ptr(x0_.data()),       device_ptr(y0_.data()), device_ptr(z0_.data()),
-          device_ptr(blocks_a_.data()), device_ptr(xr_.data()), device_ptr(yr_.data()),
+          device_ptr(blocks_m_.data()), device_ptr(xr_.data()), device_ptr(yr_.data()),
           device_ptr(zr_.data()),       device_ptr(blocks_r_.data()), device_ptr(hot_.data())};
 }
 
@@ -325,11 +326,11 @@ void DemSystem::contact_passes(double kick_dt, bool open_next)
   kernels::contact_forces(v, pv, wall_history_view(), box, walls, table, dt, lubrication);
   if (open_next) {
     kernels::contact_halo_step(v, pv, box, kick_dt, dt, gravity[0], gravity[1], gravity[2],
-                               drift_track());
+                               drift_track(), fluid_forces);
     opened_ = true;
     hot_ahead_ = true;
   } else {
-    kernels::contact_halo(v, pv, kick_dt, gravity[0], gravity[1], gravity[2], hot_ahead_);
+    kernels::contact_halo(v, pv, kick_dt, gravity[0], gravity[1], gravity[2], hot_ahead_, fluid_forces);
     hot_ahead_ = false;
   }
 }
@@ -341,7 +342,6 @@ void DemSystem::compute_forces()
   near_valid_ = false;  // called after external edits too: remake the near list
   opened_ = false;
   contact_passes(0.0);
-  if (extra_forces) extra_forces(*this);
 }
 
 bool DemSystem::opened_needs_build()
@@ -359,7 +359,7 @@ void DemSystem::step() { step_impl(false); }
 
 void DemSystem::advance(long nsteps)
 {
-  for (long s = 0; s < nsteps; ++s) step_impl(s + 1 < nsteps && !extra_forces);
+  for (long s = 0; s < nsteps; ++s) step_impl(s + 1 < nsteps);
 }
 
 void DemSystem::step_impl(bool open_next)
@@ -383,15 +383,9 @@ void DemSystem::step_impl(bool open_next)
     hot_sync();  // the re-sort moves the SoA arrays
     build_neighbors();
   }
-  // Forces, then the closing half-kick: fused into the last contact pass unless non-contact
-  // forces (fluid coupling) still have to be added.
-  if (extra_forces) {
-    contact_passes(0.0);
-    extra_forces(*this);
-    kernels::kick(particles.view(), 0.5 * dt, gravity[0], gravity[1], gravity[2]);
-  } else {
-    contact_passes(0.5 * dt, open_next);
-  }
+  // Forces (contact, and the fluid's in a coupled run), then the closing half-kick, fused into
+  // the last contact pass.
+  contact_passes(0.5 * dt, open_next);
   ++steps_;
   time_ = time_origin_ + (steps_ - steps_origin_) * dt;  // no drift from summing dt
 }

@@ -67,7 +67,7 @@ ExperimentResult run_settling(const Case& c, const RunOptions& opt)
   while (t < c.end * (1 - 1e-12)) {
     coupling.fluid_step(dt_f);
     ++fluid_steps;
-    for (long s = 0; s < nc; ++s) dem.step();
+    dem.advance(nc);
     steps += nc;
     t = dem.time();
     dem.sync_host();

@@ -98,7 +98,7 @@ ExperimentResult run_suspension(const Case& c, const RunOptions& opt)
       coupling.fy[id] -= vp * G[1];
       coupling.fz[id] -= vp * G[2];
     }
-    for (long s = 0; s < nc; ++s) dem.step();
+    dem.advance(nc);
     steps += nc;
     t = dem.time();
     dem.sync_host();

@@ -473,8 +473,10 @@ void contact_near_writeback(const ParticleView& p, const PairView& pv)
 }
 
 void contact_halo(const ParticleView& p, const PairView& pv, double kick_dt, double gx, double gy,
-                  double gz, bool from_hot)
+                  double gz, bool from_hot, const ParticleFluidView& fluid)
 {
+  const ParticleFluidView pf = fluid;
+  const bool coupled = pf.beta != nullptr;
   const Index n = p.n;
   parallel_for(n, [=](Index i) {
     if (from_hot) {  // the hot records are ahead of the SoA copies (contact_halo_step)
@@ -484,8 +486,12 @@ void contact_halo(const ParticleView& p, const PairView& pv, double kick_dt, dou
       p.wx[i] = r[kHotWx]; p.wy[i] = r[kHotWy]; p.wz[i] = r[kHotWz];
     }
     const HaloSum h = halo_sum(pv, i);
-    const double fx = p.fx[i] + h.fx, fy = p.fy[i] + h.fy, fz = p.fz[i] + h.fz;
+    double fx = p.fx[i] + h.fx, fy = p.fy[i] + h.fy, fz = p.fz[i] + h.fz;
     const double tx = p.tx[i] + h.tx, ty = p.ty[i] + h.ty, tz = p.tz[i] + h.tz;
+    if (coupled) {  // drag at the half-step velocity, pressure gradient and stress (Eqs. 2.8-2.16)
+      const FluidForce ff = fluid_force(pf, p.id[i], p.vx[i], p.vy[i], p.vz[i]);
+      fx += ff.x; fy += ff.y; fz += ff.z;
+    }
     p.fx[i] = fx; p.fy[i] = fy; p.fz[i] = fz;
     p.tx[i] = tx; p.ty[i] = ty; p.tz[i] = tz;
     if (kick_dt != 0.0) {  // closing half-kick of velocity Verlet (Eqs. 2.32, 2.33), as kick()

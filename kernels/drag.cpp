@@ -59,18 +59,4 @@ void drag_coefficients(const ParticleView& p, const ParticleFluidView& pf, const
   });
 }
 
-void add_fluid_forces(const ParticleView& p, const ParticleFluidView& pf, const DragParams&)
-{
-  parallel_for(p.n, [=](Index i) {
-    const Id id = p.id[i];
-    const double sx = pf.ux[id] - p.vx[i], sy = pf.uy[id] - p.vy[i], sz = pf.uz[id] - p.vz[i];
-    // Drag at the current velocity with the coefficient of the fluid step; pressure gradient and
-    // stress (Eqs. 2.8-2.9) as sampled.
-    const double b = pf.beta[id];
-    p.fx[i] += b * sx + pf.fx[id];
-    p.fy[i] += b * sy + pf.fy[id];
-    p.fz[i] += b * sz + pf.fz[id];
-  });
-}
-
 }  // namespace cakeflow::kernels

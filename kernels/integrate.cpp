@@ -123,15 +123,15 @@ CAKEFLOW_KERNEL_END
 }  // namespace
 
 namespace {
-// Runs per(i, m, mr) over the particles by reduction block, then stores each block's maxima of
+// Runs per(i, m, mr) over the particles by kMaxBlock block, then stores each block's maxima of
 // the squared displacements (m: since the neighbour build, mr: since the near list was made).
 template <class PerParticle>
 void drift_blocks(Index n, const DriftTrack& track, PerParticle per)
 {
-  parallel_for(reduction_blocks(n), [=](Index b) {
+  parallel_for(max_blocks(n), [=](Index b) {
     double m = 0.0, mr = 0.0;
-    const Index end = (b + 1) * kReductionBlock < n ? (b + 1) * kReductionBlock : n;
-    for (Index i = b * kReductionBlock; i < end; ++i) per(i, m, mr);
+    const Index end = (b + 1) * kMaxBlock < n ? (b + 1) * kMaxBlock : n;
+    for (Index i = b * kMaxBlock; i < end; ++i) per(i, m, mr);
     track.block_max[b] = m;
     track.block_max_ref[b] = mr;
   });
@@ -150,19 +150,26 @@ void kick_drift_blocks(const ParticleView& p, const Box& box, double dt_k, doubl
 }
 
 void contact_halo_step(const ParticleView& p, const PairView& pv, const Box& box, double kick_dt,
-                       double dt, double gx, double gy, double gz, const DriftTrack& track)
+                       double dt, double gx, double gy, double gz, const DriftTrack& track,
+                       const ParticleFluidView& fluid)
 {
   const DriftBox bx(box);
+  const ParticleFluidView pf = fluid;
+  const bool coupled = pf.beta != nullptr;
   drift_blocks(p.n, track, [=](Index i, double& m, double& mr) {
     // The total force and torque (contact_halo), the closing half-kick (as contact_halo), then
     // the next step's opening half-kick and drift with the same force. The state comes from the
     // hot record and goes back only there (the SoA copies of x, v, w are behind until
     // hot_unpack or the closing contact_halo).
     const HaloSum h = halo_sum(pv, i);
-    const double fx = p.fx[i] + h.fx, fy = p.fy[i] + h.fy, fz = p.fz[i] + h.fz;
+    double fx = p.fx[i] + h.fx, fy = p.fy[i] + h.fy, fz = p.fz[i] + h.fz;
     const double tx = p.tx[i] + h.tx, ty = p.ty[i] + h.ty, tz = p.tz[i] + h.tz;
     const double im = p.inv_mass[i], ii = p.inv_inertia[i];
     const double* __restrict r = track.hot + kHotRecord * i;
+    if (coupled) {  // as contact_halo: the fluid force at the half-step velocity
+      const FluidForce ff = fluid_force(pf, p.id[i], r[kHotVx], r[kHotVy], r[kHotVz]);
+      fx += ff.x; fy += ff.y; fz += ff.z;
+    }
     const double vx = r[kHotVx] + kick_dt * (fx * im + gx);
     const double vy = r[kHotVy] + kick_dt * (fy * im + gy);
     const double vz = r[kHotVz] + kick_dt * (fz * im + gz);
@@ -178,11 +185,10 @@ void max_displacement2_blocks(const ParticleView& p, const Box& box, const doubl
                               const double* y0, const double* z0, double* block_max)
 {
   const Index n = p.n;
-  const Index nb = reduction_blocks(n);
-  parallel_for(nb, [=](Index b) {
+  parallel_for(max_blocks(n), [=](Index b) {
     double m = 0.0;
-    const Index end = (b + 1) * kReductionBlock < n ? (b + 1) * kReductionBlock : n;
-    for (Index i = b * kReductionBlock; i < end; ++i) {
+    const Index end = (b + 1) * kMaxBlock < n ? (b + 1) * kMaxBlock : n;
+    for (Index i = b * kMaxBlock; i < end; ++i) {
       // Both centres are inside the box, so the minimum image is one conditional shift.
       const double dx = min_image(p.x[i] - x0[i], box, 0);
       const double dy = min_image(p.y[i] - y0[i], box, 1);

@@ -141,13 +141,35 @@ struct RunResult {
 // `block` and `margin` set DemSystem::contact_block and near_margin (0: the defaults); batch > 0
 // runs the steps through DemSystem::advance in batches of that many (no per-step observation).
 RunResult run_gas(int threads, Index block = 0, double margin = 0.0, long steps = kSteps,
-                  long batch = 0)
+                  long batch = 0, bool fluid = false)
 {
   omp_set_num_threads(threads);
   DemSystem dem;
   dem.contact_block = block;
   dem.near_margin = margin;
   build_gas(dem);
+  // fluid: a frozen fluid as a coupling leaves it between fluid steps (by particle id): a shear
+  // flow, a drag coefficient per particle and a constant pressure-gradient force.
+  std::vector<double> fl[7];
+  if (fluid) {
+    const std::size_t n = dem.particles.size();
+    for (auto& a : fl) a.assign(n, 0.0);
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto id = static_cast<std::size_t>(dem.particles.id[i]);
+      const double m = dem.particles.mass[i];
+      fl[0][id] = 0.05 * std::sin(1e3 * dem.particles.z[i]);  // u_x [m/s]
+      fl[2][id] = -0.02;                                       // u_z
+      fl[3][id] = 2e-7 * m / 3e-4;                             // f_x [N]
+      fl[6][id] = m / 5e-3;                                    // beta: response time 5 ms [kg/s]
+    }
+    dem.fluid_forces.ux = fl[0].data();
+    dem.fluid_forces.uy = fl[1].data();
+    dem.fluid_forces.uz = fl[2].data();
+    dem.fluid_forces.fx = fl[3].data();
+    dem.fluid_forces.fy = fl[4].data();
+    dem.fluid_forces.fz = fl[5].data();
+    dem.fluid_forces.beta = fl[6].data();
+  }
   RunResult r;
   r.start = momentum(dem.particles);
   StepStats e0 = dem.energies();
@@ -300,6 +322,22 @@ TEST(Momentum, AdvanceInBatchesEqualsSingleSteps)
   EXPECT_GT(single.builds, 2) << "rebuilds must fall inside batches";
   EXPECT_EQ(odd.builds, single.builds);
   EXPECT_EQ(whole.builds, single.builds);
+  EXPECT_EQ(differing_components(single, odd), 0) << "batches of 173 steps";
+  EXPECT_EQ(differing_components(single, whole), 0) << "one batch of every step, 1 thread";
+}
+
+// The same with fluid forces (a coupled run between two fluid steps): the drag at the half-step
+// velocity joins the contact force in the pass that ends each step, fused or not. Tolerance: none.
+TEST(Momentum, AdvanceInBatchesEqualsSingleStepsWithFluidForces)
+{
+  const int saved = omp_get_max_threads();
+  const RunResult dry = run_gas(2);
+  const RunResult single = run_gas(2, 0, 0.0, kSteps, 0, true);
+  const RunResult odd = run_gas(2, 0, 0.0, kSteps, 173, true);
+  const RunResult whole = run_gas(1, 0, 0.0, kSteps, kSteps, true);
+  omp_set_num_threads(saved);
+  EXPECT_GT(differing_components(dry, single), 0) << "the fluid forces must act";
+  EXPECT_GT(single.builds, 2) << "rebuilds must fall inside batches";
   EXPECT_EQ(differing_components(single, odd), 0) << "batches of 173 steps";
   EXPECT_EQ(differing_components(single, whole), 0) << "one batch of every step, 1 thread";
 }

@@ -71,6 +71,7 @@ int main(int argc, char** argv)
     const Case c = load_case(std::string(CAKEFLOW_SOURCE_DIR) + "/cases/collision_liquid.toml", sets);
     RunOptions o;
     o.quiet = true;
+    o.threads = 1;  // one sphere: a second thread only adds a barrier to every kernel
     o.out_dir = out + "/restitution_" + std::to_string(k++);
     const std::string s = run_case(c, o);
     const double e = key(s, "restitution"), st = key(s, "stokes_number"), e37 = key(s, "stokes_restitution");

@@ -37,6 +37,23 @@ struct ParticleFluidView {
   double* __restrict beta = nullptr;   // drag coefficient: f_d = beta (u - v) [kg/s]
 };
 
+CAKEFLOW_KERNEL_BEGIN
+struct FluidForce {
+  double x, y, z;
+};
+// The fluid force on a particle of id `id` at velocity v against the frozen fluid (sec. 2.3.2-2.3.4):
+// drag beta (u - v) with the coefficient of the last fluid step (Eqs. 2.10-2.16 / 2.31), plus the
+// sampled pressure-gradient and viscous-stress force (Eqs. 2.8, 2.9). The contact pass that ends a
+// DEM step adds it to the contact force (kernels::contact_halo, contact_halo_step) at the half-step
+// velocity, before the closing half-kick.
+inline FluidForce fluid_force(const ParticleFluidView& pf, Id id, double vx, double vy, double vz)
+{
+  const double b = pf.beta[id];
+  return {b * (pf.ux[id] - vx) + pf.fx[id], b * (pf.uy[id] - vy) + pf.fy[id],
+          b * (pf.uz[id] - vz) + pf.fz[id]};
+}
+CAKEFLOW_KERNEL_END
+
 // Drag closure and fluid properties for the particle forces.
 enum class DragLaw : int { Beetstra = 0, Ergun = 1, ErgunFand = 2, DiFelice = 3, Gidaspow = 4 };
 struct DragParams {
@@ -81,10 +98,6 @@ void sample_fluid(const ParticleView& p, const FluidGrid& g, bool linear, const 
 // (Eqs. 2.10-2.16 Beetstra with the poly-disperse factor of Eq. 2.11; Eq. 2.31 Ergun; Di Felice;
 // Gidaspow); writes pf.beta[id].
 void drag_coefficients(const ParticleView& p, const ParticleFluidView& pf, const DragParams& d);
-// Adds the fluid forces to every particle: drag beta (u - v) at the particle's current velocity
-// (beta from the last drag_coefficients call, the fluid frozen), plus the frozen pressure-gradient /
-// viscous-stress force (one writer per particle).
-void add_fluid_forces(const ParticleView& p, const ParticleFluidView& pf, const DragParams& d);
 
 }  // namespace kernels
 }  // namespace cakeflow

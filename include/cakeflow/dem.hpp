@@ -62,11 +62,12 @@ class DemSystem {
   void finalize(bool forces_known = false);
 
   // One velocity-Verlet step: kick(dt/2), drift(dt), neighbour list if needed, forces, kick(dt/2).
-  // `extra_forces`, if set, adds non-contact forces (fluid coupling) after the contact pass.
   void step();
-  std::function<void(DemSystem&)> extra_forces;
-  // `nsteps` steps, the same as calling step() nsteps times (bitwise), but each step without
-  // extra_forces ends in one pass with the next one's opening half-kick and drift
+  // The coupling's per-particle fluid state (host/coupling.cpp; null pointers: a dry run): the
+  // pass that ends a step adds the fluid force (kernels::fluid_force) to the contact force.
+  ParticleFluidView fluid_forces;
+  // `nsteps` steps, the same as calling step() nsteps times (bitwise), but each step but the last
+  // ends in one pass with the next one's opening half-kick and drift
   // (kernels::contact_halo_step), so the particle state is streamed twice per step, not three
   // times. Nothing can observe the particles between those steps; afterwards they are as after
   // step().
@@ -132,7 +133,7 @@ class DemSystem {
   // largest displacement from there (near_disp_) is below half its margin.
   bool near_valid_ = false;
   double near_disp_ = 0.0;
-  std::vector<double> xr_, yr_, zr_, blocks_r_;
+  std::vector<double> xr_, yr_, zr_, blocks_r_;  // blocks_r_: by kMaxBlock
   // The near entries' state (history, flag), live between a near-list make and the next
   // neighbour build: near_live_ (then the entries' own arrays are stale until a writeback).
   std::vector<double> near_sx_, near_sy_, near_sz_;
@@ -149,7 +150,8 @@ class DemSystem {
   std::vector<double> wall_sx_, wall_sy_, wall_sz_;  // [w * n + i]
   bool have_list_ = false;
   std::vector<Index> colour_start_, block_start_, colour_cells_;  // non-empty blocks by colour
-  std::vector<double> x0_, y0_, z0_, blocks_a_, blocks_b_;
+  std::vector<double> x0_, y0_, z0_, blocks_a_, blocks_b_;  // energies, by kReductionBlock
+  std::vector<double> blocks_m_;  // displacement maxima since the build, by kMaxBlock
   bool need_build_ = true;
   long steps_ = 0, steps_origin_ = 0;
   long builds_ = 0;

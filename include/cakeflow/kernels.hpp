@@ -5,6 +5,7 @@
 #include <cstdint>
 
 #include "cakeflow/params.hpp"
+#include "cakeflow/coupling_kernels.hpp"
 #include "cakeflow/particles.hpp"
 
 namespace cakeflow {
@@ -148,9 +149,10 @@ void contact_forces(const ParticleView& p, const PairView& pv, const WallHistory
                     const Box& box, const WallSet& walls, const ContactTable& tab, double dt,
                     const LubricationSet& lub);
 // from_hot: the hot records are ahead of the SoA arrays (after contact_halo_step); x, v, w are
-// copied from them first.
+// copied from them first. fluid (pointers set: a coupled run): the fluid force at the half-step
+// velocity (fluid_force) joins the contact force before the kick.
 void contact_halo(const ParticleView& p, const PairView& pv, double kick_dt, double gx, double gy,
-                  double gz, bool from_hot = false);
+                  double gz, bool from_hot = false, const ParticleFluidView& fluid = {});
 // Fills the hot records from the SoA arrays, and back (x, v, w) (one writer per particle).
 void hot_pack(const ParticleView& p, double* hot);
 void hot_unpack(const ParticleView& p, const double* hot);
@@ -190,23 +192,24 @@ void drift(const ParticleView& p, const Box& box, double dt);
 // The moved particles' hot records are written alongside.
 struct DriftTrack {
   const double *x0, *y0, *z0;  // positions at the last neighbour build
-  double* block_max;           // out: per block, max |x - x0|^2
+  double* block_max;           // out: per kMaxBlock block, max |x - x0|^2
   const double *xr, *yr, *zr;  // positions the near list was made at
-  double* block_max_ref;       // out: per block, max |x - xr|^2
+  double* block_max_ref;       // out: per kMaxBlock block, max |x - xr|^2
   double* hot;                 // out: the hot records (kHotRecord)
 };
 void kick_drift_blocks(const ParticleView& p, const Box& box, double dt_k, double dt, double gx,
                        double gy, double gz, const DriftTrack& track);
-// The end of one step and the opening of the next in one pass over the particles (by reduction
+// The end of one step and the opening of the next in one pass over the particles (by kMaxBlock
 // block): the halo sums of contact_halo (f and t are not stored: the next contact pass sets
 // them), the closing half-kick kick_dt of this step, then exactly kick_drift_blocks(kick_dt, dt)
 // of the next. The state is read from and written to the hot records only: the SoA x, v, w stay
 // behind (hot_unpack, or contact_halo with from_hot, brings them up), and the end-of-step
 // velocities are never stored, so only a step with no observer after it (DemSystem::advance)
-// ends this way.
+// ends this way. fluid: as in contact_halo.
 void contact_halo_step(const ParticleView& p, const PairView& pv, const Box& box, double kick_dt,
-                       double dt, double gx, double gy, double gz, const DriftTrack& track);
-// Per-block maxima of the squared displacement since the last neighbour build (min image).
+                       double dt, double gx, double gy, double gz, const DriftTrack& track,
+                       const ParticleFluidView& fluid = {});
+// Per-kMaxBlock-block maxima of the squared displacement since the last neighbour build (min image).
 void max_displacement2_blocks(const ParticleView& p, const Box& box, const double* x0,
                               const double* y0, const double* z0, double* block_max);
 // Per-block translational and rotational kinetic energy.

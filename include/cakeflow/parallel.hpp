@@ -39,6 +39,13 @@ inline constexpr Index kReductionBlock = 1024;
 
 inline Index reduction_blocks(Index n) { return (n + kReductionBlock - 1) / kReductionBlock; }
 
+// Block size of per-block maxima (the displacement checks of the integration passes): a maximum is
+// exact in any order, so these blocks only set the grain of the loop, fine enough that a run of a
+// few thousand particles still spreads evenly over the threads.
+inline constexpr Index kMaxBlock = 256;
+
+inline Index max_blocks(Index n) { return (n + kMaxBlock - 1) / kMaxBlock; }
+
 }  // namespace cakeflow
 
 #define CAKEFLOW_PRAGMA(x) _Pragma(#x)
@@ -175,6 +182,13 @@ inline void parallel_for(Index n, Body body)
     return;
   }
 #endif
+  // One thread: no parallel region. libgomp ends every region, even a one-thread team's, with a
+  // futex wake (a system call of several microseconds on a VM), which dominates the steps of the
+  // one-sphere collision runs of `calibrate` (--threads 1). Same iterations, same order, same bits.
+  if (omp_get_max_threads() == 1) {
+    for (Index i = 0; i < n; ++i) body(i);
+    return;
+  }
   CAKEFLOW_PRAGMA(omp parallel for schedule(static))
   for (Index i = 0; i < n; ++i) body(i);
 }
