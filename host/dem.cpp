@@ -108,7 +108,7 @@ kernels::WallHistoryView DemSystem::wall_history_view()
 
 void DemSystem::near_writeback()
 {
-  if (near_live_ && have_list_) kernels::contact_near_writeback(particles.view(), pair_view());
+  if (near_live_ && have_list_) kernels::contact_near_writeback(particles.view(), pair_view(), {&split_});
 }
 
 void DemSystem::hot_sync()
@@ -201,8 +201,8 @@ void DemSystem::build_neighbors()
   uniform_species_ = n > 0 ? particles.species[0] : -1;
   for (Index i = 1; i < n && uniform_species_ >= 0; ++i)
     if (particles.species[i] != uniform_species_) uniform_species_ = -1;
-  // Blocks of up to 2048 particles, at least 8 of them (for the threads) down to 128 particles:
-  // a function of n only, never of the thread count.
+  // Blocks of up to 2048 particles, at least 8 of them (the grain of the threads' split,
+  // LoopSplit) down to 128 particles: a function of n only, never of the thread count.
   block_ = contact_block > 0 ? contact_block
                              : (device::present() ? 64 : std::clamp<Index>(n / 8, 128, 2048));
   if (entries > INT32_MAX || n > INT32_MAX)
@@ -268,12 +268,16 @@ void DemSystem::build_neighbors()
   z0_ = particles.z;
   blocks_a_.assign(reduction_blocks(n), 0.0);
   blocks_b_.assign(reduction_blocks(n), 0.0);
-  blocks_m_.assign(max_blocks(n), 0.0);
-  blocks_r_.assign(max_blocks(n), 0.0);
+  const Index nblocks = (n + block_ - 1) / block_;
+  blocks_m_.assign(std::max<Index>(1, nblocks), 0.0);
+  blocks_r_.assign(std::max<Index>(1, nblocks), 0.0);
   xr_ = x0_;
   yr_ = y0_;
   zr_ = z0_;
   hot_.resize(std::max<Index>(1, n) * kernels::kHotRecord);
+  // One split of the blocks for the passes of a step; timed: the contact pass (phase 0) and the
+  // fused end-and-open pass (phase 1).
+  split_.prepare(nblocks, 2);
   kernels::hot_pack(v, hot_.data());
   need_build_ = false;
   ++builds_;
@@ -284,9 +288,10 @@ bool DemSystem::displacement_exceeds_skin()
 {
   const Index n = particles.size();
   if (n == 0) return false;
-  kernels::max_displacement2_blocks(particles.view(), box, device::device_ptr(x0_.data()),
+  if (static_cast<Index>(x0_.size()) != n) return true;  // particles added or removed
+  kernels::max_displacement2_blocks(particles.view(), box, block_, device::device_ptr(x0_.data()),
                                     device::device_ptr(y0_.data()), device::device_ptr(z0_.data()),
-                                    device::device_ptr(blocks_m_.data()));
+                                    device::device_ptr(blocks_m_.data()), {&split_});
   return block_maxima_exceed_skin();
 }
 
@@ -303,7 +308,8 @@ kernels::DriftTrack DemSystem::drift_track()
   using device::device_ptr;
   return {device_ptr(x0_.data()),       device_ptr(y0_.data()), device_ptr(z0_.data()),
           device_ptr(blocks_m_.data()), device_ptr(xr_.data()), device_ptr(yr_.data()),
-          device_ptr(zr_.data()),       device_ptr(blocks_r_.data()), device_ptr(hot_.data())};
+          device_ptr(zr_.data()),       device_ptr(blocks_r_.data()), device_ptr(hot_.data()),
+          block_};
 }
 
 void DemSystem::contact_passes(double kick_dt, bool open_next)
@@ -316,23 +322,25 @@ void DemSystem::contact_passes(double kick_dt, bool open_next)
   if (!near_valid_ || near_disp_ >= 0.5 * margin) {
     kernels::contact_near_list(v, pv, box, lubrication, margin, near_live_,
                                device::device_ptr(xr_.data()), device::device_ptr(yr_.data()),
-                               device::device_ptr(zr_.data()));
+                               device::device_ptr(zr_.data()), {&split_});
     near_valid_ = true;
     near_live_ = true;
     near_disp_ = 0.0;
   }
   pass_stamp_ += 1.0;
   pv.stamp = pass_stamp_;
-  kernels::contact_forces(v, pv, wall_history_view(), box, walls, table, dt, lubrication);
+  kernels::contact_forces(v, pv, wall_history_view(), box, walls, table, dt, lubrication,
+                          {&split_, 0});
   if (open_next) {
     kernels::contact_halo_step(v, pv, box, kick_dt, dt, gravity[0], gravity[1], gravity[2],
-                               drift_track(), fluid_forces);
+                               drift_track(), fluid_forces, {&split_, 1});
     opened_ = true;
     hot_ahead_ = true;
   } else {
     kernels::contact_halo(v, pv, kick_dt, gravity[0], gravity[1], gravity[2], hot_ahead_, fluid_forces);
     hot_ahead_ = false;
   }
+  split_.rebalance();
 }
 
 void DemSystem::compute_forces()
@@ -373,7 +381,8 @@ void DemSystem::step_impl(bool open_next)
     opened_ = false;
     rebuild = rebuild || opened_needs_build();
   } else if (!rebuild) {
-    kernels::kick_drift_blocks(v, box, 0.5 * dt, dt, gravity[0], gravity[1], gravity[2], drift_track());
+    kernels::kick_drift_blocks(v, box, 0.5 * dt, dt, gravity[0], gravity[1], gravity[2],
+                               drift_track(), {&split_});
     rebuild = opened_needs_build();
   } else {
     kernels::kick(v, 0.5 * dt, gravity[0], gravity[1], gravity[2]);

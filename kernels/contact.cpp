@@ -343,7 +343,7 @@ CAKEFLOW_KERNEL_END
 
 void contact_forces(const ParticleView& p, const PairView& pv, const WallHistoryView& wh,
                     const Box& box, const WallSet& walls, const ContactTable& tab, double dt,
-                    const LubricationSet& lub)
+                    const LubricationSet& lub, SplitUse split)
 {
   const Index n = p.n;
   const Index bs = pv.block;
@@ -355,7 +355,7 @@ void contact_forces(const ParticleView& p, const PairView& pv, const WallHistory
   lp.amplification = lub.amplification != 0;
   const bool lube = lub.enabled != 0;
   const Wrap wrap(box);
-  parallel_for((n + bs - 1) / bs, [=](Index b) {
+  parallel_for((n + bs - 1) / bs, split, [=](Index b) {
     const Index i0 = b * bs, i1 = i0 + bs < n ? i0 + bs : n;
     // Walls first: they set f and t of the block's particles; the pairs then add to them.
     for (Index i = i0; i < i1; ++i) wall_forces(p, pv, wh, walls, tab, dt, lube, lp, i);
@@ -392,15 +392,15 @@ void contact_forces(const ParticleView& p, const PairView& pv, const WallHistory
 
 void contact_near_list(const ParticleView& p, const PairView& pv, const Box& box,
                        const LubricationSet& lub, double margin, bool live, double* x_ref,
-                       double* y_ref, double* z_ref)
+                       double* y_ref, double* z_ref, SplitUse split)
 {
   const Index n = p.n;
   const Index bs = pv.block;
   const bool lube = lub.enabled != 0;
   const double range = lub.range;
   const Wrap wrap(box);
-  if (live) contact_near_writeback(p, pv);
-  parallel_for((n + bs - 1) / bs, [=](Index b) {
+  if (live) contact_near_writeback(p, pv, split);
+  parallel_for((n + bs - 1) / bs, split, [=](Index b) {
     const Index i0 = b * bs, i1 = i0 + bs < n ? i0 + bs : n;
     const Index base = pv.offset[i0];
     std::int32_t* __restrict out = pv.near + base;
@@ -456,11 +456,11 @@ void hot_unpack(const ParticleView& p, const double* hot)
   });
 }
 
-void contact_near_writeback(const ParticleView& p, const PairView& pv)
+void contact_near_writeback(const ParticleView& p, const PairView& pv, SplitUse split)
 {
   const Index n = p.n;
   const Index bs = pv.block;
-  parallel_for((n + bs - 1) / bs, [=](Index b) {
+  parallel_for((n + bs - 1) / bs, split, [=](Index b) {
     const Index base = pv.offset[b * bs];
     for (Index q = base, q1 = base + pv.near_n[b]; q < q1; ++q) {
       const Index k = pv.near[q];

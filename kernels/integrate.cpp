@@ -123,15 +123,16 @@ CAKEFLOW_KERNEL_END
 }  // namespace
 
 namespace {
-// Runs per(i, m, mr) over the particles by kMaxBlock block, then stores each block's maxima of
-// the squared displacements (m: since the neighbour build, mr: since the near list was made).
+// Runs per(i, m, mr) over the particles by block, then stores each block's maxima of the squared
+// displacements (m: since the neighbour build, mr: since the near list was made).
 template <class PerParticle>
-void drift_blocks(Index n, const DriftTrack& track, PerParticle per)
+void drift_blocks(Index n, const DriftTrack& track, SplitUse split, PerParticle per)
 {
-  parallel_for(max_blocks(n), [=](Index b) {
+  const Index bs = track.block;
+  parallel_for((n + bs - 1) / bs, split, [=](Index b) {
     double m = 0.0, mr = 0.0;
-    const Index end = (b + 1) * kMaxBlock < n ? (b + 1) * kMaxBlock : n;
-    for (Index i = b * kMaxBlock; i < end; ++i) per(i, m, mr);
+    const Index end = (b + 1) * bs < n ? (b + 1) * bs : n;
+    for (Index i = b * bs; i < end; ++i) per(i, m, mr);
     track.block_max[b] = m;
     track.block_max_ref[b] = mr;
   });
@@ -139,10 +140,10 @@ void drift_blocks(Index n, const DriftTrack& track, PerParticle per)
 }  // namespace
 
 void kick_drift_blocks(const ParticleView& p, const Box& box, double dt_k, double dt, double gx,
-                       double gy, double gz, const DriftTrack& track)
+                       double gy, double gz, const DriftTrack& track, SplitUse split)
 {
   const DriftBox bx(box);
-  drift_blocks(p.n, track, [=](Index i, double& m, double& mr) {
+  drift_blocks(p.n, track, split, [=](Index i, double& m, double& mr) {
     open_step<true>(p, bx, track, i, dt_k, dt, gx, gy, gz, p.fx[i], p.fy[i], p.fz[i], p.tx[i],
                     p.ty[i], p.tz[i], p.x[i], p.y[i], p.z[i], p.vx[i], p.vy[i], p.vz[i], p.wx[i],
                     p.wy[i], p.wz[i], m, mr);
@@ -151,12 +152,12 @@ void kick_drift_blocks(const ParticleView& p, const Box& box, double dt_k, doubl
 
 void contact_halo_step(const ParticleView& p, const PairView& pv, const Box& box, double kick_dt,
                        double dt, double gx, double gy, double gz, const DriftTrack& track,
-                       const ParticleFluidView& fluid)
+                       const ParticleFluidView& fluid, SplitUse split)
 {
   const DriftBox bx(box);
   const ParticleFluidView pf = fluid;
   const bool coupled = pf.beta != nullptr;
-  drift_blocks(p.n, track, [=](Index i, double& m, double& mr) {
+  drift_blocks(p.n, track, split, [=](Index i, double& m, double& mr) {
     // The total force and torque (contact_halo), the closing half-kick (as contact_halo), then
     // the next step's opening half-kick and drift with the same force. The state comes from the
     // hot record and goes back only there (the SoA copies of x, v, w are behind until
@@ -181,14 +182,16 @@ void contact_halo_step(const ParticleView& p, const PairView& pv, const Box& box
   });
 }
 
-void max_displacement2_blocks(const ParticleView& p, const Box& box, const double* x0,
-                              const double* y0, const double* z0, double* block_max)
+void max_displacement2_blocks(const ParticleView& p, const Box& box, Index block, const double* x0,
+                              const double* y0, const double* z0, double* block_max,
+                              SplitUse split)
 {
   const Index n = p.n;
-  parallel_for(max_blocks(n), [=](Index b) {
+  const Index bs = block;
+  parallel_for((n + bs - 1) / bs, split, [=](Index b) {
     double m = 0.0;
-    const Index end = (b + 1) * kMaxBlock < n ? (b + 1) * kMaxBlock : n;
-    for (Index i = b * kMaxBlock; i < end; ++i) {
+    const Index end = (b + 1) * bs < n ? (b + 1) * bs : n;
+    for (Index i = b * bs; i < end; ++i) {
       // Both centres are inside the box, so the minimum image is one conditional shift.
       const double dx = min_image(p.x[i] - x0[i], box, 0);
       const double dy = min_image(p.y[i] - y0[i], box, 1);

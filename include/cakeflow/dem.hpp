@@ -133,7 +133,7 @@ class DemSystem {
   // largest displacement from there (near_disp_) is below half its margin.
   bool near_valid_ = false;
   double near_disp_ = 0.0;
-  std::vector<double> xr_, yr_, zr_, blocks_r_;  // blocks_r_: by kMaxBlock
+  std::vector<double> xr_, yr_, zr_, blocks_r_;  // blocks_r_: by contact block
   // The near entries' state (history, flag), live between a near-list make and the next
   // neighbour build: near_live_ (then the entries' own arrays are stale until a writeback).
   std::vector<double> near_sx_, near_sy_, near_sz_;
@@ -141,17 +141,20 @@ class DemSystem {
   bool near_live_ = false;
   void near_writeback();
   std::vector<Index> halo_offset_;
-  std::vector<double> halo_rec_;
+  std::vector<double, AlignedAllocator<double, 64>> halo_rec_;  // one cache line per record
   // The hot records (kernels::kHotRecord per particle), on cache-line boundaries.
   std::vector<double, AlignedAllocator<double, 64>> hot_;
   double pass_stamp_ = 1.0;  // stamp of the current contact pass (halo records)
   Index block_ = 1024;
+  // The threads' split of the contact blocks, shared by the passes of a step and balanced by
+  // their measured times (LoopSplit).
+  LoopSplit split_;
   int uniform_species_ = -1;
   std::vector<double> wall_sx_, wall_sy_, wall_sz_;  // [w * n + i]
   bool have_list_ = false;
   std::vector<Index> colour_start_, block_start_, colour_cells_;  // non-empty blocks by colour
   std::vector<double> x0_, y0_, z0_, blocks_a_, blocks_b_;  // energies, by kReductionBlock
-  std::vector<double> blocks_m_;  // displacement maxima since the build, by kMaxBlock
+  std::vector<double> blocks_m_;  // displacement maxima since the build, by contact block
   bool need_build_ = true;
   long steps_ = 0, steps_origin_ = 0;
   long builds_ = 0;

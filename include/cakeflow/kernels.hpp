@@ -147,7 +147,7 @@ struct WallHistoryView {
 // block size: bitwise identical results for any thread count.
 void contact_forces(const ParticleView& p, const PairView& pv, const WallHistoryView& wh,
                     const Box& box, const WallSet& walls, const ContactTable& tab, double dt,
-                    const LubricationSet& lub);
+                    const LubricationSet& lub, SplitUse split = {});
 // from_hot: the hot records are ahead of the SoA arrays (after contact_halo_step); x, v, w are
 // copied from them first. fluid (pointers set: a coupled run): the fluid force at the half-step
 // velocity (fluid_force) joins the contact force before the kick.
@@ -165,9 +165,9 @@ void hot_unpack(const ParticleView& p, const double* hot);
 // hold the current state (written back to the entries first).
 void contact_near_list(const ParticleView& p, const PairView& pv, const Box& box,
                        const LubricationSet& lub, double margin, bool live, double* x_ref,
-                       double* y_ref, double* z_ref);
+                       double* y_ref, double* z_ref, SplitUse split = {});
 // Returns the near arrays' history and flags to their entries (one writer per block).
-void contact_near_writeback(const ParticleView& p, const PairView& pv);
+void contact_near_writeback(const ParticleView& p, const PairView& pv, SplitUse split = {});
 
 // History across a rebuild: pack the touching entries and wall contacts of each particle into its
 // slots (before the particles are re-sorted), unpack them by partner id into the new list.
@@ -190,28 +190,33 @@ void drift(const ParticleView& p, const Box& box, double dt);
 // squared displacement since the last neighbour build (as max_displacement2_blocks), and the
 // same from the positions x_ref the contact near list was made at.
 // The moved particles' hot records are written alongside.
+// The blocks are the contact blocks (PairView::block particles), so the passes of a step share
+// their split of the threads (SplitUse); a maximum is exact in any order, so their size is free.
 struct DriftTrack {
   const double *x0, *y0, *z0;  // positions at the last neighbour build
-  double* block_max;           // out: per kMaxBlock block, max |x - x0|^2
+  double* block_max;           // out: per block, max |x - x0|^2
   const double *xr, *yr, *zr;  // positions the near list was made at
-  double* block_max_ref;       // out: per kMaxBlock block, max |x - xr|^2
+  double* block_max_ref;       // out: per block, max |x - xr|^2
   double* hot;                 // out: the hot records (kHotRecord)
+  Index block;                 // particles per block
 };
 void kick_drift_blocks(const ParticleView& p, const Box& box, double dt_k, double dt, double gx,
-                       double gy, double gz, const DriftTrack& track);
-// The end of one step and the opening of the next in one pass over the particles (by kMaxBlock
-// block): the halo sums of contact_halo (f and t are not stored: the next contact pass sets
-// them), the closing half-kick kick_dt of this step, then exactly kick_drift_blocks(kick_dt, dt)
+                       double gy, double gz, const DriftTrack& track, SplitUse split = {});
+// The end of one step and the opening of the next in one pass over the particles (by block):
+// the halo sums of contact_halo (f and t are not stored: the next contact pass sets them), the
+// closing half-kick kick_dt of this step, then exactly kick_drift_blocks(kick_dt, dt)
 // of the next. The state is read from and written to the hot records only: the SoA x, v, w stay
 // behind (hot_unpack, or contact_halo with from_hot, brings them up), and the end-of-step
 // velocities are never stored, so only a step with no observer after it (DemSystem::advance)
 // ends this way. fluid: as in contact_halo.
 void contact_halo_step(const ParticleView& p, const PairView& pv, const Box& box, double kick_dt,
                        double dt, double gx, double gy, double gz, const DriftTrack& track,
-                       const ParticleFluidView& fluid = {});
-// Per-kMaxBlock-block maxima of the squared displacement since the last neighbour build (min image).
-void max_displacement2_blocks(const ParticleView& p, const Box& box, const double* x0,
-                              const double* y0, const double* z0, double* block_max);
+                       const ParticleFluidView& fluid = {}, SplitUse split = {});
+// Per-block maxima (blocks of `block` particles) of the squared displacement since the last
+// neighbour build (min image).
+void max_displacement2_blocks(const ParticleView& p, const Box& box, Index block, const double* x0,
+                              const double* y0, const double* z0, double* block_max,
+                              SplitUse split = {});
 // Per-block translational and rotational kinetic energy.
 void kinetic_energy_blocks(const ParticleView& p, double* block_trans, double* block_rot);
 
