@@ -1,31 +1,127 @@
 #!/usr/bin/env bash
 # OMP_NUM_THREADS scaling of the DEM step on the settled bed: runs bench_dem at 1, 2, 4, ... up to
 # nproc threads and prints a table of particle-steps/s with the parallel efficiency.
-#   bench/scaling.sh [build/release/bin/bench_dem] [extra benchmark args]
+#   bench/scaling.sh [build/release/bin/bench_dem] [--rounds N] [--per-core] [benchmark args]
+#
+# A shared or virtual machine runs at different speeds from one minute to the next, so one run
+# per thread count can compare a fast minute with a slow one. The thread counts are therefore
+# run in N interleaved rounds (default 3): round 1 runs 1, 2, 4, ... threads, then round 2 again,
+# and so on. The table gives, per thread count:
+#   best        the highest rate of the rounds; speedup and efficiency compare best with best
+#   median      the median rate of the rounds
+#   paired eff  the efficiency within each round (against that round's 1-thread rate, measured
+#               a few seconds before): the median and the range over the rounds
+# With --per-core, every round also runs 1 thread pinned to each CPU in turn (taskset), and the
+# table adds "vs cores": the rate at T threads over the sum of the 1-thread rates of the T CPUs
+# the threads run on (OMP_PROC_BIND=close: the first T allowed CPUs), median over the rounds.
+# It separates what the code loses in parallel from cores that are not equally fast (a VM's
+# vCPUs on different core complexes, a laptop's performance and efficiency cores).
 set -euo pipefail
-bin=${1:-build/release/bin/bench_dem}
-shift || true
+bin=build/release/bin/bench_dem
+if [ $# -gt 0 ] && [ "${1#-}" = "$1" ]; then
+  bin=$1
+  shift
+fi
+rounds=3
+per_core=0
+args=()
+while [ $# -gt 0 ]; do
+  case $1 in
+    --rounds)
+      [ $# -ge 2 ] || { echo "scaling.sh: --rounds needs a number" >&2; exit 2; }
+      rounds=$2
+      shift 2
+      ;;
+    --per-core)
+      per_core=1
+      shift
+      ;;
+    --rounds=*)
+      rounds=${1#--rounds=}
+      shift
+      ;;
+    *)
+      args+=("$1")
+      shift
+      ;;
+  esac
+done
+[[ $rounds =~ ^[1-9][0-9]*$ ]] || { echo "scaling.sh: --rounds: '$rounds' is not a positive integer" >&2; exit 2; }
 [ -x "$bin" ] || { echo "scaling.sh: $bin not found (cmake --build --preset release)" >&2; exit 2; }
-max=$(nproc)
+# The CPUs this process may use (nproc alone would return OMP_NUM_THREADS when that is set).
+max=$(env -u OMP_NUM_THREADS -u OMP_THREAD_LIMIT nproc)
 threads=()
 t=1
 while [ "$t" -le "$max" ]; do threads+=("$t"); t=$((t * 2)); done
 [ "${threads[-1]}" -ne "$max" ] && threads+=("$max")
-
-declare -A rate
-for t in "${threads[@]}"; do
-  json=$(OMP_NUM_THREADS=$t OMP_PROC_BIND=close "$bin" --benchmark_format=json "$@" 2>/dev/null)
-  # one "name items_per_second" pair per benchmark
-  while read -r name ips; do rate["$name,$t"]=$ips; done < <(
-    printf '%s\n' "$json" | awk -F'"' '/"name":/ {n=$4} /"items_per_second":/ {gsub(/[ ,:]/,"",$3); print n, $3}')
+# The allowed CPUs in order ("0-3,8" -> 0 1 2 3 8), the first nproc of them.
+cpus=()
+IFS=, read -ra spans <<< "$(awk '/^Cpus_allowed_list/ {print $2}' /proc/self/status)"
+for s in "${spans[@]}"; do
+  if [[ $s == *-* ]]; then cpus+=($(seq "${s%-*}" "${s#*-}")); else cpus+=("$s"); fi
 done
-names=$(printf '%s\n' "${!rate[@]}" | cut -d, -f1 | sort -u)
-printf '%-34s %8s %16s %10s %10s\n' benchmark threads particle-steps/s speedup efficiency
-for n in $names; do
-  base=${rate["$n,1"]}
+cpus=("${cpus[@]:0:$max}")
+
+# One line per measurement: benchmark round threads items_per_second
+results=$(mktemp)
+trap 'rm -f "$results"' EXIT
+for r in $(seq 1 "$rounds"); do
   for t in "${threads[@]}"; do
-    r=${rate["$n,$t"]}
-    awk -v n="$n" -v t="$t" -v r="$r" -v b="$base" \
-      'BEGIN { printf "%-34s %8d %16.4g %10.2f %9.0f%%\n", n, t, r, r / b, 100 * r / b / t }'
+    echo "scaling.sh: round $r of $rounds, $t thread(s)" >&2
+    json=$(OMP_NUM_THREADS=$t OMP_PROC_BIND=close "$bin" --benchmark_format=json ${args[@]+"${args[@]}"} 2>/dev/null)
+    printf '%s\n' "$json" | awk -F'"' -v r="$r" -v t="$t" \
+      '/"name":/ {n=$4} /"items_per_second":/ {gsub(/[ ,:]/,"",$3); print n, r, t, $3}' >> "$results"
+  done
+  [ "$per_core" = 1 ] || continue
+  for k in "${!cpus[@]}"; do
+    echo "scaling.sh: round $r of $rounds, 1 thread on CPU ${cpus[$k]}" >&2
+    json=$(OMP_NUM_THREADS=1 taskset -c "${cpus[$k]}" "$bin" --benchmark_format=json ${args[@]+"${args[@]}"} 2>/dev/null)
+    printf '%s\n' "$json" | awk -F'"' -v r="$r" -v k="$k" \
+      '/"name":/ {n=$4} /"items_per_second":/ {gsub(/[ ,:]/,"",$3); print n, r, "c" k, $3}' >> "$results"
   done
 done
+
+awk -v rounds="$rounds" -v threads="${threads[*]}" -v cpus="${cpus[*]}" -v per_core="$per_core" '
+  function median(a, k,   i, j, x) {  # a[1..k], insertion sort
+    for (i = 2; i <= k; ++i) { x = a[i]; for (j = i - 1; j >= 1 && a[j] > x; --j) a[j + 1] = a[j]; a[j + 1] = x }
+    return k % 2 ? a[(k + 1) / 2] : 0.5 * (a[k / 2] + a[k / 2 + 1])
+  }
+  { rate[$1, $3, $2] = $4; if (!($1 in seen)) { seen[$1] = 1; names[++nn] = $1 } }
+  END {
+    nt = split(threads, T, " "); nc = split(cpus, C, " ")
+    printf "%-40s %7s %12s %8s %6s %12s %20s", "benchmark", "threads", "best-rate", "speedup", "eff.", "median-rate", "paired eff. (range)"
+    if (per_core) printf " %9s", "vs cores"
+    printf "\n"
+    for (q = 1; q <= nn; ++q) {
+      name = names[q]; best1 = 0
+      for (r = 1; r <= rounds; ++r) if ((name, 1, r) in rate && rate[name, 1, r] > best1) best1 = rate[name, 1, r]
+      for (w = 1; w <= nt; ++w) {
+        t = T[w]; best = 0; k = 0; ke = 0; kc = 0
+        for (r = 1; r <= rounds; ++r) {
+          if (!((name, t, r) in rate)) continue
+          x = rate[name, t, r]; v[++k] = x; if (x > best) best = x
+          if ((name, 1, r) in rate) {
+            e[++ke] = 100 * x / rate[name, 1, r] / t
+            lo = ke == 1 || e[ke] < lo ? e[ke] : lo; hi = ke == 1 || e[ke] > hi ? e[ke] : hi
+          }
+          sum = 0; all = per_core && t <= nc
+          for (c = 0; c < t && all; ++c) if ((name, "c" c, r) in rate) sum += rate[name, "c" c, r]; else all = 0
+          if (all) g[++kc] = 100 * x / sum
+        }
+        if (!k) continue
+        printf "%-40s %7d %12.4g %8.2f %5.0f%% %12.4g %7.0f%% (%3.0f-%3.0f%%)", name, t, best, best / best1, 100 * best / best1 / t, median(v, k), median(e, ke), lo, hi
+        if (per_core) { if (kc) printf " %8.0f%%", median(g, kc); else printf " %9s", "-" }
+        printf "\n"
+        delete v; delete e; delete g
+      }
+    }
+    if (!per_core) exit
+    printf "\n%-40s %7s %12s   (1 thread pinned to each CPU, median over the rounds)\n", "benchmark", "CPU", "rate"
+    for (q = 1; q <= nn; ++q)
+      for (c = 0; c < nc; ++c) {
+        k = 0
+        for (r = 1; r <= rounds; ++r) if ((names[q], "c" c, r) in rate) v[++k] = rate[names[q], "c" c, r]
+        if (k) printf "%-40s %7s %12.4g\n", names[q], C[c + 1], median(v, k)
+        delete v
+      }
+  }' "$results"

@@ -40,6 +40,11 @@ cakeflow_test(test_loop_split unit test_loop_split.cpp)
 cakeflow_test(test_metrics unit test_metrics.cpp)
 cakeflow_test(test_insertion unit test_insertion.cpp)
 cakeflow_test(test_plot unit test_plot.cpp)
+# bench/scaling.sh: its efficiency columns from a stand-in benchmark with known rates.
+add_test(NAME ScalingTable.EfficienciesFromKnownRates
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench/scaling_table.sh ${CMAKE_SOURCE_DIR}/bench/scaling.sh
+                 ${CMAKE_CURRENT_BINARY_DIR}/out/scaling_table)
+set_tests_properties(ScalingTable.EfficienciesFromKnownRates PROPERTIES LABELS unit TIMEOUT 60)
 
 # Validation: dry packings of the reference (sec. 4.3.3.6), one ctest each (see test_packing.cpp).
 cakeflow_driver(validate_packing validate_packing.cpp)
