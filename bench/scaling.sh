@@ -64,22 +64,32 @@ cpus=("${cpus[@]:0:$max}")
 
 # One line per measurement: benchmark round threads items_per_second
 results=$(mktemp)
-trap 'rm -f "$results"' EXIT
+errors=$(mktemp)
+trap 'rm -f "$results" "$errors"' EXIT
+# measure LABEL COLUMN ENV... : one benchmark run, its rates appended to $results under COLUMN.
+measure() {
+  local label=$1 column=$2 json
+  shift 2
+  if ! json=$(env "$@" "$bin" --benchmark_format=json ${args[@]+"${args[@]}"} 2>"$errors"); then
+    echo "scaling.sh: $bin failed ($label):" >&2
+    tail -n 5 "$errors" >&2
+    exit 1
+  fi
+  printf '%s\n' "$json" | awk -F'"' -v r="$r" -v c="$column" \
+    '/"name":/ {n=$4} /"items_per_second":/ {gsub(/[ ,:]/,"",$3); print n, r, c, $3}' >> "$results"
+}
 for r in $(seq 1 "$rounds"); do
   for t in "${threads[@]}"; do
     echo "scaling.sh: round $r of $rounds, $t thread(s)" >&2
-    json=$(OMP_NUM_THREADS=$t OMP_PROC_BIND=close "$bin" --benchmark_format=json ${args[@]+"${args[@]}"} 2>/dev/null)
-    printf '%s\n' "$json" | awk -F'"' -v r="$r" -v t="$t" \
-      '/"name":/ {n=$4} /"items_per_second":/ {gsub(/[ ,:]/,"",$3); print n, r, t, $3}' >> "$results"
+    measure "$t thread(s)" "$t" OMP_NUM_THREADS="$t" OMP_PROC_BIND=close
   done
   [ "$per_core" = 1 ] || continue
   for k in "${!cpus[@]}"; do
     echo "scaling.sh: round $r of $rounds, 1 thread on CPU ${cpus[$k]}" >&2
-    json=$(OMP_NUM_THREADS=1 taskset -c "${cpus[$k]}" "$bin" --benchmark_format=json ${args[@]+"${args[@]}"} 2>/dev/null)
-    printf '%s\n' "$json" | awk -F'"' -v r="$r" -v k="$k" \
-      '/"name":/ {n=$4} /"items_per_second":/ {gsub(/[ ,:]/,"",$3); print n, r, "c" k, $3}' >> "$results"
+    measure "1 thread on CPU ${cpus[$k]}" "c$k" OMP_NUM_THREADS=1 taskset -c "${cpus[$k]}"
   done
 done
+[ -s "$results" ] || { echo "scaling.sh: no benchmark reported items_per_second (check --benchmark_filter)" >&2; exit 2; }
 
 awk -v rounds="$rounds" -v threads="${threads[*]}" -v cpus="${cpus[*]}" -v per_core="$per_core" '
   function median(a, k,   i, j, x) {  # a[1..k], insertion sort
