@@ -8,6 +8,13 @@
 //   bench_dem export-liggghts R FILE            write the R x R bed as a LIGGGHTS data file
 //
 // CAKEFLOW_CONTACT_BLOCK=N sets DemSystem::contact_block (particles per contact block) for a run.
+//
+// BM_IndependentBeds/R is the machine's yardstick for the threaded step: one whole bed per
+// thread, each stepped by its own thread alone, so the threads share no particle data. Batches
+// alternate between running free and in lockstep (a barrier after every step, as the threaded
+// step has). free_rate shows what the cores deliver at once; lockstep_rate what a bulk-
+// synchronous step loop can get when the cores' speeds drift against each other; bsp_eff is
+// their ratio, measured minute for minute.
 #include <benchmark/benchmark.h>
 
 #include <omp.h>
@@ -16,7 +23,9 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <string>
+#include <vector>
 
 #include "output.hpp"
 #include "run.hpp"
@@ -88,6 +97,58 @@ void BM_DemStepSettledBed(benchmark::State& state)
   state.counters["threads"] = omp_get_max_threads();
 }
 BENCHMARK(BM_DemStepSettledBed)->Arg(2)->Arg(6)->Unit(benchmark::kMillisecond)->MinTime(3.0);
+
+void BM_IndependentBeds(benchmark::State& state)
+{
+  if (device::present()) {  // a yardstick for host threads; with a GPU the beds would share it
+    state.SkipWithError("BM_IndependentBeds measures host threads; this run has an offload device");
+    return;
+  }
+  const Case c = bed_case();
+  static ParticleSoA bed = settled_bed(c);
+  const int nt = omp_get_max_threads();
+  std::vector<std::unique_ptr<DemSystem>> beds(static_cast<std::size_t>(nt));
+  // Each thread makes its own bed, so the bed's memory is first touched by the core that steps it.
+#pragma omp parallel num_threads(nt)
+  {
+    omp_set_num_threads(1);  // the bed's own loops run on this thread alone
+    auto d = std::make_unique<DemSystem>();
+    replicate(c, bed, static_cast<int>(state.range(0)), *d);
+    d->advance(200);
+    beds[static_cast<std::size_t>(omp_get_thread_num())] = std::move(d);
+  }
+  constexpr long kBatch = 50;
+  double seconds[2] = {0.0, 0.0};
+  long steps[2] = {0, 0};
+  long batch = 0;
+  while (state.KeepRunningBatch(kBatch)) {
+    const int lock = static_cast<int>(batch++ % 2);
+    const double t0 = omp_get_wtime();
+#pragma omp parallel num_threads(nt)
+    {
+      omp_set_num_threads(1);
+      DemSystem& d = *beds[static_cast<std::size_t>(omp_get_thread_num())];
+      for (long s = 0; s < kBatch; ++s) {
+        d.advance(1);
+        if (lock) {
+#pragma omp barrier
+        }
+      }
+    }
+    seconds[lock] += omp_get_wtime() - t0;
+    steps[lock] += kBatch;
+  }
+  const double n = static_cast<double>(beds[0]->particles.size());
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * n * nt));
+  const double free_rate = seconds[0] > 0 ? steps[0] * n * nt / seconds[0] : 0.0;
+  const double lock_rate = seconds[1] > 0 ? steps[1] * n * nt / seconds[1] : 0.0;
+  state.counters["particles"] = n * nt;
+  state.counters["threads"] = nt;
+  state.counters["free_rate"] = free_rate;
+  state.counters["lockstep_rate"] = lock_rate;
+  state.counters["bsp_eff"] = free_rate > 0 ? lock_rate / free_rate : 0.0;
+}
+BENCHMARK(BM_IndependentBeds)->Arg(2)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
 
 int export_liggghts(int R, const std::string& file)
 {

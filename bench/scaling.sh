@@ -16,6 +16,10 @@
 # the threads run on (OMP_PROC_BIND=close: the first T allowed CPUs), median over the rounds.
 # It separates what the code loses in parallel from cores that are not equally fast (a VM's
 # vCPUs on different core complexes, a laptop's performance and efficiency cores).
+# A benchmark that reports bsp_eff (bench_dem's BM_IndependentBeds: one bed per thread, no shared
+# data, run free and with a barrier after every step) gets a second table: the median and range
+# over the rounds of the lockstep rate over the free rate, the efficiency the machine leaves a
+# bulk-synchronous step loop at that thread count, however its data are shared.
 set -euo pipefail
 bin=build/release/bin/bench_dem
 if [ $# -gt 0 ] && [ "${1#-}" = "$1" ]; then
@@ -62,10 +66,11 @@ for s in "${spans[@]}"; do
 done
 cpus=("${cpus[@]:0:$max}")
 
-# One line per measurement: benchmark round threads items_per_second
+# One line per measurement: benchmark round threads items_per_second (and bsp_eff in $bsp)
 results=$(mktemp)
+bsp=$(mktemp)
 errors=$(mktemp)
-trap 'rm -f "$results" "$errors"' EXIT
+trap 'rm -f "$results" "$bsp" "$errors"' EXIT
 # measure LABEL COLUMN ENV... : one benchmark run, its rates appended to $results under COLUMN.
 measure() {
   local label=$1 column=$2 json
@@ -77,6 +82,8 @@ measure() {
   fi
   printf '%s\n' "$json" | awk -F'"' -v r="$r" -v c="$column" \
     '/"name":/ {n=$4} /"items_per_second":/ {gsub(/[ ,:]/,"",$3); print n, r, c, $3}' >> "$results"
+  printf '%s\n' "$json" | awk -F'"' -v r="$r" -v c="$column" \
+    '/"name":/ {n=$4} /"bsp_eff":/ {gsub(/[ ,:]/,"",$3); print n, r, c, $3}' >> "$bsp"
 }
 for r in $(seq 1 "$rounds"); do
   for t in "${threads[@]}"; do
@@ -135,3 +142,27 @@ awk -v rounds="$rounds" -v threads="${threads[*]}" -v cpus="${cpus[*]}" -v per_c
         delete v
       }
   }' "$results"
+
+[ -s "$bsp" ] || exit 0
+# Only the thread counts run with OMP_NUM_THREADS (not the pinned runs).
+awk -v threads="${threads[*]}" '
+  function median(a, k,   i, j, x) {
+    for (i = 2; i <= k; ++i) { x = a[i]; for (j = i - 1; j >= 1 && a[j] > x; --j) a[j + 1] = a[j]; a[j + 1] = x }
+    return k % 2 ? a[(k + 1) / 2] : 0.5 * (a[k / 2] + a[k / 2 + 1])
+  }
+  $3 ~ /^[0-9]+$/ { b[$1, $3, ++k[$1, $3]] = $4; if (!($1 in seen)) { seen[$1] = 1; names[++nn] = $1 } }
+  END {
+    nt = split(threads, T, " ")
+    printf "\n%-40s %7s %20s   (lockstep over free, no shared data)\n", "benchmark", "threads", "bsp eff. (range)"
+    for (q = 1; q <= nn; ++q)
+      for (w = 1; w <= nt; ++w) {
+        m = k[names[q], T[w]]
+        if (!m) continue
+        for (i = 1; i <= m; ++i) {
+          v[i] = 100 * b[names[q], T[w], i]
+          lo = i == 1 || v[i] < lo ? v[i] : lo; hi = i == 1 || v[i] > hi ? v[i] : hi
+        }
+        printf "%-40s %7d %7.0f%% (%3.0f-%3.0f%%)\n", names[q], T[w], median(v, m), lo, hi
+        delete v
+      }
+  }' "$bsp"

@@ -6,6 +6,8 @@
 #   eff. (best with best)  1.8e6 / (2 x 1.0e6)             = 90 %
 #   paired eff.            median(90, 95, 75) and range    = 90 % (75-95 %)
 #   vs cores               median(1.8/2.0, 0.95/1.0, 1.2/1.2) = 95 %
+# A second stand-in, BM_FakeBeds/1, reports bsp_eff 0.9, 0.8, 1.0 at 2 threads (1 at 1 thread):
+#   bsp eff.               median and range                = 90 % ( 80-100 %)
 # and bad --rounds exits with 2. usage: scaling_table.sh SCALING_SH WORKDIR
 set -eu
 script=$1; work=$2
@@ -32,7 +34,9 @@ rate=\$(awk -v r="\$r" -v t="\$t" -v pinned="\$pinned" -v cpu="\$cpu" -v first="
   if (pinned) x = base[r] * (cpu == first ? 1 : second[r])
   else x = base[r] * t * (t == 1 ? 1 : eff[r])
   printf "%.6g", 1e6 * x }')
-printf '{\n  "benchmarks": [\n    {\n      "name": "BM_Fake/1",\n      "items_per_second": %s,\n    }\n  ]\n}\n' "\$rate"
+bsp=\$(awk -v r="\$r" -v t="\$t" 'BEGIN { split("0.9 0.8 1.0", b, " "); printf "%.6g", t == 1 ? 1 : b[r] }')
+printf '{\n  "benchmarks": [\n    {\n      "name": "BM_Fake/1",\n      "items_per_second": %s,\n    },\n' "\$rate"
+printf '    {\n      "name": "BM_FakeBeds/1",\n      "bsp_eff": %s,\n      "items_per_second": %s,\n    }\n  ]\n}\n' "\$bsp" "\$rate"
 FAKE
 chmod +x "$work/fake_bench"
 table=$("$script" "$work/fake_bench" --rounds 3 --per-core 2>/dev/null)
@@ -46,4 +50,6 @@ set -- $row
 [ "$7" = 90% ] || { echo "FAIL: paired efficiency $7, expected 90%"; exit 1; }
 case "$row" in *"( 75- 95%)"*) ;; *) echo "FAIL: paired range in '$row', expected ( 75- 95%)"; exit 1 ;; esac
 [ "${!#}" = 95% ] || { echo "FAIL: vs cores ${!#}, expected 95%"; exit 1; }
+bsp_row=$(echo "$table" | awk '$1 == "BM_FakeBeds/1" && $2 == 2 && /\(.*-.*\)$/ && NF == 5')
+case "$bsp_row" in *" 90% ( 80-100%)") ;; *) echo "FAIL: bsp row '$bsp_row', expected 90% ( 80-100%)"; exit 1 ;; esac
 echo "scaling table as expected"
