@@ -72,6 +72,26 @@ void replicate(const Case& c, const ParticleSoA& bed, int R, DemSystem& dem)
   dem.finalize();
 }
 
+// CAKEFLOW_SPLIT_DUMP=1: after a run, each thread's blocks and its smoothed time per timed pass
+// (phase 0: contact forces, phase 1: end of step and opening of the next), to stderr.
+void print_split(const LoopSplit& sp)
+{
+  if (sp.threads < 2) {
+    std::fprintf(stderr, "split: one thread, passes not timed\n");
+    return;
+  }
+  for (int q = 0; q < sp.phases; ++q) {
+    std::fprintf(stderr, "phase %d:", q);
+    for (int t = 0; t < sp.threads; ++t) {
+      double sum = 0;
+      for (Index b = sp.at[t]; b < sp.at[t + 1]; ++b) sum += sp.cost[q * sp.n + b];
+      std::fprintf(stderr, " t%d blocks [%ld,%ld) %.1f us;", t, static_cast<long>(sp.at[t]),
+                   static_cast<long>(sp.at[t + 1]), sum * 1e6);
+    }
+    std::fprintf(stderr, "\n");
+  }
+}
+
 void BM_DemStepSettledBed(benchmark::State& state)
 {
   const Case c = bed_case();
@@ -90,6 +110,7 @@ void BM_DemStepSettledBed(benchmark::State& state)
   // fused with the opening of the next; the last of a batch ends as step() does).
   constexpr long kBatch = 50;
   while (state.KeepRunningBatch(kBatch)) dem.advance(kBatch);
+  if (std::getenv("CAKEFLOW_SPLIT_DUMP")) print_split(dem.thread_split());
   const double n = static_cast<double>(dem.particles.size());
   state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * n));
   state.counters["particles"] = n;

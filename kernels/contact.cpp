@@ -26,6 +26,18 @@
 #include "halo.hpp"
 #include "lubrication_law.hpp"
 
+// Halo records that another host thread reads next are written with streaming stores (x86 SSE2):
+// a full cache line each, so the writer needs no ownership fetch of a line that the other core
+// holds from the last step, and the reader's sequential pass fetches it from memory. On the AMD
+// EPYC VM of docs/performance.md that took about 40 us a step off thread 0's contact pass at
+// 12,000 spheres. The values, and so the results, are the same as with plain stores.
+#if !CAKEFLOW_OFFLOAD && defined(__SSE2__)
+#include <emmintrin.h>
+#define CAKEFLOW_STREAM_HALO 1
+#else
+#define CAKEFLOW_STREAM_HALO 0
+#endif
+
 namespace cakeflow::kernels {
 
 CAKEFLOW_KERNEL_BEGIN
@@ -249,11 +261,15 @@ void law_run_lubricated(const ParticleView& p, const PairView& pv, const Wrap& w
 }
 
 // Evaluates a run and adds its results: history back to the entries, force and torque to the
-// owner, and to the partner when it is in this block, else into its halo record.
+// owner, and to the partner when it is in this block, else into its halo record (streamed when
+// the partner is outside this thread's particles [own_lo, own_hi)).
 inline void flush_run(const ParticleView& p, const PairView& pv, const Wrap& wrap,
                       const ContactTable& tab, double dt, bool lube,
-                      const lubrication::LubricationParams& lp, Chunk& __restrict c, int cnt)
+                      const lubrication::LubricationParams& lp, Chunk& __restrict c, int cnt,
+                      Index own_lo, Index own_hi)
 {
+  (void)own_lo;
+  (void)own_hi;
   if (cnt == 0) return;
   if (lube) law_run_lubricated(p, pv, wrap, tab, dt, lp, c, cnt);
   else law_run(p, pv, wrap, tab, dt, c, cnt);
@@ -289,6 +305,15 @@ inline void flush_run(const ParticleView& p, const PairView& pv, const Wrap& wra
       tx[j] += c.tbx[m]; ty[j] += c.tby[m]; tz[j] += c.tbz[m];
     } else {
       double* __restrict r = halo_rec + static_cast<Index>(h) * kHaloRecord;
+#if CAKEFLOW_STREAM_HALO
+      if (j < own_lo || j >= own_hi) {  // another thread reads it: stream, no ownership fetch
+        _mm_stream_pd(r, _mm_set_pd(c.fy[m], c.fx[m]));
+        _mm_stream_pd(r + 2, _mm_set_pd(c.tbx[m], c.fz[m]));
+        _mm_stream_pd(r + 4, _mm_set_pd(c.tbz[m], c.tby[m]));
+        _mm_stream_pd(r + 6, _mm_set_pd(0.0, stamp));
+        continue;
+      }
+#endif
       r[0] = c.fx[m]; r[1] = c.fy[m]; r[2] = c.fz[m];
       r[3] = c.tbx[m]; r[4] = c.tby[m]; r[5] = c.tbz[m];
       r[6] = stamp;
@@ -355,8 +380,12 @@ void contact_forces(const ParticleView& p, const PairView& pv, const WallHistory
   lp.amplification = lub.amplification != 0;
   const bool lube = lub.enabled != 0;
   const Wrap wrap(box);
-  parallel_for((n + bs - 1) / bs, split, [=](Index b) {
+  const Index nblocks = (n + bs - 1) / bs;
+  parallel_for(nblocks, split, [=](Index b) {
     const Index i0 = b * bs, i1 = i0 + bs < n ? i0 + bs : n;
+    Index blo, bhi;
+    own_blocks(split, nblocks, blo, bhi);
+    const Index own_lo = blo * bs, own_hi = bhi * bs;
     // Walls first: they set f and t of the block's particles; the pairs then add to them.
     for (Index i = i0; i < i1; ++i) wall_forces(p, pv, wh, walls, tab, dt, lube, lp, i);
     std::uint8_t* __restrict touch = pv.ntouch;
@@ -381,12 +410,15 @@ void contact_forces(const ParticleView& p, const PairView& pv, const WallHistory
         c.j[cnt] = js[s];
         cnt += t[s];
         if (cnt == kRun) {
-          flush_run(p, pv, wrap, tab, dt, lube, lp, c, cnt);
+          flush_run(p, pv, wrap, tab, dt, lube, lp, c, cnt, own_lo, own_hi);
           cnt = 0;
         }
       }
     }
-    flush_run(p, pv, wrap, tab, dt, lube, lp, c, cnt);
+    flush_run(p, pv, wrap, tab, dt, lube, lp, c, cnt, own_lo, own_hi);
+#if CAKEFLOW_STREAM_HALO
+    _mm_sfence();  // the streamed records are visible before the pass ends
+#endif
   });
 }
 

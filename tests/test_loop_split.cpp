@@ -125,3 +125,41 @@ TEST(LoopSplit, AnUnpreparedSplitFallsBackToTheStaticSchedule)
   for (int c : runs) EXPECT_EQ(c, 1);
   EXPECT_FALSE(s.ran[0]);
 }
+
+TEST(LoopSplit, EachThreadKnowsItsOwnBlocks)
+{
+  // own_blocks() inside the loop body names the range of the thread that runs the block: the
+  // contact pass streams a halo record exactly when its partner lies outside that range, so a
+  // wrong range would only cost speed, never change a result -- but it must be the real one.
+  // Exact: integer bookkeeping.
+  omp_set_num_threads(2);
+  const Index n = 12;
+  LoopSplit s;
+  s.prepare(n, 1);
+  s.fit(2);
+  s.at[1] = 5;
+  std::vector<Index> lo(n, -1), hi(n, -1);
+  std::vector<int> team(n, 0);
+  Index* l = lo.data();
+  Index* h = hi.data();
+  int* t = team.data();
+  const SplitUse use{&s, -1};
+  parallel_for(n, use, [=](Index b) {
+    own_blocks(use, n, l[b], h[b]);
+    t[b] = omp_get_num_threads();
+  });
+  // With two threads in the team each block sees its thread's range; a smaller team (dynamic
+  // threads) runs the ranges round robin and sees all blocks as its own.
+  for (Index b = 0; b < n; ++b) {
+    const bool two = team[b] == 2;
+    EXPECT_EQ(lo[b], two ? (b < 5 ? 0 : 5) : 0) << "block " << b;
+    EXPECT_EQ(hi[b], two ? (b < 5 ? 5 : n) : n) << "block " << b;
+  }
+  // One thread, or no split: every block is the thread's own (nothing is streamed).
+  omp_set_num_threads(1);
+  parallel_for(n, use, [=](Index b) { own_blocks(use, n, l[b], h[b]); });
+  for (Index b = 0; b < n; ++b) EXPECT_TRUE(lo[b] == 0 && hi[b] == n) << "block " << b;
+  omp_set_num_threads(2);
+  parallel_for(n, SplitUse{}, [=](Index b) { own_blocks(SplitUse{}, n, l[b], h[b]); });
+  for (Index b = 0; b < n; ++b) EXPECT_TRUE(lo[b] == 0 && hi[b] == n) << "block " << b;
+}

@@ -95,6 +95,8 @@ class DemSystem {
   // from the dt that produced the checkpoint).
   void set_time(double t, long steps) { time_ = time_origin_ = t; steps_ = steps_origin_ = steps; }
   long neighbor_builds() const { return builds_; }
+  // The threads' split of the contact blocks and its smoothed block times (performance work).
+  const LoopSplit& thread_split() const { return split_; }
   // Forces the neighbour list (and the bin sort) to be rebuilt before the next force pass.
   void invalidate() { need_build_ = true; }
   // Computes forces for the current state (used after set-up and after external edits).

@@ -377,6 +377,26 @@ inline void parallel_for(Index n, SplitUse use, Body body)
   if (phase >= 0) split->ran[phase] = true;
 }
 
+// The blocks [lo, hi) that the calling host thread runs in a parallel_for with this split (call
+// inside the loop body); [0, n) when one thread or the device runs them all, or when the ranges
+// are not fixed per thread (no split, a smaller team). Lets a kernel tell the data that another
+// thread reads next (kernels/contact.cpp) from the data it keeps; never changes what is computed.
+inline void own_blocks(SplitUse use, Index n, Index& lo, Index& hi)
+{
+  lo = 0;
+  hi = n;
+#if !CAKEFLOW_OFFLOAD
+  const LoopSplit* split = use.split;
+  const int team = omp_get_num_threads();
+  if (team == 1 || !split || !split->ready(n) || split->threads != team) return;
+  const int r = omp_get_thread_num();
+  lo = split->at[r];
+  hi = split->at[r + 1];
+#else
+  (void)use;
+#endif
+}
+
 template <class Body>
 inline void parallel_for(Index n, Body body)
 {
