@@ -149,9 +149,10 @@ TEST(LoopSplit, EachThreadKnowsItsOwnBlocks)
     t[b] = omp_get_num_threads();
   });
   // With two threads in the team each block sees its thread's range; a smaller team (dynamic
-  // threads) runs the ranges round robin and sees all blocks as its own.
+  // threads) runs the ranges round robin and sees all blocks as its own. The offload build
+  // streams nothing and reports all blocks as every thread's own, on the host fallback too.
   for (Index b = 0; b < n; ++b) {
-    const bool two = team[b] == 2;
+    const bool two = team[b] == 2 && !CAKEFLOW_OFFLOAD;
     EXPECT_EQ(lo[b], two ? (b < 5 ? 0 : 5) : 0) << "block " << b;
     EXPECT_EQ(hi[b], two ? (b < 5 ? 5 : n) : n) << "block " << b;
   }
