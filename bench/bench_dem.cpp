@@ -15,10 +15,14 @@
 // step has). free_rate shows what the cores deliver at once; lockstep_rate what a bulk-
 // synchronous step loop can get when the cores' speeds drift against each other; bsp_eff is
 // their ratio, measured minute for minute.
+//
+// BM_ThreadsPaired/R steps one bed in alternating 0.1 s batches at 1 and at OMP_NUM_THREADS
+// threads and reports the efficiency within those seconds (eff_paired, eff_best; see there).
 #include <benchmark/benchmark.h>
 
 #include <omp.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -170,6 +174,74 @@ void BM_IndependentBeds(benchmark::State& state)
   state.counters["bsp_eff"] = free_rate > 0 ? lock_rate / free_rate : 0.0;
 }
 BENCHMARK(BM_IndependentBeds)->Arg(2)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
+
+// The efficiency at T = OMP_NUM_THREADS threads measured in alternating batches on one bed: a
+// batch at 1 thread, then a batch at T threads, and so on (each batch 10 untimed steps, which move
+// the bed's data to the cores of the new team, then kPairBatch timed steps: about 0.1 s at 12,000
+// spheres). eff_paired is the median over neighbouring batches of rate_T / (T rate_1): a VM whose
+// speed drifts over seconds and minutes (docs/performance.md) moves both rates of a pair alike.
+// eff_best is the fastest T-thread batch over T times the fastest 1-thread batch: where the
+// machine's speed changes within a second as well, the fastest 0.1 s of each kind is the closest
+// to what the cores give undisturbed. rate_1 and rate_T are the totals.
+void BM_ThreadsPaired(benchmark::State& state)
+{
+  if (device::present()) {  // host thread counts; on a device the thread count changes nothing
+    state.SkipWithError("BM_ThreadsPaired measures host threads; this run has an offload device");
+    return;
+  }
+  const Case c = bed_case();
+  static ParticleSoA bed = settled_bed(c);
+  const int nt = omp_get_max_threads();
+  DemSystem dem;
+  if (const char* b = std::getenv("CAKEFLOW_CONTACT_BLOCK")) dem.contact_block = std::atol(b);
+  replicate(c, bed, static_cast<int>(state.range(0)), dem);
+  dem.advance(200);
+  constexpr long kPairBatch = 100, kSettle = 10;
+  std::vector<double> rate[2];  // [0]: 1 thread, [1]: nt threads, in batch order
+  double seconds[2] = {0.0, 0.0};
+  long steps[2] = {0, 0};
+  long batch = 0;
+  const double n = static_cast<double>(dem.particles.size());
+  while (state.KeepRunningBatch(kPairBatch)) {
+    const int wide = static_cast<int>(batch++ % 2);
+    omp_set_num_threads(wide ? nt : 1);
+    state.PauseTiming();
+    dem.advance(kSettle);
+    state.ResumeTiming();
+    const double t0 = omp_get_wtime();
+    dem.advance(kPairBatch);
+    const double dt = omp_get_wtime() - t0;
+    seconds[wide] += dt;
+    steps[wide] += kPairBatch;
+    rate[wide].push_back(kPairBatch * n / dt);
+  }
+  omp_set_num_threads(nt);
+  // Pair every batch with its neighbours of the other kind: 1-T and T-1 alike, so a steady drift
+  // within a pair cancels in the median.
+  std::vector<double> eff;
+  const std::size_t nb = rate[0].size() + rate[1].size();
+  for (std::size_t k = 0; k + 1 < nb; ++k) {
+    const std::size_t a = k / 2, b = (k + 1) / 2;  // batch k and k+1 in their kinds' lists
+    const double r1 = k % 2 == 0 ? rate[0][a] : rate[0][b];
+    const double rt = rate[1][a];
+    if (r1 > 0) eff.push_back(rt / (nt * r1));
+  }
+  std::sort(eff.begin(), eff.end());
+  const double med = eff.empty() ? 0.0
+                                 : (eff.size() % 2 ? eff[eff.size() / 2]
+                                                   : 0.5 * (eff[eff.size() / 2 - 1] + eff[eff.size() / 2]));
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * n));
+  state.counters["particles"] = n;
+  state.counters["threads"] = nt;
+  state.counters["rate_1"] = seconds[0] > 0 ? steps[0] * n / seconds[0] : 0.0;
+  state.counters["rate_T"] = seconds[1] > 0 ? steps[1] * n / seconds[1] : 0.0;
+  state.counters["eff_paired"] = med;
+  const double best1 = rate[0].empty() ? 0.0 : *std::max_element(rate[0].begin(), rate[0].end());
+  const double bestT = rate[1].empty() ? 0.0 : *std::max_element(rate[1].begin(), rate[1].end());
+  state.counters["eff_best"] = best1 > 0 ? bestT / (nt * best1) : 0.0;
+  state.counters["pairs"] = static_cast<double>(eff.size());
+}
+BENCHMARK(BM_ThreadsPaired)->Arg(2)->Unit(benchmark::kMillisecond)->MinTime(6.0);
 
 int export_liggghts(int R, const std::string& file)
 {

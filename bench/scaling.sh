@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # OMP_NUM_THREADS scaling of the DEM step on the settled bed: runs bench_dem at 1, 2, 4, ... up to
 # nproc threads and prints a table of particle-steps/s with the parallel efficiency.
-#   bench/scaling.sh [build/release/bin/bench_dem] [--rounds N] [--per-core] [benchmark args]
+#   bench/scaling.sh [build/release/bin/bench_dem] [--rounds N] [--per-core] [--raw FILE]
+#                    [benchmark args]
 #
 # A shared or virtual machine runs at different speeds from one minute to the next, so one run
 # per thread count can compare a fast minute with a slow one. The thread counts are therefore
@@ -19,7 +20,16 @@
 # A benchmark that reports bsp_eff (bench_dem's BM_IndependentBeds: one bed per thread, no shared
 # data, run free and with a barrier after every step) gets a second table: the median and range
 # over the rounds of the lockstep rate over the free rate, the efficiency the machine leaves a
-# bulk-synchronous step loop at that thread count, however its data are shared.
+# bulk-synchronous step loop at that thread count, however its data are shared. A benchmark that
+# reports eff_paired (bench_dem's BM_ThreadsPaired: one bed stepped in alternating 0.1 s batches
+# at 1 and at T threads, the median of neighbouring batches' rate_T / (T rate_1)) gets a third:
+# the efficiency measured within seconds, so the machine's slower drifts cancel; and eff_best
+# (the fastest T-thread batch over the fastest 1-thread batch) a fourth.
+# With --raw FILE, every single measurement goes to FILE as well (written when the runs are done,
+# through a temporary file and a rename), one line each: benchmark, round, what ran (a thread
+# count, or cN for 1 thread pinned to the N-th allowed CPU), the time it started (UTC), items/s,
+# and bsp_eff or eff_paired where the benchmark reports one; so a reader can see which rounds the
+# machine ran slow in.
 set -euo pipefail
 bin=build/release/bin/bench_dem
 if [ $# -gt 0 ] && [ "${1#-}" = "$1" ]; then
@@ -28,6 +38,7 @@ if [ $# -gt 0 ] && [ "${1#-}" = "$1" ]; then
 fi
 rounds=3
 per_core=0
+raw=""
 args=()
 while [ $# -gt 0 ]; do
   case $1 in
@@ -38,6 +49,16 @@ while [ $# -gt 0 ]; do
       ;;
     --per-core)
       per_core=1
+      shift
+      ;;
+    --raw)
+      [ $# -ge 2 ] || { echo "scaling.sh: --raw needs a file name" >&2; exit 2; }
+      raw=$2
+      shift 2
+      ;;
+    --raw=*)
+      raw=${1#--raw=}
+      [ -n "$raw" ] || { echo "scaling.sh: --raw needs a file name" >&2; exit 2; }
       shift
       ;;
     --rounds=*)
@@ -51,6 +72,11 @@ while [ $# -gt 0 ]; do
   esac
 done
 [[ $rounds =~ ^[1-9][0-9]*$ ]] || { echo "scaling.sh: --rounds: '$rounds' is not a positive integer" >&2; exit 2; }
+if [ -n "$raw" ]; then
+  rawdir=$(dirname -- "$raw")
+  [ -d "$rawdir" ] && [ -w "$rawdir" ] ||
+    { echo "scaling.sh: --raw $raw: directory $rawdir does not exist or is not writable" >&2; exit 2; }
+fi
 [ -x "$bin" ] || { echo "scaling.sh: $bin not found (cmake --build --preset release)" >&2; exit 2; }
 # The CPUs this process may use (nproc alone would return OMP_NUM_THREADS when that is set).
 max=$(env -u OMP_NUM_THREADS -u OMP_THREAD_LIMIT nproc)
@@ -66,15 +92,20 @@ for s in "${spans[@]}"; do
 done
 cpus=("${cpus[@]:0:$max}")
 
-# One line per measurement: benchmark round threads items_per_second (and bsp_eff in $bsp)
+# One line per measurement: benchmark round threads items_per_second (and bsp_eff in $bsp);
+# $stamps: benchmark round threads minute, for --raw.
 results=$(mktemp)
 bsp=$(mktemp)
+peff=$(mktemp)
+pbest=$(mktemp)
+stamps=$(mktemp)
 errors=$(mktemp)
-trap 'rm -f "$results" "$bsp" "$errors"' EXIT
+trap 'rm -f "$results" "$bsp" "$peff" "$pbest" "$stamps" "$errors"' EXIT
 # measure LABEL COLUMN ENV... : one benchmark run, its rates appended to $results under COLUMN.
 measure() {
-  local label=$1 column=$2 json
+  local label=$1 column=$2 json start
   shift 2
+  start=$(date -u +%H:%M:%S)
   if ! json=$(env "$@" "$bin" --benchmark_format=json ${args[@]+"${args[@]}"} 2>"$errors"); then
     echo "scaling.sh: $bin failed ($label):" >&2
     tail -n 5 "$errors" >&2
@@ -82,8 +113,14 @@ measure() {
   fi
   printf '%s\n' "$json" | awk -F'"' -v r="$r" -v c="$column" \
     '/"name":/ {n=$4} /"items_per_second":/ {gsub(/[ ,:]/,"",$3); print n, r, c, $3}' >> "$results"
+  printf '%s\n' "$json" | awk -F'"' -v r="$r" -v c="$column" -v s="$start" \
+    '/"name":/ {n=$4} /"items_per_second":/ {print n, r, c, s}' >> "$stamps"
   printf '%s\n' "$json" | awk -F'"' -v r="$r" -v c="$column" \
     '/"name":/ {n=$4} /"bsp_eff":/ {gsub(/[ ,:]/,"",$3); print n, r, c, $3}' >> "$bsp"
+  printf '%s\n' "$json" | awk -F'"' -v r="$r" -v c="$column" \
+    '/"name":/ {n=$4} /"eff_paired":/ {gsub(/[ ,:]/,"",$3); print n, r, c, $3}' >> "$peff"
+  printf '%s\n' "$json" | awk -F'"' -v r="$r" -v c="$column" \
+    '/"name":/ {n=$4} /"eff_best":/ {gsub(/[ ,:]/,"",$3); print n, r, c, $3}' >> "$pbest"
 }
 for r in $(seq 1 "$rounds"); do
   for t in "${threads[@]}"; do
@@ -97,12 +134,26 @@ for r in $(seq 1 "$rounds"); do
   done
 done
 [ -s "$results" ] || { echo "scaling.sh: no benchmark reported items_per_second (check --benchmark_filter)" >&2; exit 2; }
+if [ -n "$raw" ]; then
+  tmp=$(mktemp "$raw.XXXXXX")
+  { echo "# benchmark round ran start_utc items_per_second ratio (bsp_eff or eff_paired, else -)"
+    paste -d' ' "$stamps" "$results" |
+      awk -v bf="$bsp" -v pf="$peff" '
+        BEGIN { while ((getline l < bf) > 0) { split(l, a, " "); x[a[1] " " a[2] " " a[3]] = a[4] }
+                while ((getline l < pf) > 0) { split(l, a, " "); x[a[1] " " a[2] " " a[3]] = a[4] } }
+        { k = $1 " " $2 " " $3; print $1, $2, $3, $4, $8, (k in x ? x[k] : "-") }'; } > "$tmp"
+  mv -f "$tmp" "$raw"
+fi
 
-awk -v rounds="$rounds" -v threads="${threads[*]}" -v cpus="${cpus[*]}" -v per_core="$per_core" '
+# A benchmark with eff_paired alternates thread counts within a run, so its items/s is a mix of
+# both: it has only its own table below.
+awk -v rounds="$rounds" -v threads="${threads[*]}" -v cpus="${cpus[*]}" -v per_core="$per_core" -v pf="$peff" '
   function median(a, k,   i, j, x) {  # a[1..k], insertion sort
     for (i = 2; i <= k; ++i) { x = a[i]; for (j = i - 1; j >= 1 && a[j] > x; --j) a[j + 1] = a[j]; a[j + 1] = x }
     return k % 2 ? a[(k + 1) / 2] : 0.5 * (a[k / 2] + a[k / 2 + 1])
   }
+  FILENAME == pf { mixed[$1] = 1; next }
+  $1 in mixed { next }
   { rate[$1, $3, $2] = $4; if (!($1 in seen)) { seen[$1] = 1; names[++nn] = $1 } }
   END {
     nt = split(threads, T, " "); nc = split(cpus, C, " ")
@@ -141,11 +192,13 @@ awk -v rounds="$rounds" -v threads="${threads[*]}" -v cpus="${cpus[*]}" -v per_c
         if (k) printf "%-40s %7s %12.4g\n", names[q], C[c + 1], median(v, k)
         delete v
       }
-  }' "$results"
+  }' "$peff" "$results"
 
-[ -s "$bsp" ] || exit 0
-# Only the thread counts run with OMP_NUM_THREADS (not the pinned runs).
-awk -v threads="${threads[*]}" '
+# counter_table FILE TITLE HEADER: median and range over the rounds of a per-run ratio (bsp_eff,
+# eff_paired) at each thread count run with OMP_NUM_THREADS (not the pinned runs).
+counter_table() {
+  [ -s "$1" ] || return 0
+  awk -v threads="${threads[*]}" -v title="$2" -v header="$3" '
   function median(a, k,   i, j, x) {
     for (i = 2; i <= k; ++i) { x = a[i]; for (j = i - 1; j >= 1 && a[j] > x; --j) a[j + 1] = a[j]; a[j + 1] = x }
     return k % 2 ? a[(k + 1) / 2] : 0.5 * (a[k / 2] + a[k / 2 + 1])
@@ -153,7 +206,7 @@ awk -v threads="${threads[*]}" '
   $3 ~ /^[0-9]+$/ { b[$1, $3, ++k[$1, $3]] = $4; if (!($1 in seen)) { seen[$1] = 1; names[++nn] = $1 } }
   END {
     nt = split(threads, T, " ")
-    printf "\n%-40s %7s %20s   (lockstep over free, no shared data)\n", "benchmark", "threads", "bsp eff. (range)"
+    printf "\n%-40s %7s %20s   (%s)\n", "benchmark", "threads", header, title
     for (q = 1; q <= nn; ++q)
       for (w = 1; w <= nt; ++w) {
         m = k[names[q], T[w]]
@@ -165,4 +218,8 @@ awk -v threads="${threads[*]}" '
         printf "%-40s %7d %7.0f%% (%3.0f-%3.0f%%)\n", names[q], T[w], median(v, m), lo, hi
         delete v
       }
-  }' "$bsp"
+  }' "$1"
+}
+counter_table "$bsp" "lockstep over free, no shared data" "bsp eff. (range)"
+counter_table "$peff" "1 and T threads in alternating 0.1 s batches, median of neighbours" "in-run eff. (range)"
+counter_table "$pbest" "the same batches, fastest T-thread over fastest 1-thread" "in-run best (range)"
