@@ -23,7 +23,7 @@
 # bulk-synchronous step loop at that thread count, however its data are shared. A benchmark that
 # reports eff_paired (bench_dem's BM_ThreadsPaired: one bed stepped in alternating 0.1 s batches
 # at 1 and at T threads, the median of neighbouring batches' rate_T / (T rate_1)) gets a third:
-# the efficiency measured within seconds, so the machine's slower drifts cancel; and eff_best
+# the efficiency measured within seconds, so drifts slower than that cancel; and eff_best
 # (the fastest T-thread batch over the fastest 1-thread batch) a fourth.
 # With --raw FILE, every single measurement goes to FILE as well (written when the runs are done,
 # through a temporary file and a rename), one line each: benchmark, round, what ran (a thread
@@ -93,7 +93,7 @@ done
 cpus=("${cpus[@]:0:$max}")
 
 # One line per measurement: benchmark round threads items_per_second (and bsp_eff in $bsp);
-# $stamps: benchmark round threads minute, for --raw.
+# $stamps: benchmark round threads start time (UTC), for --raw.
 results=$(mktemp)
 bsp=$(mktemp)
 peff=$(mktemp)
