@@ -7,9 +7,10 @@
 // 18 x 18 x 12 mm (24 x 24 x 16 cells, phi = 0.21). The particles are inserted at rest at seeded random
 // non-overlapping positions (the case's own insertion), i.e. the start of a sedimentation run.
 //
-//   BM_CoupledSedimentation/N   one iteration = one coupling interval: Coupling::fluid_step (void
-//                               fraction, drag deposition, fluid projection step, sampling) plus
-//                               N_c = 100 DEM steps with the fluid forces. items/s = particle-steps/s
+//   BM_CoupledSedimentation/N   one iteration = one coupling interval of the engine's own loop
+//                               (Simulation::run): the fluid step (void fraction, drag deposition,
+//                               fluid projection step, sampling) plus N_c = 100 DEM steps with the
+//                               fluid forces in one DemSystem::advance batch. items/s = particle-steps/s
 //                               (N_c x N per iteration, the fluid step amortised over them);
 //                               counters: fluid cell-updates/s, the fluid step's share of the time.
 //   BM_Deposition/N             the deposition kernels alone: deposit_volume (29-point divided void
@@ -35,6 +36,7 @@
 #include "coupling.hpp"
 #include "insertion.hpp"
 #include "run.hpp"
+#include "simulation.hpp"
 
 using namespace cakeflow;
 
@@ -56,30 +58,31 @@ Case bed_case(long n)
                    {size, region, count, "time.dt=5e-7", "time.fluid_dt=5e-5"});
 }
 
-// The coupled system of a case, as host/experiment_packing.cpp builds it for a liquid packing.
+// The coupled system of a case, built as host/experiment_packing.cpp builds a liquid packing, and
+// stepped by the same loop (Simulation::run).
 struct Coupled {
   Case c;
-  DemSystem dem;
-  std::unique_ptr<FluidSolver> fluid;
-  std::unique_ptr<Coupling> coupling;
-  double dt_f = 0.0;
-  long n_c = 0;
+  RunOptions opt;
+  Simulation sim;
+  double fluid_time = 0.0, interval_start = 0.0;
+  Observer obs;
 
-  explicit Coupled(long n) : c(bed_case(n))
+  explicit Coupled(long n) : c(bed_case(n)), sim(c, opt)
   {
-    setup_dem(c, dem);
-    insert_particles(c, dem.box, dem.particles);
-    dem.finalize();
-    fluid = std::make_unique<FluidSolver>(make_fluid(c, ZBoundary::Wall, ZBoundary::Outlet, true));
-    coupling = std::make_unique<Coupling>(dem, *fluid, drag_params(c), 0);
-    coupling->linear_weights = c.void_fraction == "divided_linear";
-    dt_f = c.fluid_dt;
-    n_c = std::lround(dt_f / c.dt);
+    insert_particles(c, sim.dem.box, sim.dem.particles);
+    sim.dem.finalize();
+    sim.add_fluid(ZBoundary::Wall, ZBoundary::Outlet, true);
+    obs.after_fluid_step = [this] { fluid_time += now() - interval_start; };
   }
+  static double now()
+  {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+  }
+  // One coupling interval: the fluid step, then N_c DEM steps.
   void interval()
   {
-    coupling->fluid_step(dt_f);
-    for (long k = 0; k < n_c; ++k) dem.step();
+    interval_start = now();
+    sim.run(sim.dem.time(), sim.schedule.fluid_dt, obs);
   }
 };
 
@@ -87,23 +90,22 @@ void BM_CoupledSedimentation(benchmark::State& state)
 {
   Coupled s(state.range(0));
   for (int k = 0; k < 2; ++k) s.interval();  // first fluid steps (CG start-up) and neighbour lists
-  double fluid_time = 0.0;
-  for (auto _ : state) {
-    const auto t0 = std::chrono::steady_clock::now();
-    s.coupling->fluid_step(s.dt_f);
-    fluid_time += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    for (long k = 0; k < s.n_c; ++k) s.dem.step();
-  }
-  const double n = static_cast<double>(s.dem.particles.size());
-  const double cells = static_cast<double>(s.fluid->grid.ncell());
+  s.fluid_time = 0.0;
+  for (auto _ : state) s.interval();
+  const double fluid_time = s.fluid_time;
+  const FluidSolver& fluid = *s.sim.fluid;
+  const DemSystem& dem = s.sim.dem;
+  const long n_c = s.sim.schedule.n_c;
+  const double n = static_cast<double>(dem.particles.size());
+  const double cells = static_cast<double>(fluid.grid.ncell());
   const double it = static_cast<double>(state.iterations());
-  state.SetItemsProcessed(static_cast<int64_t>(it * s.n_c * n));
+  state.SetItemsProcessed(static_cast<int64_t>(it * n_c * n));
   state.counters["particles"] = n;
   state.counters["fluid_cells"] = cells;
-  state.counters["N_c"] = static_cast<double>(s.n_c);
+  state.counters["N_c"] = static_cast<double>(n_c);
   state.counters["cell_updates_per_s"] = benchmark::Counter(it * cells, benchmark::Counter::kIsRate);
   state.counters["fluid_time_s"] = benchmark::Counter(fluid_time, benchmark::Counter::kAvgIterations);
-  state.counters["sim_time"] = s.dem.time();
+  state.counters["sim_time"] = dem.time();
   state.counters["threads"] = omp_get_max_threads();
 }
 BENCHMARK(BM_CoupledSedimentation)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
@@ -112,8 +114,8 @@ void BM_Deposition(benchmark::State& state)
 {
   Coupled s(state.range(0));
   s.interval();  // drag coefficients of a live state
-  const ParticleSoA& p = s.dem.particles;
-  const FluidGrid& g = s.fluid->grid;
+  const ParticleSoA& p = s.sim.dem.particles;
+  const FluidGrid& g = s.sim.fluid->grid;
   const Index n = p.size(), nc = g.ncell();
   // The sort by fluid cell that Coupling::deposit does before the kernels (not timed here).
   std::vector<int> cell_of(n);
@@ -127,9 +129,9 @@ void BM_Deposition(benchmark::State& state)
   kernels::counting_sort(cell_of.data(), n, nc, cell_start.data(), order.data());
   const CellParticles cp{cell_start.data(), order.data()};
   std::vector<double> solid(nc), solid_big(nc), mass(nc), mod(nc), b(nc), bvx(nc), bvy(nc), bvz(nc);
-  ParticleView pv = s.dem.particles.view();
-  const ParticleFluidView pf = s.coupling->particle_view();
-  const bool lin = s.coupling->linear_weights;
+  ParticleView pv = s.sim.dem.particles.view();
+  const ParticleFluidView pf = s.sim.coupling->particle_view();
+  const bool lin = s.sim.coupling->linear_weights;
   for (auto _ : state) {
     kernels::deposit_volume(pv, g, cp, 0, lin, solid.data(), solid_big.data(), mass.data(), mod.data());
     kernels::deposit_drag(pv, pf, g, cp, lin, b.data(), bvx.data(), bvy.data(), bvz.data());

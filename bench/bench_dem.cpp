@@ -33,6 +33,7 @@
 
 #include "output.hpp"
 #include "run.hpp"
+#include "simulation.hpp"
 
 using namespace cakeflow;
 

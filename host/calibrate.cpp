@@ -787,8 +787,8 @@ int calibrate(const CalibrateOptions& opt, CalibrationResult* result)
     view.fluid = cur_case.fluid_enabled;
     view.lubrication = cur_case.lubrication_enabled;
     view.adhesion = cur_case.interaction.work_of_adhesion > 0;
-    view.drag_model = cur_case.drag_model;
-    view.restitution_model = cur_case.interaction.restitution_model;
+    view.drag_model = name_of(cur_case.drag_model);
+    view.restitution_model = name_of(cur_case.interaction.restitution_model);
     for (const auto& sp : cur_case.species) view.diameter = std::max(view.diameter, sp.diameter);
     std::vector<Candidate> cands;
     for (const Effect& e : effect_library(d, view, groups)) {

@@ -322,9 +322,9 @@ Dataset load_dataset(const std::string& csv, const std::string& meta_in)
   } catch (const CaseError& e) {
     throw CaseError(d.meta, "dataset.case", std::string("the template case is invalid: ") + e.what());
   }
-  if (c0.kind != d.experiment)
+  if (experiment_kind(d.experiment) != c0.kind)
     throw CaseError(d.meta, "dataset.experiment", "'" + d.experiment + "' but the case " + d.case_file +
-                                                      " is of kind '" + c0.kind + "'");
+                                                      " is of kind '" + name_of(c0.kind) + "'");
   // A mapped key the case does not know is the meta file's fault; any other refusal is the row's.
   for (std::size_t i = 0; i < d.rows(); ++i) {
     try {

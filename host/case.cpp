@@ -14,6 +14,41 @@ namespace cakeflow {
 
 namespace {
 
+// The one name-to-enum table of each case choice: parsing (Reader::choice) and naming (name_of).
+template <class E>
+struct Named {
+  E value;
+  const char* name;
+};
+constexpr Named<ExperimentKind> kKinds[] = {
+    {ExperimentKind::Collision, "collision"},         {ExperimentKind::Settling, "settling"},
+    {ExperimentKind::Packing, "packing"},             {ExperimentKind::FixedBed, "fixed_bed"},
+    {ExperimentKind::Consolidation, "consolidation"}, {ExperimentKind::Suspension, "suspension"}};
+constexpr Named<RestitutionModel> kRestitutionModels[] = {{RestitutionModel::Constant, "constant"},
+                                                          {RestitutionModel::Stokes, "stokes"}};
+constexpr Named<FluidBoundary> kFluidBoundaries[] = {{FluidBoundary::Sedimentation, "sedimentation"},
+                                                     {FluidBoundary::Consolidation, "consolidation"},
+                                                     {FluidBoundary::Periodic, "periodic"}};
+constexpr Named<VoidFractionMethod> kVoidFractionMethods[] = {
+    {VoidFractionMethod::Divided, "divided"}, {VoidFractionMethod::DividedLinear, "divided_linear"}};
+constexpr Named<CollisionTarget> kTargets[] = {{CollisionTarget::Wall, "wall"},
+                                               {CollisionTarget::Particle, "particle"}};
+constexpr Named<BedSource> kBedSources[] = {{BedSource::Prescribed, "prescribed"},
+                                            {BedSource::Packing, "packing"}};
+constexpr Named<DragLaw> kDragLaws[] = {{DragLaw::Beetstra, "beetstra"},    {DragLaw::Ergun, "ergun"},
+                                        {DragLaw::ErgunFand, "ergun_fand"}, {DragLaw::DiFelice, "di_felice"},
+                                        {DragLaw::Gidaspow, "gidaspow"}};
+constexpr Named<Preconditioner> kPreconditioners[] = {{Preconditioner::Multigrid, "multigrid"},
+                                                      {Preconditioner::Jacobi, "jacobi"}};
+
+template <class E, std::size_t N>
+const char* lookup_name(const Named<E> (&table)[N], E value)
+{
+  for (const auto& e : table)
+    if (e.value == value) return e.name;
+  throw std::logic_error("case enum value without a name");  // a table above misses an entry
+}
+
 std::string type_name(const toml::value& v)
 {
   if (v.is_floating() || v.is_integer()) return "a number";
@@ -139,6 +174,17 @@ class Reader {
     }
     return s;
   }
+  // One of the first `count` names of `table` (all by default), listed in its order when it is not.
+  template <class E, std::size_t N>
+  E choice(const std::string& path, E def, const Named<E> (&table)[N], std::size_t count = N)
+  {
+    std::vector<std::string> names;
+    for (std::size_t k = 0; k < count; ++k) names.push_back(table[k].name);
+    const std::string s = string(path, lookup_name(table, def), names);
+    for (const auto& e : table)
+      if (s == e.name) return e.value;
+    fail(path, "'" + s + "' has no value");  // unreachable: string() checked the name
+  }
   template <class T, class Conv>
   std::array<T, 3> triple(const std::string& path, std::array<T, 3> def, Conv conv)
   {
@@ -246,18 +292,33 @@ InteractionSpec read_interaction(Reader& r, const std::string& prefix, const Int
   s.sliding_friction = r.nonnegative(prefix + ".sliding_friction", def.sliding_friction);
   s.rolling_friction = r.nonnegative(prefix + ".rolling_friction", def.rolling_friction);
   s.work_of_adhesion = r.nonnegative(prefix + ".work_of_adhesion", def.work_of_adhesion);
-  s.restitution_model =
-      r.string(prefix + ".restitution_model", def.restitution_model, {"constant", "stokes"});
+  s.restitution_model = r.choice(prefix + ".restitution_model", def.restitution_model, kRestitutionModels);
   // The impact speed of Eq. 3.1 for the constant equivalent restitution of Eq. 3.7 (sec. 4.3.3.3);
   // 0: the particle's terminal velocity in the case's liquid (Turton-Clark, Eq. 3.4).
   s.stokes_impact_velocity = r.nonnegative(prefix + ".stokes_impact_velocity", def.stokes_impact_velocity);
-  if (r.has(prefix + ".stokes_impact_velocity") && s.restitution_model != "stokes")
+  if (r.has(prefix + ".stokes_impact_velocity") && s.restitution_model != RestitutionModel::Stokes)
     r.fail(prefix + ".stokes_impact_velocity",
-           "only used by restitution_model = \"stokes\" (model is \"" + s.restitution_model + "\")");
+           "only used by restitution_model = \"stokes\" (model is \"" + std::string(name_of(s.restitution_model)) + "\")");
   return s;
 }
 
 }  // namespace
+
+const char* name_of(ExperimentKind k) { return lookup_name(kKinds, k); }
+const char* name_of(RestitutionModel m) { return lookup_name(kRestitutionModels, m); }
+const char* name_of(FluidBoundary b) { return lookup_name(kFluidBoundaries, b); }
+const char* name_of(VoidFractionMethod m) { return lookup_name(kVoidFractionMethods, m); }
+const char* name_of(CollisionTarget t) { return lookup_name(kTargets, t); }
+const char* name_of(BedSource s) { return lookup_name(kBedSources, s); }
+const char* name_of(DragLaw d) { return lookup_name(kDragLaws, d); }
+const char* name_of(Preconditioner p) { return lookup_name(kPreconditioners, p); }
+
+std::optional<ExperimentKind> experiment_kind(const std::string& name)
+{
+  for (const auto& e : kKinds)
+    if (name == e.name) return e.value;
+  return std::nullopt;
+}
 
 int species_index(const Case& c, const std::string& name)
 {
@@ -272,27 +333,29 @@ void check_fluid(Case& c, const std::string& file)
   if (!c.periodic[0] || !c.periodic[1])
     throw CaseError(file, "domain.periodic",
                     "the fluid phase needs periodic x and y (Table 4.1, vertical sides)");
-  if (c.periodic[2] != (c.kind == "suspension"))
+  const bool suspension = c.kind == ExperimentKind::Suspension;
+  if (c.periodic[2] != suspension)
     throw CaseError(file, "domain.periodic",
-                    c.kind == "suspension"
+                    suspension
                         ? "a suspension is periodic in x, y and z: set [true, true, true]"
                         : "z must not be periodic with the fluid phase (Table 4.1: top and bottom boundaries)");
-  if (c.kind == "suspension") {
-    c.fluid_boundary = "periodic";
+  if (suspension) {
+    c.fluid_boundary = FluidBoundary::Periodic;
     if (c.inlet_velocity != 0.0)
       throw CaseError(file, "fluid.inlet_velocity", "a periodic suspension has no inlet; set it to 0");
   }
-  if (c.fluid_boundary == "sedimentation" && c.inlet_velocity != 0.0)
+  if (c.fluid_boundary == FluidBoundary::Sedimentation && c.inlet_velocity != 0.0)
     throw CaseError(file, "fluid.inlet_velocity",
                     "is " + fmt(c.inlet_velocity) + " m/s but fluid.boundary = \"sedimentation\" has "
                     "no inlet (top outlet, bottom wall); use \"consolidation\" or set it to 0");
-  if (c.fluid_boundary == "consolidation" && !(c.inlet_velocity > 0.0))
+  if (c.fluid_boundary == FluidBoundary::Consolidation && !(c.inlet_velocity > 0.0))
     throw CaseError(file, "fluid.inlet_velocity",
                     "must be > 0 with fluid.boundary = \"consolidation\" (the superficial velocity "
                     "entering at the top, m/s)");
-  if ((c.kind == "fixed_bed" || c.kind == "consolidation") && c.fluid_boundary != "consolidation")
+  if ((c.kind == ExperimentKind::FixedBed || c.kind == ExperimentKind::Consolidation) &&
+      c.fluid_boundary != FluidBoundary::Consolidation)
     throw CaseError(file, "fluid.boundary",
-                    "a " + c.kind + " case pushes fluid through the bed: it needs \"consolidation\"");
+                    "a " + std::string(name_of(c.kind)) + " case pushes fluid through the bed: it needs \"consolidation\"");
   // Grid: domain.cell_size must divide every extent; default about 3 d_p (sec. 4.3.1).
   double dmax = 0.0;
   for (const auto& s : c.species) dmax = std::max(dmax, s.diameter);
@@ -341,8 +404,7 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
   c.overrides.assign(override_keys.begin(), override_keys.end());
 
   if (!r.has("experiment.kind")) r.fail("experiment.kind", "missing (one of collision, settling, packing, fixed_bed, consolidation, suspension)");
-  c.kind = r.string("experiment.kind", "",
-                    {"collision", "settling", "packing", "fixed_bed", "consolidation", "suspension"});
+  c.kind = r.choice("experiment.kind", ExperimentKind::Packing, kKinds);
 
   // [domain]
   c.size = r.vec3("domain.size", c.size);
@@ -371,10 +433,12 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
   c.fluid_density = r.positive("fluid.density", c.fluid_density);
   c.fluid_viscosity = r.positive("fluid.viscosity", c.fluid_viscosity);
   c.inlet_velocity = r.number("fluid.inlet_velocity", 0.0);
-  const bool through_flow = c.kind == "fixed_bed" || c.kind == "consolidation";
-  c.fluid_boundary = r.string("fluid.boundary", through_flow ? "consolidation" : "sedimentation",
-                              {"sedimentation", "consolidation"});
-  c.preconditioner = r.string("fluid.preconditioner", c.preconditioner, {"multigrid", "jacobi"});
+  const bool fixed_bed = c.kind == ExperimentKind::FixedBed;
+  const bool through_flow = fixed_bed || c.kind == ExperimentKind::Consolidation;
+  // "periodic" is not a choice: a suspension gets it (check_fluid).
+  c.fluid_boundary = r.choice("fluid.boundary", through_flow ? FluidBoundary::Consolidation : FluidBoundary::Sedimentation,
+                              kFluidBoundaries, 2);
+  c.preconditioner = r.choice("fluid.preconditioner", c.preconditioner, kPreconditioners);
   c.cg_tolerance = r.in_range("fluid.cg_tolerance", c.cg_tolerance, 0.0, 1.0, true);
   c.cg_max_iterations = r.integer("fluid.cg_max_iterations", c.cg_max_iterations);
   if (c.cg_max_iterations < 1) r.fail("fluid.cg_max_iterations", "must be >= 1");
@@ -382,8 +446,9 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
   c.courant = r.in_range("fluid.courant", c.courant, 0.0, 1.0, true);
   // A frozen bed keeps the reference's nearest-cell points (more accurate bed averages, Table 4.3);
   // moving particles need the linear points (no d eps/dt jumps; docs/physics.md).
-  c.void_fraction = r.string("fluid.void_fraction", c.kind == "fixed_bed" ? "divided" : "divided_linear",
-                             {"divided", "divided_linear"});
+  c.void_fraction = r.choice("fluid.void_fraction",
+                             fixed_bed ? VoidFractionMethod::Divided : VoidFractionMethod::DividedLinear,
+                             kVoidFractionMethods);
 
   // [species.NAME]
   const auto names = r.table_keys("species");
@@ -469,16 +534,15 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
   c.lubrication_cutoff = r.positive("lubrication.cutoff", c.lubrication_cutoff);
   c.lubrication_roughness = r.nonnegative("lubrication.roughness", c.lubrication_roughness);
   c.lubrication_amplification = r.boolean("lubrication.amplification", true);
-  c.drag_model = r.string("drag.model", c.drag_model,
-                          {"beetstra", "ergun", "ergun_fand", "di_felice", "gidaspow", "lu_wei_wei"});
+  if (r.has("drag.model") && r.string("drag.model", "") == "lu_wei_wei")
+    r.fail("drag.model", "lu_wei_wei is the non-spherical (multisphere) drag, not in this build yet");
+  c.drag_model = r.choice("drag.model", c.drag_model, kDragLaws);
   c.ergun_viscous = r.positive("drag.viscous_coefficient", c.ergun_viscous);
   c.ergun_inertial = r.positive("drag.inertial_coefficient", c.ergun_inertial);
   if ((r.has("drag.viscous_coefficient") || r.has("drag.inertial_coefficient")) &&
-      c.drag_model != "ergun")
+      c.drag_model != DragLaw::Ergun)
     r.fail(r.has("drag.viscous_coefficient") ? "drag.viscous_coefficient" : "drag.inertial_coefficient",
-           "only used by drag.model = \"ergun\" (model is \"" + c.drag_model + "\")");
-  if (c.drag_model == "lu_wei_wei")
-    r.fail("drag.model", "lu_wei_wei is the non-spherical (multisphere) drag, not in this build yet");
+           "only used by drag.model = \"ergun\" (model is \"" + std::string(name_of(c.drag_model)) + "\")");
   // Wall hindrance of a bounded column (drag::wall_factor) and Di Felice's voidage exponent.
   c.column_diameter = r.nonnegative("drag.column_diameter", c.column_diameter);
   c.wall_exponent = r.positive("drag.wall_exponent", c.wall_exponent);
@@ -488,24 +552,24 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
   for (const auto& sp : c.species)
     if (c.column_diameter > 0.0 && !(c.column_diameter > sp.diameter))
       r.fail("drag.column_diameter", "must exceed the particle diameter of species '" + sp.name + "'");
-  if (r.has("drag.voidage_exponent") && c.drag_model != "di_felice")
+  if (r.has("drag.voidage_exponent") && c.drag_model != DragLaw::DiFelice)
     r.fail("drag.voidage_exponent", "replaces Di Felice's chi: only used by drag.model = \"di_felice\"");
 
   // [experiment] consolidation: steady once the bed is at rest and dp/H changes by less than this
   // (relative) between two checks (moving particles keep the void fraction jittering).
-  if (c.kind == "consolidation") {
+  if (c.kind == ExperimentKind::Consolidation) {
     c.steady_tolerance = r.positive("experiment.steady_tolerance", 1e-3);
     c.min_flow_time = r.positive("experiment.min_flow_time", c.min_flow_time);
   }
 
   // [bed] (fixed_bed with a prescribed void fraction)
-  if (c.kind == "fixed_bed") c.bed_source = r.string("bed.source", c.bed_source, {"prescribed", "packing"});
-  if (c.kind == "fixed_bed" && c.bed_source == "packing") {
+  if (fixed_bed) c.bed_source = r.choice("bed.source", c.bed_source, kBedSources);
+  if (fixed_bed && c.bed_source == BedSource::Packing) {
     c.steady_tolerance = r.positive("experiment.steady_tolerance", c.steady_tolerance);
     if (r.has("bed.void_fraction") || r.has("bed.height"))
       r.fail(r.has("bed.void_fraction") ? "bed.void_fraction" : "bed.height",
              "is set by the DEM-poured bed with bed.source = \"packing\"; remove it");
-  } else if (c.kind == "fixed_bed") {
+  } else if (fixed_bed) {
     if (!r.has("bed.void_fraction")) r.fail("bed.void_fraction", "missing (the bed's uniform void fraction)");
     c.bed_void_fraction = r.in_range("bed.void_fraction", 0.0, 0.0, 1.0, false);
     if (!(c.bed_void_fraction > 0.2 && c.bed_void_fraction < 1.0))
@@ -543,7 +607,7 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
   }
 
   // [experiment]
-  c.target = r.string("experiment.target", c.target, {"wall", "particle"});
+  c.target = r.choice("experiment.target", c.target, kTargets);
   c.impact_velocity = r.nonnegative("experiment.impact_velocity", c.impact_velocity);
   c.impact_angle = r.in_range("experiment.impact_angle", 0.0, 0.0, 89.9, false);
   c.initial_gap = r.positive("experiment.initial_gap", c.initial_gap);
@@ -552,17 +616,17 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
   c.settle_rotation = r.boolean("experiment.settle_rotation", c.settle_rotation);
   c.check_interval = r.positive("experiment.check_interval", c.check_interval);
   c.min_time = r.number("experiment.min_time", -1.0);
-  if (c.kind == "collision" && c.impact_velocity <= 0.0 && c.release_height <= 0.0)
+  if (c.kind == ExperimentKind::Collision && c.impact_velocity <= 0.0 && c.release_height <= 0.0)
     r.fail("experiment.impact_velocity", "must be > 0, or give experiment.release_height > 0");
 
   r.check_unused();
 
   // What the fluid kinds need.
-  if (c.kind == "consolidation" && !c.fluid_enabled)
+  if (c.kind == ExperimentKind::Consolidation && !c.fluid_enabled)
     throw CaseError(file, "fluid.enabled", "a consolidation case needs fluid.enabled = true");
-  if (c.kind == "suspension" && !c.fluid_enabled)
+  if (c.kind == ExperimentKind::Suspension && !c.fluid_enabled)
     throw CaseError(file, "fluid.enabled", "a suspension case needs fluid.enabled = true");
-  if (c.kind == "settling" && !c.fluid_enabled)
+  if (c.kind == ExperimentKind::Settling && !c.fluid_enabled)
     throw CaseError(file, "fluid.enabled", "a settling case needs fluid.enabled = true");
   if (c.lubrication_enabled && !c.fluid_enabled)
     throw CaseError(file, "lubrication.enabled", "lubrication acts in a liquid: it needs fluid.enabled = true");
@@ -573,7 +637,7 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
     for (int b = a; b <= ns; ++b) {
       auto it = c.pair_interaction.find({a, b});
       const InteractionSpec& s = it == c.pair_interaction.end() ? c.interaction : it->second;
-      if (s.restitution_model != "stokes") continue;
+      if (s.restitution_model != RestitutionModel::Stokes) continue;
       auto k = interaction_key.find({a, b});
       const std::string prefix = k == interaction_key.end() ? "interaction" : k->second;
       if (!c.fluid_enabled)
@@ -594,7 +658,7 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
                  "(density <= fluid.density or no gravity): its terminal velocity (Eq. 3.4) cannot "
                  "stand for the impact speed of Eq. 3.1; give the impact speed [m/s]");
     }
-  if (c.kind == "fixed_bed" && !c.fluid_enabled)
+  if (fixed_bed && !c.fluid_enabled)
     throw CaseError(file, "fluid.enabled", "a fixed_bed case needs fluid.enabled = true");
   if (c.fluid_enabled) check_fluid(c, file);
   return c;

@@ -7,10 +7,14 @@
 
 #include <array>
 #include <map>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
+
+#include "cakeflow/coupling_kernels.hpp"  // DragLaw
+#include "cakeflow/fluid.hpp"             // Preconditioner
 
 namespace cakeflow {
 
@@ -22,6 +26,28 @@ class CaseError : public std::runtime_error {
   {
   }
 };
+
+// The named choices of a case file, parsed once in case.cpp by a name-to-enum table (name_of gives
+// the name back for outputs); nothing else compares their names.
+enum class ExperimentKind { Collision, Settling, Packing, FixedBed, Consolidation, Suspension };
+enum class RestitutionModel { Constant, Stokes };  // Stokes: Eq. 3.7 (sec. 4.3.3.3)
+enum class FluidBoundary { Sedimentation, Consolidation, Periodic };  // Table 4.1
+enum class VoidFractionMethod { Divided, DividedLinear };  // Eq. 2.71: nearest-cell or linear points
+enum class CollisionTarget { Wall, Particle };
+enum class BedSource { Prescribed, Packing };
+// The drag closure (drag.model) is the kernels' DragLaw; the CG preconditioner (fluid.preconditioner)
+// the projection's Preconditioner.
+
+const char* name_of(ExperimentKind k);
+const char* name_of(RestitutionModel m);
+const char* name_of(FluidBoundary b);
+const char* name_of(VoidFractionMethod m);
+const char* name_of(CollisionTarget t);
+const char* name_of(BedSource s);
+const char* name_of(DragLaw d);
+const char* name_of(Preconditioner p);
+// The kind named `name`, or none (for names outside case files, e.g. a calibration dataset's).
+std::optional<ExperimentKind> experiment_kind(const std::string& name);
 
 struct SpeciesSpec {
   std::string name;
@@ -39,14 +65,14 @@ struct InteractionSpec {
   double sliding_friction = 0.6;
   double rolling_friction = 0.002;
   double work_of_adhesion = 0.0;
-  std::string restitution_model = "constant";  // constant | stokes (Eq. 3.7, sec. 4.3.3.3)
+  RestitutionModel restitution_model = RestitutionModel::Constant;
   double stokes_impact_velocity = 0.0;  // m/s, impact speed of Eq. 3.1 for "stokes"; 0: terminal velocity
 };
 
 struct Case {
   std::string file;  // path as given
   std::string name;  // file stem
-  std::string kind;  // collision | settling | packing | fixed_bed | consolidation | suspension
+  ExperimentKind kind = ExperimentKind::Packing;
 
   // [domain]
   std::array<double, 3> size{3e-3, 3e-3, 12e-3};
@@ -67,13 +93,13 @@ struct Case {
   double fluid_density = 1000.0;
   double fluid_viscosity = 1e-3;
   double inlet_velocity = 0.0;      // superficial velocity entering at the top inlet [m/s]
-  std::string fluid_boundary;       // sedimentation | consolidation (Table 4.1)
-  std::string preconditioner = "multigrid";
+  FluidBoundary fluid_boundary = FluidBoundary::Sedimentation;
+  Preconditioner preconditioner = Preconditioner::Multigrid;
   double cg_tolerance = 1e-10;      // relative residual of the pressure CG
   long cg_max_iterations = 500;
   double upwind = 1.0;              // 0 central ... 1 hybrid upwind advection
   double courant = 0.5;             // CFL number limit of the fluid step (Eq. 2.66)
-  std::string void_fraction = "divided_linear";  // divided (29 points, nearest cell) | divided_linear
+  VoidFractionMethod void_fraction = VoidFractionMethod::DividedLinear;  // 29 points (Eq. 2.71)
   int fluid_cells[3] = {0, 0, 0};   // grid: cells per axis (from domain.cell_size)
   double fluid_h[3] = {0, 0, 0};    // cell size per axis [m]
 
@@ -96,7 +122,7 @@ struct Case {
   bool lubrication_amplification = true;
 
   // [drag]
-  std::string drag_model = "beetstra";
+  DragLaw drag_model = DragLaw::Beetstra;
   double ergun_viscous = 150.0;  // Ergun coefficients for drag.model = "ergun" (Eq. 2.31)
   double ergun_inertial = 1.75;
   double column_diameter = 0.0;   // m, bounded column for the wall hindrance factor; 0: none
@@ -104,7 +130,7 @@ struct Case {
   double voidage_exponent = 0.0;  // Di Felice chi override; 0: his Re-dependent chi
 
   // [bed] prescribed bed of a fixed_bed case: uniform void fraction up to bed.height
-  std::string bed_source = "prescribed";  // prescribed | packing (a DEM-poured bed, then frozen)
+  BedSource bed_source = BedSource::Prescribed;  // Packing: a DEM-poured bed, then frozen
   double bed_void_fraction = 0.0;
   double bed_height = 0.0;
   double steady_tolerance = 1e-8;  // fixed_bed: steady when dp/H changes less than this per step
@@ -123,7 +149,7 @@ struct Case {
   bool insert_region_set = false;
 
   // [experiment] collision
-  std::string target = "wall";       // wall | particle
+  CollisionTarget target = CollisionTarget::Wall;
   double impact_velocity = 0.1;      // m/s, relative approach speed
   double impact_angle = 0.0;         // degrees from the normal
   double initial_gap = 1e-6;         // m, surface gap at the start

@@ -10,6 +10,7 @@
 #include "output.hpp"
 #include "progress.hpp"
 #include "run.hpp"
+#include "simulation.hpp"
 
 namespace cakeflow {
 
@@ -25,9 +26,9 @@ struct PairState {
 
 ExperimentResult run_collision(const Case& c, const RunOptions& opt)
 {
-  DemSystem dem;
-  setup_dem(c, dem);
-  const bool wall = c.target == "wall";
+  Simulation sim(c, opt);
+  DemSystem& dem = sim.dem;
+  const bool wall = c.target == CollisionTarget::Wall;
   if (wall && !c.bottom_wall)
     throw CaseError(c.file, "domain.bottom_wall", "a collision with the wall needs the bottom wall");
   const SpeciesSpec& s0 = c.species.front();
@@ -98,7 +99,7 @@ ExperimentResult run_collision(const Case& c, const RunOptions& opt)
   std::filesystem::create_directories(opt.out_dir);
   io::ResultWriter out(opt.out_dir);
   out.attribute("case", c.file);
-  out.attribute("kind", c.kind);
+  out.attribute("kind", name_of(c.kind));
   out.snapshot(0.0, 0, p);
 
   Progress bar("collision", c.end, !opt.quiet);
@@ -106,9 +107,10 @@ ExperimentResult run_collision(const Case& c, const RunOptions& opt)
   PairState before{}, after{};  // the states just before the first overlap and just after parting
   double t_start = -1.0, t_end = -1.0, max_overlap = 0.0;
   long after_steps = 0;
-  while (dem.time() < c.end) {
-    const double t_prev = dem.time();
-    dem.step();
+  double t_prev = dem.time();  // the time before the last step
+  Observer obs;                // every DEM step
+  obs.steps_to_next = [](long) { return 1L; };
+  obs.after_batch = [&] {
     const PairState st = state();
     const double t = dem.time();
     // Gap zero crossings, interpolated linearly within the step.
@@ -124,9 +126,12 @@ ExperimentResult run_collision(const Case& c, const RunOptions& opt)
     out.series_row(t, {{"gap", st.gap}, {"normal_velocity", st.vn}, {"tangential_velocity", st.vt},
                        {"angular_velocity", st.w}});
     prev = st;
-    if (t_end >= 0 && ++after_steps > 20) break;
+    t_prev = t;
+    if (t_end >= 0 && ++after_steps > 20) return true;
     bar.update(t);
-  }
+    return false;
+  };
+  sim.run(0.0, c.end, obs);
   out.snapshot(dem.time(), dem.steps_done(), p);
   out.close();
   bar.finish();
@@ -142,7 +147,7 @@ ExperimentResult run_collision(const Case& c, const RunOptions& opt)
   const double m_eff = wall ? p.mass[0] : p.mass[0] * p.mass[1] / (p.mass[0] + p.mass[1]);
   const double r_eff = wall ? r0 : r0 * r1 / (r0 + r1);
   const double e_star = dem.table.at(0, wall ? static_cast<int>(c.species.size()) : static_cast<int>(c.species.size()) - 1).e_star;
-  r.summary.set("target", c.target)
+  r.summary.set("target", std::string(name_of(c.target)))
       .set("impact_velocity", vn_in)
       .set("impact_angle", c.impact_angle)
       .set("restitution", -after.vn / before.vn)

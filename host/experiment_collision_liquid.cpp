@@ -17,17 +17,18 @@
 #include "output.hpp"
 #include "progress.hpp"
 #include "run.hpp"
+#include "simulation.hpp"
 
 namespace cakeflow {
 
 ExperimentResult run_collision_liquid(const Case& c, const RunOptions& opt)
 {
-  if (c.species.size() != 1 || c.target != "wall")
+  if (c.species.size() != 1 || c.target != CollisionTarget::Wall)
     throw CaseError(c.file, "experiment.target", "a collision in liquid takes one species against the wall");
   const SpeciesSpec& sp = c.species.front();
   const double R = 0.5 * sp.diameter;
-  DemSystem dem;
-  setup_dem(c, dem);
+  Simulation sim(c, opt);
+  DemSystem& dem = sim.dem;
   const double range = (c.lubrication_enabled ? dem.lubrication.range : 1.0) * R;  // Eq. 4.2 region
   const bool launched = c.impact_velocity > 0.0 && c.release_height <= 0.0;
   const double gap0 = launched ? 1.05 * range : c.release_height;
@@ -41,26 +42,20 @@ ExperimentResult run_collision_liquid(const Case& c, const RunOptions& opt)
   if (launched) dem.particles.vz[0] = -c.impact_velocity;
   dem.finalize();
 
-  FluidSolver fluid = make_fluid(c, ZBoundary::Wall, ZBoundary::Outlet, true);
-  const FluidProps& pr = fluid.props;
-  Coupling coupling(dem, fluid, drag_params(c), 0);
-  coupling.linear_weights = c.void_fraction == "divided_linear";
-  const double dt_f = c.fluid_dt > 0.0 ? c.fluid_dt : 100.0 * c.dt;
-  const long nc = std::max(1L, std::lround(dt_f / c.dt));
+  const FluidProps& pr = sim.add_fluid(ZBoundary::Wall, ZBoundary::Outlet, true).props;
 
   io::ResultWriter out(opt.out_dir);
   out.attribute("case", c.file);
-  out.attribute("kind", c.kind);
+  out.attribute("kind", name_of(c.kind));
   Progress bar("collision in liquid", c.end, !opt.quiet);
   // Phases: 0 approaching, 1 inside the lubrication region, 2 left it after the impact.
   int phase = 0;
   bool touched = false;
   double u_in = 0.0, u_out = 0.0, rebound = 0.0, min_gap = 1e300;
-  long steps = 0;
-  while (dem.time() < c.end * (1 - 1e-12)) {
-    if (steps % nc == 0) coupling.fluid_step(dt_f);
-    dem.step();
-    ++steps;
+  Observer obs;  // every DEM step
+  obs.steps_to_next = [](long) { return 1L; };
+  obs.after_batch = [&] {
+    const long steps = dem.steps_done();
     const double z = dem.particles.z[0], vz = dem.particles.vz[0];
     const double gap = z - R;
     min_gap = std::min(min_gap, gap);
@@ -81,9 +76,11 @@ ExperimentResult run_collision_liquid(const Case& c, const RunOptions& opt)
       bar.update(dem.time(), extra);
     }
     // Done once the sphere is on its way down again after the rebound (or came to rest on the wall).
-    if (phase == 2 && vz < 0.0) break;
-    if (phase == 1 && touched && std::fabs(vz) < 1e-6 * std::max(u_in, 1e-9) && gap < 0.01 * R) break;
-  }
+    if (phase == 2 && vz < 0.0) return true;
+    return phase == 1 && touched && std::fabs(vz) < 1e-6 * std::max(u_in, 1e-9) && gap < 0.01 * R;
+  };
+  sim.run(0.0, c.end, obs);
+  const long steps = dem.steps_done();
   bar.finish(phase == 2 ? "rebounded" : "no rebound");
   out.close();
 

@@ -30,6 +30,7 @@
 #include "packing_metrics.hpp"
 #include "progress.hpp"
 #include "run.hpp"
+#include "simulation.hpp"
 
 namespace cakeflow {
 
@@ -98,10 +99,9 @@ ExperimentResult run_consolidation(const Case& c, const RunOptions& opt)
 {
   // Fluid step: time.fluid_dt or 100 DEM steps, a whole multiple of dt (Eq. 2.65); checked before
   // the pour (the CFL limit needs the poured bed's void fraction, below).
-  const double dt_f = c.fluid_dt > 0.0 ? c.fluid_dt : 100.0 * c.dt;
-  const long n_c = std::max(1L, std::lround(dt_f / c.dt));
-  if (std::fabs(n_c * c.dt - dt_f) > 1e-9 * dt_f)
-    throw CaseError(c.file, "time.fluid_dt", "must be a whole multiple of time.dt (Eq. 2.65)");
+  const CouplingSchedule schedule = coupling_schedule(c);
+  const double dt_f = schedule.fluid_dt;
+  const long n_c = schedule.n_c;
 
   // 1. The dry pour (DIR/bed/; --restart DIR/bed/checkpoint.h5 reuses a poured bed).
   RunOptions bed_opt = opt;
@@ -109,8 +109,8 @@ ExperimentResult run_consolidation(const Case& c, const RunOptions& opt)
   const ExperimentResult bed = run_packing(dry_pour_case(c), bed_opt);
 
   // 2. The bed, at rest, in the liquid.
-  DemSystem dem;
-  setup_dem(c, dem);  // the liquid's contact table (restitution_model) and lubrication
+  Simulation sim(c, opt);  // the liquid's contact table (restitution_model) and lubrication
+  DemSystem& dem = sim.dem;
   double t_bed;
   long s_bed;
   io::read_checkpoint((std::filesystem::path(bed_opt.out_dir) / "checkpoint.h5").string(), t_bed,
@@ -137,39 +137,26 @@ ExperimentResult run_consolidation(const Case& c, const RunOptions& opt)
   }
   const double d_mean = msum / m_over_d;
 
-  FluidSolver fs = make_fluid(c, ZBoundary::Outlet, ZBoundary::Inlet, false);
+  FluidSolver& fs = sim.add_fluid(ZBoundary::Outlet, ZBoundary::Inlet, false);
   const FluidGrid& g = fs.grid;
   const FluidProps& pr = fs.props;
   // Start from the hydrostatic field of a column whose bottom face is at p = 0 (the outlet).
   for (int k = 0; k < g.nz; ++k)
     for (int j = 0; j < g.ny; ++j)
       for (int i = 0; i < g.nx; ++i) fs.p[g.cell(i, j, k)] = pr.rho * pr.g[2] * (k + 0.5) * g.h[2];
-  Coupling coupling(dem, fs, drag_params(c), 0);
-  coupling.linear_weights = c.void_fraction == "divided_linear";
+  Coupling& coupling = *sim.coupling;
   coupling.deposit();
   double emin = 1.0;
   for (double e : fs.eps) emin = std::min(emin, e);
 
   // The fluid step below the CFL limit (Eq. 2.66) at twice the interstitial speed in the densest
   // cell, and the explicit viscous limit.
-  {
-    const double dt_visc = 0.8 / (2.0 * (pr.mu / pr.rho) *
-                                  (1 / (g.h[0] * g.h[0]) + 1 / (g.h[1] * g.h[1]) + 1 / (g.h[2] * g.h[2])));
-    const double dt_cfl = c.courant * std::min({g.h[0], g.h[1], g.h[2]}) / (3.0 * 2.0 * c.inlet_velocity / emin);
-    const double dt_limit = std::min(dt_visc, dt_cfl);
-    if (dt_f > dt_limit && !opt.force) {
-      char m[256];
-      std::snprintf(m, sizeof m,
-                    "%.3g s exceeds the fluid stability limit %.3g s (CFL %.2f at twice the interstitial "
-                    "speed %.3g m/s, Eq. 2.66; explicit viscous %.3g s); reduce it or pass --force",
-                    dt_f, dt_limit, c.courant, c.inlet_velocity / emin, dt_visc);
-      throw CaseError(c.file, "time.fluid_dt", m);
-    }
-  }
+  check_fluid_step(c, fs, dt_f, c.inlet_velocity, emin, 2.0, "twice the interstitial speed in the densest cell",
+                   opt.force);
 
   io::ResultWriter out(opt.out_dir);
   out.attribute("case", c.file);
-  out.attribute("kind", c.kind);
+  out.attribute("kind", name_of(c.kind));
   const double area = c.size[0] * c.size[1];
   const double U = c.inlet_velocity;
 
@@ -180,7 +167,7 @@ ExperimentResult run_consolidation(const Case& c, const RunOptions& opt)
   int steady_count = 0;
   bool frozen_steady = false;
   while (t < c.end * (1 - 1e-12)) {
-    coupling.fluid_step(dt_f);
+    sim.fluid_step();
     t += dt_f;
     ++frozen_steps;
     dpdz_before = modified_pressure_at(fs, c.size[2]) / before.bed_height;
@@ -210,22 +197,21 @@ ExperimentResult run_consolidation(const Case& c, const RunOptions& opt)
   Progress bar("consolidation: live bed", c.end, !opt.quiet);
   double dpdz = dpdz_before, dpdz_check = dpdz_before, ke = 0.0, max_speed = 0.0, max_fluid_speed = 0.0;
   bool steady = false;
-  long fluid_steps = 0, cg_total = 0;
+  long cg_total = 0;
+  const long frozen_fluid_steps = sim.fluid_steps;
   char info[128] = "";
-  while (dem.time() - t_flow0 < c.end - 0.5 * c.dt) {
-    const long k = dem.steps_done() - s_flow0;
-    if (k % n_c == 0) {
-      coupling.fluid_step(dt_f);
-      ++fluid_steps;
-      cg_total += fs.last_cg().iterations;
-      max_fluid_speed = std::max(max_fluid_speed, fs.max_speed());
-      if (dt_f > fs.stable_dt(c.courant) && !opt.force)
-        throw std::runtime_error("fluid step " + std::to_string(dt_f) + " s exceeds the CFL limit " +
-                                 std::to_string(fs.stable_dt(c.courant)) + " s at t = " +
-                                 std::to_string(dem.time()) + " s (Eq. 2.66); reduce time.fluid_dt");
-    }
-    dem.step();
-    const long kk = k + 1;
+  Observer obs;
+  obs.after_fluid_step = [&] {
+    cg_total += fs.last_cg().iterations;
+    max_fluid_speed = std::max(max_fluid_speed, fs.max_speed());
+  };
+  // Batches end at the next series row, steadiness check or snapshot (counted from the release).
+  obs.steps_to_next = [&](long k0) {
+    const long k = k0 - s_flow0;
+    return std::min({series_every - k % series_every, check_every - k % check_every, snap_every - k % snap_every});
+  };
+  obs.after_batch = [&] {
+    const long kk = dem.steps_done() - s_flow0;
     if (kk % series_every == 0 || kk % check_every == 0) {
       const StepStats e = dem.energies();
       ke = e.ke_trans + (c.settle_rotation ? e.ke_rot : 0.0);
@@ -250,7 +236,7 @@ ExperimentResult run_consolidation(const Case& c, const RunOptions& opt)
         std::snprintf(info, sizeof info, "dp/H %.6g Pa/m, KE %.2e J (rest below %.2e)", dpdz, ke, ke_threshold);
         if (dem.time() - t_flow0 >= c.min_flow_time && ke < ke_threshold && dp_steady) {
           steady = true;
-          break;
+          return true;
         }
       }
     }
@@ -259,7 +245,10 @@ ExperimentResult run_consolidation(const Case& c, const RunOptions& opt)
       out.snapshot(dem.time(), dem.steps_done(), p, &coord);
     }
     bar.update(dem.time() - t_flow0, info);
-  }
+    return false;
+  };
+  sim.run(t_flow0, c.end, obs);
+  const long fluid_steps = sim.fluid_steps - frozen_fluid_steps;
   bar.finish(steady ? "steady" : "time.end reached before steady state");
 
   dem.contact_stats(coord, ovl);
@@ -315,7 +304,7 @@ ExperimentResult run_consolidation(const Case& c, const RunOptions& opt)
       .set("kinetic_energy", ke)
       .set("max_particle_speed", max_speed)
       .set("max_fluid_speed", max_fluid_speed)
-      .set("drag_model", c.drag_model)
+      .set("drag_model", std::string(name_of(c.drag_model)))
       .set("fluid_dt", dt_f)
       .set("coupling_interval", n_c)
       .set("fluid_steps_before", frozen_steps)

@@ -21,6 +21,7 @@
 #include "output.hpp"
 #include "progress.hpp"
 #include "run.hpp"
+#include "simulation.hpp"
 
 namespace cakeflow {
 
@@ -33,18 +34,26 @@ double cell_drag(const Case& c, double eps, double d, double slip)
   if (eps >= 1.0) return 0.0;
   const double mu = c.fluid_viscosity, rho = c.fluid_density;
   double k;
-  if (c.drag_model == "beetstra") {
-    k = drag::beetstra_mono(eps, d, mu, rho, slip);
-  } else if (c.drag_model == "ergun") {
-    k = drag::ergun(eps, d, mu, rho, slip, c.ergun_viscous, c.ergun_inertial);
-  } else if (c.drag_model == "ergun_fand") {
-    double A, B;
-    drag::fand_coefficients(drag::reynolds(eps, rho, slip, d, mu), A, B);
-    k = drag::ergun(eps, d, mu, rho, slip, A, B);
-  } else if (c.drag_model == "di_felice") {
-    k = drag::di_felice(eps, d, mu, rho, slip);
-  } else {
-    k = drag::gidaspow(eps, d, mu, rho, slip);
+  switch (c.drag_model) {
+    case DragLaw::Beetstra:
+      k = drag::beetstra_mono(eps, d, mu, rho, slip);
+      break;
+    case DragLaw::Ergun:
+      k = drag::ergun(eps, d, mu, rho, slip, c.ergun_viscous, c.ergun_inertial);
+      break;
+    case DragLaw::ErgunFand: {
+      double A, B;
+      drag::fand_coefficients(drag::reynolds(eps, rho, slip, d, mu), A, B);
+      k = drag::ergun(eps, d, mu, rho, slip, A, B);
+      break;
+    }
+    case DragLaw::DiFelice:
+      k = drag::di_felice(eps, d, mu, rho, slip);
+      break;
+    case DragLaw::Gidaspow:
+    default:
+      k = drag::gidaspow(eps, d, mu, rho, slip);
+      break;
   }
   return (1.0 - eps) * k;
 }
@@ -78,13 +87,12 @@ ExperimentResult run_fixed_bed_packed(const Case& c, const RunOptions& opt);
 
 ExperimentResult run_fixed_bed(const Case& c, const RunOptions& opt)
 {
-  if (c.bed_source == "packing") return run_fixed_bed_packed(c, opt);
+  if (c.bed_source == BedSource::Packing) return run_fixed_bed_packed(c, opt);
   if (c.species.size() != 1)
     throw CaseError(c.file, "species", "a fixed_bed with a prescribed void fraction takes one species (its diameter sets the drag)");
   const double d = c.species.front().diameter;
   FluidSolver fs = make_fluid(c, ZBoundary::Outlet, ZBoundary::Inlet, false);
   const FluidGrid& g = fs.grid;
-  const FluidProps& pr = fs.props;
 
   // The bed: eps below bed.height, volume-weighted in the cut cell; clear liquid above.
   int full_layers = 0;
@@ -104,28 +112,15 @@ ExperimentResult run_fixed_bed(const Case& c, const RunOptions& opt)
                                               std::to_string(full_layers) + ")");
   fs.eps_old = fs.eps;
 
-  // Fluid step: time.fluid_dt, or the stability limit at the bed's interstitial velocity.
+  // Fluid step: time.fluid_dt, or half the stability limit (Eq. 2.66) at the bed's interstitial
+  // velocity (u_bed on every axis).
   const double u_bed = c.inlet_velocity / c.bed_void_fraction;
-  double inv_h2 = 0.0;
-  for (int a = 0; a < 3; ++a) inv_h2 += 1.0 / (g.h[a] * g.h[a]);
-  const double nu = pr.mu / pr.rho;
-  const double dt_visc = 0.8 / (2.0 * nu * inv_h2);
-  // Eq. 2.66 with the same (conservative, all-axes) form as FluidSolver::stable_dt.
-  const double dt_cfl = c.courant * std::min({g.h[0], g.h[1], g.h[2]}) / (3.0 * u_bed);
-  const double dt_limit = std::min(dt_visc, dt_cfl);
-  double dt = c.fluid_dt > 0.0 ? c.fluid_dt : 0.5 * dt_limit;
-  if (dt > dt_limit && !opt.force) {
-    char m[256];
-    std::snprintf(m, sizeof m,
-                  "%.3g s exceeds the fluid stability limit %.3g s (CFL %.2f at %.3g m/s, Eq. 2.66: "
-                  "%.3g s; explicit viscous: %.3g s); reduce it or pass --force",
-                  dt, dt_limit, c.courant, u_bed, dt_cfl, dt_visc);
-    throw CaseError(c.file, "time.fluid_dt", m);
-  }
+  const double dt = c.fluid_dt > 0.0 ? c.fluid_dt : 0.5 * fs.stable_dt_at(c.courant, u_bed, 1.0, 1.0);
+  check_fluid_step(c, fs, dt, u_bed, 1.0, 1.0, "the bed's interstitial speed", opt.force);
 
   io::ResultWriter out(opt.out_dir);
   out.attribute("case", c.file);
-  out.attribute("kind", c.kind);
+  out.attribute("kind", name_of(c.kind));
   Progress bar("fixed_bed", c.end, !opt.quiet);
   const auto t0 = std::chrono::steady_clock::now();
   double t = 0.0, dpdz = 0.0, dpdz_prev = 0.0;
@@ -160,10 +155,7 @@ ExperimentResult run_fixed_bed(const Case& c, const RunOptions& opt)
     ++steps;
     cg_total += fs.last_cg().iterations;
     cg_max = std::max(cg_max, fs.last_cg().iterations);
-    if (dt > fs.stable_dt(c.courant) && !opt.force)
-      throw std::runtime_error("fluid step " + std::to_string(dt) + " s exceeds the CFL limit " +
-                               std::to_string(fs.stable_dt(c.courant)) + " s at t = " +
-                               std::to_string(t) + " s (Eq. 2.66); reduce time.fluid_dt");
+    check_fluid_field(fs, dt, c.courant, t, opt.force);
     dpdz = bed_pressure_gradient(fs, c, full_layers);
     out.series_row(t, {{"pressure_drop_per_height", dpdz},
                        {"cg_iterations", static_cast<double>(fs.last_cg().iterations)},
@@ -207,14 +199,14 @@ ExperimentResult run_fixed_bed(const Case& c, const RunOptions& opt)
       .set("void_fraction_bulk", bed_eps_volume / bed_volume)
       .set("ergun_pressure_drop_per_height", ergun41)
       .set("superficial_velocity", q)
-      .set("drag_model", c.drag_model)
+      .set("drag_model", std::string(name_of(c.drag_model)))
       .set("steady", steady)
       .set("fluid_dt", dt)
       .set("fluid_steps", steps)
       .set("fluid_cells", static_cast<long>(nc))
       .set("fluid_cell_size", g.h[2])
       .set("cell_size_ratio", g.h[2] / d)
-      .set("preconditioner", c.preconditioner)
+      .set("preconditioner", std::string(name_of(c.preconditioner)))
       .set("cg_iterations_mean", steps > 0 ? static_cast<double>(cg_total) / steps : 0.0)
       .set("cg_iterations_max", static_cast<long>(cg_max))
       .set("fluid_cell_steps_per_second", wall > 0 ? static_cast<double>(nc) * steps / wall : 0.0);
@@ -233,8 +225,8 @@ ExperimentResult run_fixed_bed_packed(const Case& c, const RunOptions& opt)
   const ExperimentResult bed = run_packing(dry, bed_opt);
 
   // Stage 2: the bed frozen (no DEM steps), the fluid marched to a steady state.
-  DemSystem dem;
-  setup_dem(c, dem);
+  Simulation sim(c, opt);
+  DemSystem& dem = sim.dem;
   double t_bed;
   long s_bed;
   io::read_checkpoint((std::filesystem::path(bed_opt.out_dir) / "checkpoint.h5").string(), t_bed,
@@ -248,24 +240,23 @@ ExperimentResult run_fixed_bed_packed(const Case& c, const RunOptions& opt)
     vsum += 4.0 / 3.0 * 3.14159265358979323846 * std::pow(p.radius[i], 3);
   }
 
-  FluidSolver fs = make_fluid(c, ZBoundary::Outlet, ZBoundary::Inlet, false);
+  FluidSolver& fs = sim.add_fluid(ZBoundary::Outlet, ZBoundary::Inlet, false);
   const FluidGrid& g = fs.grid;
   const FluidProps& pr = fs.props;
-  Coupling coupling(dem, fs, drag_params(c), 0);
-  coupling.linear_weights = c.void_fraction == "divided_linear";
+  Coupling& coupling = *sim.coupling;
   coupling.deposit();
   double emin = 1.0;
   for (double e : fs.eps) emin = std::min(emin, e);
-  const double dt_visc = 0.8 / (2.0 * (pr.mu / pr.rho) * (1 / (g.h[0] * g.h[0]) + 1 / (g.h[1] * g.h[1]) + 1 / (g.h[2] * g.h[2])));
-  const double dt_cfl = c.courant * std::min({g.h[0], g.h[1], g.h[2]}) / (3.0 * 2.0 * c.inlet_velocity / emin);
-  const double dt_limit = std::min(dt_visc, dt_cfl);
-  const double dt = c.fluid_dt > 0.0 ? c.fluid_dt : 0.5 * dt_limit;
-  if (dt > dt_limit && !opt.force)
-    throw CaseError(c.file, "time.fluid_dt", "exceeds the fluid stability limit " + std::to_string(dt_limit) + " s; reduce it or pass --force");
+  // Fluid step: time.fluid_dt, or half the stability limit (Eq. 2.66) at twice the interstitial
+  // speed in the densest cell. The bed is frozen: the fluid alone steps (no DEM sub-steps).
+  const double dt = c.fluid_dt > 0.0 ? c.fluid_dt : 0.5 * fs.stable_dt_at(c.courant, c.inlet_velocity, emin, 2.0);
+  check_fluid_step(c, fs, dt, c.inlet_velocity, emin, 2.0, "twice the interstitial speed in the densest cell",
+                   opt.force);
+  sim.schedule.fluid_dt = dt;
 
   io::ResultWriter out(opt.out_dir);
   out.attribute("case", c.file);
-  out.attribute("kind", c.kind);
+  out.attribute("kind", name_of(c.kind));
   Progress bar("fixed_bed flow", c.end, !opt.quiet);
   const Index nl = static_cast<Index>(g.nx) * g.ny;
   // Modified pressure at height z (layer means, linear between layer centres; P = 0 at the outlet).
@@ -286,7 +277,7 @@ ExperimentResult run_fixed_bed_packed(const Case& c, const RunOptions& opt)
   int steady_count = 0;
   bool steady = false;
   while (t < c.end * (1 - 1e-12)) {
-    coupling.fluid_step(dt);
+    sim.fluid_step();
     t += dt;
     ++steps;
     cg_total += fs.last_cg().iterations;
@@ -331,7 +322,7 @@ ExperimentResult run_fixed_bed_packed(const Case& c, const RunOptions& opt)
       .set("fluid_force_on_particles", -(f[2] - buoyancy))
       .set("pressure_force", pressure_at(c.size[2]) * area)
       .set("pressure_drop", pressure_at(c.size[2]))
-      .set("drag_model", c.drag_model)
+      .set("drag_model", std::string(name_of(c.drag_model)))
       .set("steady", steady)
       .set("fluid_dt", dt)
       .set("fluid_steps", steps)

@@ -8,21 +8,20 @@
 #include <filesystem>
 #include <stdexcept>
 
-#include <memory>
-
 #include "coupling.hpp"
 #include "insertion.hpp"
 #include "output.hpp"
 #include "packing_metrics.hpp"
 #include "progress.hpp"
 #include "run.hpp"
+#include "simulation.hpp"
 
 namespace cakeflow {
 
 ExperimentResult run_packing(const Case& c, const RunOptions& opt)
 {
-  DemSystem dem;
-  setup_dem(c, dem);
+  Simulation sim(c, opt);
+  DemSystem& dem = sim.dem;
   if (!c.bottom_wall) throw CaseError(c.file, "domain.bottom_wall", "a packing needs the bottom wall");
   ParticleSoA& p = dem.particles;
   double t0 = 0.0;
@@ -60,7 +59,7 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
   std::filesystem::create_directories(opt.out_dir);
   io::ResultWriter out(opt.out_dir);
   out.attribute("case", c.file);
-  out.attribute("kind", c.kind);
+  out.attribute("kind", name_of(c.kind));
   std::vector<int> coord;
   std::vector<double> ovl;
   dem.contact_stats(coord, ovl);
@@ -75,42 +74,22 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
 
   // Sedimentation in a liquid (Table 4.1: top outlet, bottom wall): the coupled fluid advances one
   // step every N_c DEM steps (Eq. 2.65).
-  std::unique_ptr<FluidSolver> fluid;
-  std::unique_ptr<Coupling> coupling;
-  long n_c = 0;
-  double dt_f = 0.0, max_fluid_speed = 0.0, max_particle_speed = 0.0;
-  if (c.fluid_enabled) {
-    fluid = std::make_unique<FluidSolver>(make_fluid(c, ZBoundary::Wall, ZBoundary::Outlet, true));
-    coupling = std::make_unique<Coupling>(dem, *fluid, drag_params(c), 0);
-    coupling->linear_weights = c.void_fraction == "divided_linear";
-    dt_f = c.fluid_dt > 0.0 ? c.fluid_dt : 100.0 * c.dt;
-    n_c = std::max(1L, std::lround(dt_f / c.dt));
-    if (std::fabs(n_c * c.dt - dt_f) > 1e-9 * dt_f)
-      throw CaseError(c.file, "time.fluid_dt", "must be a whole multiple of time.dt (Eq. 2.65)");
-  }
+  FluidSolver* fluid = c.fluid_enabled ? &sim.add_fluid(ZBoundary::Wall, ZBoundary::Outlet, true) : nullptr;
+  double max_fluid_speed = 0.0, max_particle_speed = 0.0;
 
   Progress bar("packing", c.end, !opt.quiet);
   bool settled = false;
   double ke = 0.0;
   StepStats last_e;
   char info[128] = "";
-  while (dem.time() < c.end - 0.5 * c.dt) {
-    if (coupling && (dem.steps_done() - s0) % n_c == 0) {
-      coupling->fluid_step(dt_f);
-      max_fluid_speed = std::max(max_fluid_speed, fluid->max_speed());
-      if (dt_f > fluid->stable_dt(c.courant) && !opt.force)
-        throw std::runtime_error("fluid step " + std::to_string(dt_f) + " s exceeds the CFL limit " +
-                                 std::to_string(fluid->stable_dt(c.courant)) + " s at t = " +
-                                 std::to_string(dem.time()) + " s (Eq. 2.66); reduce time.fluid_dt");
-    }
-    // The steps up to the next fluid step, output, check or the end in one batch (advance fuses
-    // the end of each step with the opening of the next).
-    const long k0 = dem.steps_done();
-    long batch = std::min({series_every - k0 % series_every, check_every - k0 % check_every,
-                           snap_every - k0 % snap_every, ckpt_every - k0 % ckpt_every});
-    if (coupling) batch = std::min(batch, n_c - (k0 - s0) % n_c);
-    batch = std::max(1L, std::min(batch, std::lround((c.end - dem.time()) / c.dt)));
-    dem.advance(batch);
+  Observer obs;
+  obs.after_fluid_step = [&] { max_fluid_speed = std::max(max_fluid_speed, fluid->max_speed()); };
+  // Batches end at the next series row, settling check, snapshot or checkpoint.
+  obs.steps_to_next = [&](long k0) {
+    return std::min({series_every - k0 % series_every, check_every - k0 % check_every,
+                     snap_every - k0 % snap_every, ckpt_every - k0 % ckpt_every});
+  };
+  obs.after_batch = [&] {
     const long k = dem.steps_done();
     if (k % series_every == 0 || k % check_every == 0) {
       const StepStats e = dem.energies();
@@ -133,7 +112,7 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
         std::snprintf(info, sizeof info, "KE %.2e J (settled below %.2e)", ke, ke_threshold);
         if (dem.time() >= min_time && ke < ke_threshold) {
           settled = true;
-          break;
+          return true;
         }
       }
     }
@@ -146,7 +125,9 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
       io::write_checkpoint(ckpt, dem.time(), k, p);
     }
     bar.update(dem.time(), info);
-  }
+    return false;
+  };
+  sim.run(0.0, c.end, obs);
   bar.finish(settled ? "settled" : "NOT settled by time.end");
 
   dem.contact_stats(coord, ovl);
@@ -180,10 +161,10 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
       .set("max_particle_speed", max_particle_speed);
   if (fluid) {
     r.summary.set("max_fluid_speed", max_fluid_speed)
-        .set("fluid_dt", dt_f)
-        .set("coupling_interval", n_c)
+        .set("fluid_dt", sim.schedule.fluid_dt)
+        .set("coupling_interval", sim.schedule.n_c)
         .set("fluid_cells", static_cast<long>(fluid->grid.ncell()))
-        .set("drag_model", c.drag_model);
+        .set("drag_model", std::string(name_of(c.drag_model)));
   }
   return r;
 }

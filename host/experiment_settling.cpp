@@ -10,6 +10,7 @@
 #include "output.hpp"
 #include "progress.hpp"
 #include "run.hpp"
+#include "simulation.hpp"
 
 namespace cakeflow {
 
@@ -26,8 +27,8 @@ ExperimentResult run_settling(const Case& c, const RunOptions& opt)
   if (c.species.size() != 1 || c.species.front().count != 1)
     throw CaseError(c.file, "species", "a settling case takes one species with count = 1");
   const SpeciesSpec& sp = c.species.front();
-  DemSystem dem;
-  setup_dem(c, dem);
+  Simulation sim(c, opt);
+  DemSystem& dem = sim.dem;
   check_time_step(c, 1.0, opt.force);
   const double z0 = c.release_height > 0.0 ? c.release_height : 0.8 * c.size[2];
   if (z0 + 0.5 * sp.diameter > c.size[2] || z0 < 10.5 * sp.diameter)
@@ -36,25 +37,16 @@ ExperimentResult run_settling(const Case& c, const RunOptions& opt)
   dem.particles.add(0, 0, 0.5 * c.size[0], 0.5 * c.size[1], z0, 0.5 * sp.diameter, sp.density);
   dem.finalize();
 
-  FluidSolver fluid = make_fluid(c, ZBoundary::Wall, ZBoundary::Outlet, true);
+  FluidSolver& fluid = sim.add_fluid(ZBoundary::Wall, ZBoundary::Outlet, true);
   const FluidGrid& g = fluid.grid;
   const FluidProps& pr = fluid.props;
-
-  DragParams dp = drag_params(c);
-  Coupling coupling(dem, fluid, dp, 0);
-  coupling.linear_weights = c.void_fraction == "divided_linear";
-
-  const double dt_f = c.fluid_dt > 0.0 ? c.fluid_dt : 100.0 * c.dt;
-  const long nc = std::max(1L, std::lround(dt_f / c.dt));
-  if (std::fabs(nc * c.dt - dt_f) > 1e-9 * dt_f)
-    throw CaseError(c.file, "time.fluid_dt", "must be a whole multiple of time.dt (Eq. 2.65)");
+  const double dt_f = sim.schedule.fluid_dt;
   const double u_tc = turton_clark_velocity(sp.diameter, sp.density, pr.rho, pr.mu, std::fabs(pr.g[2]));
-  if (dt_f * 3.0 * 1.5 * u_tc / g.h[2] > c.courant && !opt.force)
-    throw CaseError(c.file, "time.fluid_dt", "too large for the CFL limit (Eq. 2.66) at 1.5 x the expected terminal velocity");
+  check_fluid_step(c, fluid, dt_f, u_tc, 1.0, 1.5, "1.5 x the expected terminal velocity", opt.force);
 
   io::ResultWriter out(opt.out_dir);
   out.attribute("case", c.file);
-  out.attribute("kind", c.kind);
+  out.attribute("kind", name_of(c.kind));
   Progress bar("settling", c.end, !opt.quiet);
   // Terminal velocity: the mean speed over windows of two cell crossings (the speed ripples by a
   // few 0.1 % as the sphere crosses cell faces); reached when two consecutive window means agree
@@ -63,12 +55,8 @@ ExperimentResult run_settling(const Case& c, const RunOptions& opt)
   double t = 0.0, vmax = 0.0, terminal = 0.0, prev_mean = -1.0, wsum = 0.0, next_check = window;
   long wn = 0;
   bool plateau = false;
-  long steps = 0, fluid_steps = 0;
-  while (t < c.end * (1 - 1e-12)) {
-    coupling.fluid_step(dt_f);
-    ++fluid_steps;
-    dem.advance(nc);
-    steps += nc;
+  Observer obs;  // once per coupling interval
+  obs.after_batch = [&] {
     t = dem.time();
     dem.sync_host();
     const double vz = dem.particles.vz[0], z = dem.particles.z[0];
@@ -87,12 +75,14 @@ ExperimentResult run_settling(const Case& c, const RunOptions& opt)
       terminal = mean;
       if (prev_mean > 0.0 && std::fabs(mean - prev_mean) < 1e-3 * mean) {
         plateau = true;
-        break;
+        return true;
       }
       prev_mean = mean;
     }
-    if (z < 10.0 * sp.diameter) break;  // the wall would start to slow it down
-  }
+    return z < 10.0 * sp.diameter;  // the wall would start to slow it down
+  };
+  sim.run(0.0, c.end, obs);
+  const long steps = dem.steps_done(), fluid_steps = sim.fluid_steps;
   if (terminal <= 0.0) terminal = -dem.particles.vz[0];
   bar.finish(plateau ? "terminal velocity reached" : "stopped before a plateau");
   write_fluid_output(opt.out_dir, t, fluid);
@@ -112,8 +102,8 @@ ExperimentResult run_settling(const Case& c, const RunOptions& opt)
       .set("cell_size_ratio", g.h[2] / sp.diameter)
       .set("fluid_dt", dt_f)
       .set("fluid_steps", fluid_steps)
-      .set("coupling_interval", nc)
-      .set("drag_model", c.drag_model);
+      .set("coupling_interval", sim.schedule.n_c)
+      .set("drag_model", std::string(name_of(c.drag_model)));
   return r;
 }
 

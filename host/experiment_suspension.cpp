@@ -13,6 +13,7 @@
 #include "output.hpp"
 #include "progress.hpp"
 #include "run.hpp"
+#include "simulation.hpp"
 
 namespace cakeflow {
 
@@ -45,8 +46,8 @@ ExperimentResult run_suspension(const Case& c, const RunOptions& opt)
   if (c.species.size() != 1)
     throw CaseError(c.file, "species", "a suspension case takes one species");
   const SpeciesSpec& sp = c.species.front();
-  DemSystem dem;
-  setup_dem(c, dem);
+  Simulation sim(c, opt);
+  DemSystem& dem = sim.dem;
   insert_particles(c, dem.box, dem.particles);
   ParticleSoA& p = dem.particles;
   const Index n = p.size();
@@ -64,42 +65,37 @@ ExperimentResult run_suspension(const Case& c, const RunOptions& opt)
   double G[3];
   for (int a = 0; a < 3; ++a) G[a] = rho_mix * c.gravity[a];
 
-  FluidSolver fluid = make_fluid(c, ZBoundary::Periodic, ZBoundary::Periodic, false);
+  FluidSolver& fluid = sim.add_fluid(ZBoundary::Periodic, ZBoundary::Periodic, false);
   const FluidGrid& g = fluid.grid;
-  Coupling coupling(dem, fluid, drag_params(c), 0);
-  coupling.linear_weights = c.void_fraction == "divided_linear";
-  const double dt_f = c.fluid_dt > 0.0 ? c.fluid_dt : 100.0 * c.dt;
-  const long nc = std::max(1L, std::lround(dt_f / c.dt));
-  if (std::fabs(nc * c.dt - dt_f) > 1e-9 * dt_f)
-    throw CaseError(c.file, "time.fluid_dt", "must be a whole multiple of time.dt (Eq. 2.65)");
-
-  io::ResultWriter out(opt.out_dir);
-  out.attribute("case", c.file);
-  out.attribute("kind", c.kind);
-  Progress bar("suspension", c.end, !opt.quiet);
-  // The suspension velocity is averaged over the second half of the run (the first half lets the
-  // particles reach their hindered velocity and the fluid its return flow).
-  double sum_v = 0.0, sum_flux = 0.0, t = 0.0;
-  long samples = 0, steps = 0;
-  const Index nl = static_cast<Index>(g.nx) * g.ny;
-  while (t < c.end * (1 - 1e-12)) {
-    coupling.deposit();
-    for (Index k = 0; k < g.ncell(); ++k) {  // -eps G on the fluid
+  Coupling& coupling = *sim.coupling;
+  sim.fluid_source = [&] {  // -eps G on the fluid
+    for (Index k = 0; k < g.ncell(); ++k) {
       fluid.fx[k] = -fluid.eps[k] * G[0];
       fluid.fy[k] = -fluid.eps[k] * G[1];
       fluid.fz[k] = -fluid.eps[k] * G[2];
     }
-    fluid.step(dt_f);
-    coupling.sample();
-    for (Index i = 0; i < n; ++i) {  // -V_p G on the particles
+  };
+  sim.particle_source = [&] {  // -V_p G on the particles
+    for (Index i = 0; i < n; ++i) {
       const double vp = 4.0 / 3.0 * 3.14159265358979323846 * std::pow(p.radius[i], 3);
       const Id id = p.id[i];
       coupling.fx[id] -= vp * G[0];
       coupling.fy[id] -= vp * G[1];
       coupling.fz[id] -= vp * G[2];
     }
-    dem.advance(nc);
-    steps += nc;
+  };
+
+  io::ResultWriter out(opt.out_dir);
+  out.attribute("case", c.file);
+  out.attribute("kind", name_of(c.kind));
+  Progress bar("suspension", c.end, !opt.quiet);
+  // The suspension velocity is averaged over the second half of the run (the first half lets the
+  // particles reach their hindered velocity and the fluid its return flow).
+  double sum_v = 0.0, sum_flux = 0.0, t = 0.0;
+  long samples = 0;
+  const Index nl = static_cast<Index>(g.nx) * g.ny;
+  Observer obs;  // once per coupling interval
+  obs.after_batch = [&] {
     t = dem.time();
     dem.sync_host();
     double vz = 0.0, solid_flux = 0.0;
@@ -122,7 +118,10 @@ ExperimentResult run_suspension(const Case& c, const RunOptions& opt)
     char extra[96];
     std::snprintf(extra, sizeof extra, "<v> %.4e m/s", -vz);
     bar.update(t, extra);
-  }
+    return false;
+  };
+  sim.run(0.0, c.end, obs);
+  const long steps = dem.steps_done();
   bar.finish();
   write_fluid_output(opt.out_dir, t, fluid);
   out.close();
@@ -145,9 +144,9 @@ ExperimentResult run_suspension(const Case& c, const RunOptions& opt)
       .set("richardson_zaki_exponent", nrz)
       .set("richardson_zaki_velocity", u_sn * std::pow(eps_mean, nrz))
       .set("mixture_volume_flux", samples > 0 ? sum_flux / samples : 0.0)
-      .set("drag_model", c.drag_model)
-      .set("fluid_dt", dt_f)
-      .set("coupling_interval", nc);
+      .set("drag_model", std::string(name_of(c.drag_model)))
+      .set("fluid_dt", sim.schedule.fluid_dt)
+      .set("coupling_interval", sim.schedule.n_c);
   return r;
 }
 

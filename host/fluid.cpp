@@ -92,19 +92,30 @@ double FluidSolver::max_speed() const
   return m;
 }
 
+double FluidSolver::viscous_dt() const
+{
+  const double nu = props.mu / props.rho;
+  double inv_h2 = 0.0;
+  for (int d = 0; d < 3; ++d) inv_h2 += 1.0 / (grid.h[d] * grid.h[d]);
+  return kViscousSafety / (2.0 * nu * inv_h2);
+}
+
 double FluidSolver::stable_dt(double courant) const
 {
   double cfl = 0.0;  // max over faces of |u| / h, per axis (Eq. 2.66)
   for (double x : u) cfl = std::max(cfl, std::fabs(x) / grid.h[0]);
   for (double x : v) cfl = std::max(cfl, std::fabs(x) / grid.h[1]);
   for (double x : w) cfl = std::max(cfl, std::fabs(x) / grid.h[2]);
-  const double nu = props.mu / props.rho;
-  double inv_h2 = 0.0;
-  for (int d = 0; d < 3; ++d) inv_h2 += 1.0 / (grid.h[d] * grid.h[d]);
-  // Explicit diffusion: dt nu sum(2/h^2) <= 1, with a safety factor of 0.8.
-  const double dt_visc = 0.8 / (2.0 * nu * inv_h2);
-  const double dt_cfl = cfl > 0.0 ? courant / (3.0 * cfl) : 1e300;
-  return std::min(dt_visc, dt_cfl);
+  const double dt_cfl = cfl > 0.0 ? courant / (kCflAxes * cfl) : 1e300;
+  return std::min(viscous_dt(), dt_cfl);
+}
+
+double FluidSolver::stable_dt_at(double courant, double superficial_speed, double void_fraction,
+                                 double margin) const
+{
+  const double h_min = std::min({grid.h[0], grid.h[1], grid.h[2]});
+  const double dt_cfl = courant * h_min / (kCflAxes * margin * superficial_speed / void_fraction);
+  return std::min(viscous_dt(), dt_cfl);
 }
 
 }  // namespace cakeflow

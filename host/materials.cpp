@@ -83,7 +83,7 @@ ContactTable build_contact_table(const Case& c)
   for (int a = 0; a <= ns; ++a)
     for (int b = 0; b <= ns; ++b) {
       InteractionSpec s = pair_spec(c, a, b);
-      if (s.restitution_model == "stokes") s.restitution = stokes_equivalent(c, a, b).restitution;
+      if (s.restitution_model == RestitutionModel::Stokes) s.restitution = stokes_equivalent(c, a, b).restitution;
       double ea, na, eb, nb;
       props(a, ea, na);
       props(b, eb, nb);

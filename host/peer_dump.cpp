@@ -6,6 +6,7 @@
 
 #include "packing_metrics.hpp"
 #include "run.hpp"
+#include "simulation.hpp"
 
 namespace cakeflow {
 

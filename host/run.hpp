@@ -1,11 +1,10 @@
-// host/run.hpp -- running a case: set-up shared by all experiments, dispatch by kind, summary.json.
+// host/run.hpp -- running a case: options, what an experiment returns, dispatch by kind (the table
+// in run.cpp), summary.json.
 #pragma once
 
 #include <string>
 
 #include "case.hpp"
-#include "cakeflow/coupling_kernels.hpp"
-#include "cakeflow/dem.hpp"
 #include "cakeflow/fluid.hpp"
 #include "json.hpp"
 
@@ -28,36 +27,26 @@ struct ExperimentResult {
   long particle_steps = 0;
 };
 
-// Box, walls, contact table, dt, gravity and skin of a case (no particles yet).
-void setup_dem(const Case& c, DemSystem& dem);
-// Refuses dt > 0.4 min(t_Ray, t_Hertz) (Eqs. 2.68-2.70) unless forced; throws CaseError.
-void check_time_step(const Case& c, double v_max, bool force);
-
-ExperimentResult run_collision(const Case& c, const RunOptions& opt);
-ExperimentResult run_packing(const Case& c, const RunOptions& opt);
-ExperimentResult run_fixed_bed(const Case& c, const RunOptions& opt);
-ExperimentResult run_settling(const Case& c, const RunOptions& opt);
-ExperimentResult run_collision_liquid(const Case& c, const RunOptions& opt);
-ExperimentResult run_suspension(const Case& c, const RunOptions& opt);
-ExperimentResult run_consolidation(const Case& c, const RunOptions& opt);
-// The first stage of fixed_bed (bed.source = "packing") and consolidation: the case as a dry
-// packing (no fluid, no lubrication, restitution_model "constant" with the dry e_n).
-Case dry_pour_case(const Case& c);
-// The fluid of a case: the grid of domain.cell_size (Case::fluid_cells), [fluid] properties, the
-// CG options, gravity, and the z boundaries given; with `hydrostatic` the pressure starts from the
-// hydrostatic field of a column whose top face is at p = 0 (a top outlet).
-FluidSolver make_fluid(const Case& c, ZBoundary bottom, ZBoundary top, bool hydrostatic);
 // DIR/fluid.h5 + DIR/fluid.xdmf: pressure, void fraction, drag coefficient and the cell-centred
 // velocity of the fluid's current state.
 void write_fluid_output(const std::string& dir, double time, FluidSolver& fluid);
-// The drag closure and fluid properties of a case ([drag], [fluid]).
-DragParams drag_params(const Case& c);
 // Eqs. 3.4-3.5 (Turton and Clark): terminal velocity of a sphere [m/s].
 double turton_clark_velocity(double d, double rho_p, double rho_f, double mu, double g);
 
 // Measures a bed written by another code (LIGGGHTS `dump custom ... id type x y z radius ...`)
 // with the same metrics as a packing run: the case gives the box and walls. Throws CaseError.
 JsonObject measure_liggghts_dump(const Case& c, const std::string& dump_file);
+
+// The experiments, one per case kind (host/experiment_*.cpp); run_case picks one from the table in
+// run.cpp by kind and medium (a collision in liquid is its own experiment).
+using ExperimentFn = ExperimentResult (*)(const Case&, const RunOptions&);
+ExperimentResult run_collision(const Case& c, const RunOptions& opt);
+ExperimentResult run_collision_liquid(const Case& c, const RunOptions& opt);
+ExperimentResult run_settling(const Case& c, const RunOptions& opt);
+ExperimentResult run_packing(const Case& c, const RunOptions& opt);
+ExperimentResult run_fixed_bed(const Case& c, const RunOptions& opt);
+ExperimentResult run_consolidation(const Case& c, const RunOptions& opt);
+ExperimentResult run_suspension(const Case& c, const RunOptions& opt);
 
 // Loads nothing itself: runs `c`, writes DIR/summary.json atomically, returns the summary text.
 std::string run_case(const Case& c, const RunOptions& opt);

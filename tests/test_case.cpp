@@ -60,7 +60,7 @@ TEST(Case, DefaultsAndOverridesApply)
   EXPECT_DOUBLE_EQ(c.interaction.sliding_friction, 0.3);
   EXPECT_EQ(c.species[0].count, 20);
   EXPECT_DOUBLE_EQ(c.size[2], 2e-3);
-  EXPECT_EQ(c.drag_model, "di_felice");  // a bare word is a string
+  EXPECT_EQ(c.drag_model, DragLaw::DiFelice);  // a bare word is a string
   EXPECT_DOUBLE_EQ(c.interaction.restitution, 0.1);
 }
 

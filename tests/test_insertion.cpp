@@ -8,6 +8,7 @@
 
 #include "insertion.hpp"
 #include "run.hpp"
+#include "simulation.hpp"
 
 using namespace cakeflow;
 

@@ -96,6 +96,15 @@ class FluidSolver {
   // Largest stable dt: advective CFL (Eq. 2.66) with Courant number `courant`, and the explicit
   // viscous limit.
   double stable_dt(double courant = 0.5) const;
+  // The same limit before a run, at `margin` x the interstitial speed U / eps of a superficial
+  // speed U through a void fraction eps on every axis (Eq. 2.66), and the explicit viscous limit.
+  double stable_dt_at(double courant, double superficial_speed, double void_fraction, double margin) const;
+  // The explicit viscous limit alone: dt nu sum(2/h^2) <= kViscousSafety.
+  double viscous_dt() const;
+  // Eq. 2.66 safety factors: the CFL rates of the three axes are bounded by kCflAxes x the largest;
+  // the explicit viscous step keeps kViscousSafety of its limit.
+  static constexpr double kCflAxes = 3.0;
+  static constexpr double kViscousSafety = 0.8;
   // Divergence residual of the current velocity, ||div(eps u) + d eps/dt||_2, for dt.
   double continuity_norm(double dt) const;
   // Norm of the same quantity for the predicted velocity of the last step (before projection).
