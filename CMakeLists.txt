@@ -116,6 +116,27 @@ add_executable(cakeflow host/main.cpp)
 target_link_libraries(cakeflow PRIVATE ${CAKEFLOW_LIBS} CLI11::CLI11)
 target_compile_options(cakeflow PRIVATE ${CAKEFLOW_WARNINGS})
 
+# ---- formatting: clang-format over the project's C++ sources (.clang-format) -----------------
+find_program(CLANG_FORMAT_EXE NAMES clang-format clang-format-14)
+if(CLANG_FORMAT_EXE)
+  file(GLOB_RECURSE CAKEFLOW_FORMAT_FILES CONFIGURE_DEPENDS
+       ${CMAKE_SOURCE_DIR}/include/*.hpp ${CMAKE_SOURCE_DIR}/kernels/*.cpp
+       ${CMAKE_SOURCE_DIR}/kernels/*.hpp ${CMAKE_SOURCE_DIR}/host/*.cpp
+       ${CMAKE_SOURCE_DIR}/host/*.hpp ${CMAKE_SOURCE_DIR}/tests/*.cpp
+       ${CMAKE_SOURCE_DIR}/tests/*.hpp ${CMAKE_SOURCE_DIR}/bench/*.cpp
+       ${CMAKE_SOURCE_DIR}/bench/*.hpp)
+  add_custom_target(format
+    COMMAND ${CLANG_FORMAT_EXE} -i ${CAKEFLOW_FORMAT_FILES}
+    WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+    COMMENT "clang-format -i over the C++ sources" VERBATIM)
+  add_custom_target(format-check
+    COMMAND ${CLANG_FORMAT_EXE} --dry-run --Werror ${CAKEFLOW_FORMAT_FILES}
+    WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+    COMMENT "clang-format --dry-run --Werror over the C++ sources" VERBATIM)
+else()
+  message(STATUS "clang-format not found: no format / format-check targets")
+endif()
+
 # ---- tests and benchmarks ----------------------------------------------------------------------
 if(CAKEFLOW_ENABLE_TESTS)
   enable_testing()
