@@ -108,6 +108,11 @@ target_compile_options(cakeflow_host PRIVATE ${CAKEFLOW_WARNINGS})
 # calibrate resolves a dataset's project case name (cases/NAME.toml) also from the source tree.
 set_source_files_properties(host/calibrate_data.cpp PROPERTIES
                             COMPILE_DEFINITIONS "CAKEFLOW_SOURCE_DIR=\"${CMAKE_SOURCE_DIR}\"")
+# Figures are drawn by host/plot_figure.py (matplotlib): copied next to the executables, where
+# plot.cpp looks first, with the source tree's copy as the fallback.
+configure_file(host/plot_figure.py ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/plot_figure.py COPYONLY)
+set_source_files_properties(host/plot.cpp PROPERTIES COMPILE_DEFINITIONS
+                            "CAKEFLOW_PLOT_SCRIPT_SOURCE=\"${CMAKE_SOURCE_DIR}/host/plot_figure.py\"")
 
 # What every executable links: the object libraries (objects do not propagate transitively).
 set(CAKEFLOW_LIBS cakeflow_host cakeflow_kernels)

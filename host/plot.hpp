@@ -1,5 +1,6 @@
-// Minimal PNG plotting for diagnostic figures (calibration residuals, parity plots).
-// Self-contained: a software rasteriser, an embedded 5x7 bitmap font, and a PNG encoder on zlib.
+// PNG figures for diagnostics (calibration residuals, parity plots, validation curves), drawn by
+// matplotlib: write_png writes the figure's data as JSON beside the PNG and runs plot_figure.py
+// (host/, copied next to the executables) with python3 to draw it. See docs/calibrate.md.
 #pragma once
 
 #include <string>
@@ -26,9 +27,27 @@ struct Figure {
   int width = 800, height = 600;  // pixels, each in [64, 16384]
 };
 
-// Renders the figure and writes it atomically (temp file in the same folder + rename) as an 8-bit
-// RGB PNG. Throws std::runtime_error on I/O failure (no partial file is left behind) and
-// std::invalid_argument for a width or height outside [64, 16384].
+// Writes the figure as an 8-bit RGB PNG of width x height pixels at `path`, and its data at
+// data_path(path) (written first, atomically, and kept when drawing fails).
+//
+// The PNG is drawn by plot_figure.py, found (first that exists) at $CAKEFLOW_PLOT_SCRIPT, next to
+// the running executable, or in the source tree; the interpreter is $CAKEFLOW_PYTHON, else
+// /usr/bin/python3 (Debian's python3-matplotlib), else python3 on PATH. The PNG is written under a
+// temporary name and renamed over `path` only when complete, so an existing figure is replaced
+// whole or not at all, and no partial file is left behind.
+//
+// Throws std::invalid_argument for a width or height outside [64, 16384] (before writing anything)
+// and std::runtime_error for anything else that keeps the figure from being written: the data file
+// cannot be written, the script or python3 cannot be found, matplotlib is missing, the script
+// fails, or the PNG cannot be renamed into place. The message names the figure (path and title)
+// and the problem, e.g. "plot: out/parity.png ("fit: model vs measured"): matplotlib is not
+// available ...".
 void write_png(const Figure& fig, const std::string& path);
+
+// The data file written beside the figure at `png_path`: its name with ".png" replaced by ".json"
+// (or ".json" appended if it does not end in ".png"). A JSON object with the Figure's fields
+// (series[].color as "#rrggbb"; x, y, yerr as given, each value to 17 significant digits, which
+// reads back exactly; NaN and inf as null).
+std::string data_path(const std::string& png_path);
 
 }  // namespace cakeflow::plot
