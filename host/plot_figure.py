@@ -97,6 +97,19 @@ def draw(spec, out_path):
     ax.set_axisbelow(True)
     if logx:
         ax.set_xscale("log")
+        # An axis within 0.001 .. 10000 is labelled with plain numbers (1, 10, 100), as the old
+        # figures had it; a wider one with 10^k throughout.
+        from matplotlib.ticker import LogFormatterSciNotation
+
+        class Plain(LogFormatterSciNotation):
+            def __call__(self, x, pos=None):
+                s = super().__call__(x, pos)
+                lo, hi = sorted(self.axis.get_view_interval())
+                plain = lo > 0 and math.floor(math.log10(lo)) >= -3 and math.ceil(math.log10(hi)) <= 4
+                return "%g" % x if s and plain else s
+
+        ax.xaxis.set_major_formatter(Plain(10.0))
+        ax.xaxis.set_minor_formatter(Plain(10.0, labelOnlyBase=False))
 
     series = spec.get("series") or []
     pts = [points(s, logx) for s in series]
