@@ -30,9 +30,10 @@ struct Figure {
 // Writes the figure as an 8-bit RGB PNG of width x height pixels at `path`, and its data at
 // data_path(path) (written first, atomically, and kept when drawing fails).
 //
-// The PNG is drawn by plot_figure.py, found (first that exists) at $CAKEFLOW_PLOT_SCRIPT, next to
-// the running executable, or in the source tree; the interpreter is $CAKEFLOW_PYTHON, else
-// /usr/bin/python3 (Debian's python3-matplotlib), else python3 on PATH. The PNG is written under a
+// The PNG is drawn by plot_figure.py: $CAKEFLOW_PLOT_SCRIPT if set (an error if it is not a file),
+// else the one next to the running executable, else the source tree's. The interpreter is
+// $CAKEFLOW_PYTHON if set, else /usr/bin/python3 (Debian's python3-matplotlib), else python3 on
+// PATH (tried when the first is missing or lacks matplotlib). The PNG is written under a
 // temporary name and renamed over `path` only when complete, so an existing figure is replaced
 // whole or not at all, and no partial file is left behind.
 //
