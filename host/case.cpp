@@ -381,31 +381,12 @@ void check_fluid(Case& c, const std::string& file)
     throw CaseError(file, "domain.cell_size", "gives " + std::to_string(cells) + " fluid cells (limit 4e8)");
 }
 
-Case load_case(const std::string& file, const std::vector<std::string>& sets)
+namespace {
+
+// [domain]. Returns whether lengths are given in diameters (domain.units).
+bool read_domain(Reader& r, Case& c)
 {
-  if (!std::filesystem::is_regular_file(file)) throw CaseError(file, "", "cannot read the case file (no such file)");
-  std::ifstream probe(file);
-  if (!probe) throw CaseError(file, "", "cannot read the case file (permission denied?)");
-  toml::value root;
-  try {
-    root = toml::parse(file);
-  } catch (const std::exception& e) {
-    std::string msg = e.what();
-    std::replace(msg.begin(), msg.end(), '\n', ' ');
-    throw CaseError(file, "", "not valid TOML: " + msg);
-  }
-  std::set<std::string> override_keys;
-  for (const auto& s : sets) apply_override(root, file, s, override_keys);
-
-  Reader r(file, root, override_keys);
-  Case c;
-  c.file = file;
-  c.name = std::filesystem::path(file).stem().string();
-  c.overrides.assign(override_keys.begin(), override_keys.end());
-
-  if (!r.has("experiment.kind")) r.fail("experiment.kind", "missing (one of collision, settling, packing, fixed_bed, consolidation, suspension)");
-  c.kind = r.choice("experiment.kind", ExperimentKind::Packing, kKinds);
-
+  bool return_in_diameters = false;
   // [domain]
   c.size = r.vec3("domain.size", c.size);
   for (int d = 0; d < 3; ++d)
@@ -415,13 +396,19 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
   // domain.units = "diameters": domain.size, domain.cell_size and the insertion region are given in
   // multiples of the largest particle diameter, so that one case scales with the particle size (a
   // calibration dataset whose rows change the diameter).
-  const bool in_diameters = r.string("domain.units", "m", {"m", "diameters"}) == "diameters";
+  return_in_diameters = r.string("domain.units", "m", {"m", "diameters"}) == "diameters";
   c.gravity = r.vec3("domain.gravity", c.gravity);
   c.bottom_wall = r.boolean("domain.bottom_wall", !c.periodic[2]);
   c.top_wall = r.boolean("domain.top_wall", !c.periodic[2]);
   if (c.periodic[2] && (c.bottom_wall || c.top_wall))
     r.fail("domain.periodic", "z is periodic but a bottom/top wall is enabled");
 
+  return return_in_diameters;
+}
+
+// [time] and [fluid].
+void read_time_and_fluid(Reader& r, Case& c)
+{
   // [time]
   c.dt = r.positive("time.dt", c.dt);
   c.end = r.positive("time.end", c.end);
@@ -450,6 +437,11 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
                              fixed_bed ? VoidFractionMethod::Divided : VoidFractionMethod::DividedLinear,
                              kVoidFractionMethods);
 
+}
+
+// [species.NAME] (and [particles]); scales the domain when lengths are in diameters.
+void read_species(Reader& r, Case& c, bool in_diameters)
+{
   // [species.NAME]
   const auto names = r.table_keys("species");
   if (names.empty()) r.fail("species", "no species defined (add a [species.particle] table)");
@@ -504,6 +496,12 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
     r.fail("particles.contact_capacity", "must lie in [1, 256]");
   c.skin = r.positive("particles.skin", c.skin);
 
+}
+
+// [wall] material, [interaction] defaults and [interaction.A-B] overrides. Returns the table each
+// pair's restitution_model / stokes_impact_velocity came from (for the messages of check_media).
+std::map<std::pair<int, int>, std::string> read_interactions(Reader& r, Case& c)
+{
   // [wall] material
   c.wall_youngs_modulus = r.positive("wall.youngs_modulus", c.species.front().youngs_modulus);
   c.wall_poisson_ratio = r.in_range("wall.poisson_ratio", c.species.front().poisson_ratio, 0.0, 0.5, false);
@@ -529,6 +527,12 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
       interaction_key[{std::min(ia, ib), std::max(ia, ib)}] = "interaction." + key;
   }
 
+  return interaction_key;
+}
+
+// [lubrication] and [drag].
+void read_lubrication_and_drag(Reader& r, Case& c)
+{
   // [lubrication], [drag]
   c.lubrication_enabled = r.boolean("lubrication.enabled", false);
   c.lubrication_cutoff = r.positive("lubrication.cutoff", c.lubrication_cutoff);
@@ -555,6 +559,12 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
   if (r.has("drag.voidage_exponent") && c.drag_model != DragLaw::DiFelice)
     r.fail("drag.voidage_exponent", "replaces Di Felice's chi: only used by drag.model = \"di_felice\"");
 
+}
+
+// [experiment], [bed], [output], [random], [insertion].
+void read_experiment(Reader& r, Case& c, bool in_diameters)
+{
+  const bool fixed_bed = c.kind == ExperimentKind::FixedBed;
   // [experiment] consolidation: steady once the bed is at rest and dp/H changes by less than this
   // (relative) between two checks (moving particles keep the void fraction jittering).
   if (c.kind == ExperimentKind::Consolidation) {
@@ -619,9 +629,13 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
   if (c.kind == ExperimentKind::Collision && c.impact_velocity <= 0.0 && c.release_height <= 0.0)
     r.fail("experiment.impact_velocity", "must be > 0, or give experiment.release_height > 0");
 
-  r.check_unused();
+}
 
-  // What the fluid kinds need.
+// What the fluid kinds, lubrication and the Stokes restitution need of the rest of the case.
+void check_media(Reader& r, Case& c, const std::map<std::pair<int, int>, std::string>& interaction_key)
+{
+  const std::string& file = c.file;
+  const bool fixed_bed = c.kind == ExperimentKind::FixedBed;
   if (c.kind == ExperimentKind::Consolidation && !c.fluid_enabled)
     throw CaseError(file, "fluid.enabled", "a consolidation case needs fluid.enabled = true");
   if (c.kind == ExperimentKind::Suspension && !c.fluid_enabled)
@@ -661,6 +675,42 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
   if (fixed_bed && !c.fluid_enabled)
     throw CaseError(file, "fluid.enabled", "a fixed_bed case needs fluid.enabled = true");
   if (c.fluid_enabled) check_fluid(c, file);
+}
+
+}  // namespace
+
+Case load_case(const std::string& file, const std::vector<std::string>& sets)
+{
+  if (!std::filesystem::is_regular_file(file)) throw CaseError(file, "", "cannot read the case file (no such file)");
+  std::ifstream probe(file);
+  if (!probe) throw CaseError(file, "", "cannot read the case file (permission denied?)");
+  toml::value root;
+  try {
+    root = toml::parse(file);
+  } catch (const std::exception& e) {
+    std::string msg = e.what();
+    std::replace(msg.begin(), msg.end(), '\n', ' ');
+    throw CaseError(file, "", "not valid TOML: " + msg);
+  }
+  std::set<std::string> override_keys;
+  for (const auto& s : sets) apply_override(root, file, s, override_keys);
+
+  Reader r(file, root, override_keys);
+  Case c;
+  c.file = file;
+  c.name = std::filesystem::path(file).stem().string();
+  c.overrides.assign(override_keys.begin(), override_keys.end());
+
+  if (!r.has("experiment.kind")) r.fail("experiment.kind", "missing (one of collision, settling, packing, fixed_bed, consolidation, suspension)");
+  c.kind = r.choice("experiment.kind", ExperimentKind::Packing, kKinds);
+  const bool in_diameters = read_domain(r, c);
+  read_time_and_fluid(r, c);
+  read_species(r, c, in_diameters);
+  const auto interaction_key = read_interactions(r, c);
+  read_lubrication_and_drag(r, c);
+  read_experiment(r, c, in_diameters);
+  r.check_unused();
+  check_media(r, c, interaction_key);
   return c;
 }
 

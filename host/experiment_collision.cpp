@@ -22,22 +22,16 @@ struct PairState {
   double w;                // angular speed of particle 0 [rad/s]
 };
 
-}  // namespace
-
-ExperimentResult run_collision(const Case& c, const RunOptions& opt)
+// The colliding pair: one sphere above the bottom wall approaching it (wall), or two spheres on
+// the x axis approaching each other with zero total momentum (particle).
+void place_pair(const Case& c, bool wall, ParticleSoA& p)
 {
-  Simulation sim(c, opt);
-  DemSystem& dem = sim.dem;
-  const bool wall = c.target == CollisionTarget::Wall;
-  if (wall && !c.bottom_wall)
-    throw CaseError(c.file, "domain.bottom_wall", "a collision with the wall needs the bottom wall");
   const SpeciesSpec& s0 = c.species.front();
   const SpeciesSpec& s1 = c.species.back();
   const double r0 = 0.5 * s0.diameter, r1 = 0.5 * s1.diameter;
   const double v = c.impact_velocity;
   const double th = c.impact_angle * M_PI / 180.0;
   const double cx = 0.5 * c.size[0], cy = 0.5 * c.size[1], cz = 0.5 * c.size[2];
-  ParticleSoA& p = dem.particles;
   if (wall) {
     // Approach along -z onto the bottom wall; the oblique part along +x.
     // Launched at impact_velocity from initial_gap, or released from rest at release_height (the
@@ -64,6 +58,23 @@ ExperimentResult run_collision(const Case& c, const RunOptions& opt)
     p.vx[1] = -f1 * v * std::cos(th);
     p.vy[1] = -f1 * v * std::sin(th);
   }
+}
+
+}  // namespace
+
+ExperimentResult run_collision(const Case& c, const RunOptions& opt)
+{
+  Simulation sim(c, opt);
+  DemSystem& dem = sim.dem;
+  const bool wall = c.target == CollisionTarget::Wall;
+  if (wall && !c.bottom_wall)
+    throw CaseError(c.file, "domain.bottom_wall", "a collision with the wall needs the bottom wall");
+  const SpeciesSpec& s0 = c.species.front();
+  const SpeciesSpec& s1 = c.species.back();
+  const double r0 = 0.5 * s0.diameter, r1 = 0.5 * s1.diameter;
+  const double v = c.impact_velocity;
+  ParticleSoA& p = dem.particles;
+  place_pair(c, wall, p);
   const double g = std::sqrt(c.gravity[0] * c.gravity[0] + c.gravity[1] * c.gravity[1] +
                              c.gravity[2] * c.gravity[2]);
   const double v_impact = v > 0.0 ? v : std::sqrt(2.0 * g * c.release_height);

@@ -38,24 +38,6 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-// Modified pressure P = p - rho g.x at height z: layer means, linear between layer centres
-// (extrapolated above the top centre); P = 0 at the outlet face z = 0 (Table 4.1).
-double modified_pressure_at(const FluidSolver& fs, double z)
-{
-  const FluidGrid& g = fs.grid;
-  const Index nl = static_cast<Index>(g.nx) * g.ny;
-  auto layer = [&](int k) {
-    double s = 0.0;
-    for (Index a = 0; a < nl; ++a) s += fs.p[a + nl * k];
-    return s / static_cast<double>(nl) - fs.props.rho * fs.props.g[2] * (k + 0.5) * g.h[2];
-  };
-  const double kz = z / g.h[2] - 0.5;
-  if (kz <= 0.0) return layer(0) * z / (0.5 * g.h[2]);
-  const int k0 = std::min(static_cast<int>(kz), g.nz - 2);
-  const double w = kz - k0;
-  return (1 - w) * layer(k0) + w * layer(k0 + 1);
-}
-
 // Inside the bed, away from the filter and the bed top: the least-squares slope of the layer-mean
 // modified pressure over the fluid layers whose centres lie in [lo, hi], and the mean void fraction
 // of those layers. Returns the number of layers (the slope needs 2).
@@ -93,15 +75,240 @@ double ergun_41(double eps, double d, double mu, double rho, double u)
          1.92 * (1 - eps) * rho * u * u / (eps * eps * eps * d);
 }
 
+// The bed as poured, measured before the liquid moves it.
+struct PouredBed {
+  BedMetrics metrics;
+  double mass = 0.0;    // total particle mass [kg]
+  double d_mean = 0.0;  // Eq. 2.15: the mass-weighted mean diameter <d> [m]
+  double volume = 0.0;  // total particle volume [m^3] (buoyancy)
+};
+
+// Stage 2's result: the steady through-flow of the frozen bed.
+struct FrozenFlow {
+  double dpdz = 0.0;  // pressure drop per height [Pa/m]
+  long steps = 0;     // fluid steps
+  bool steady = false;
+  double force[3] = {0, 0, 0};  // fluid force on the particles [N]
+};
+
+// Stage 3's result: the live bed.
+struct LiveBed {
+  double dpdz = 0.0, ke = 0.0, max_speed = 0.0, max_fluid_speed = 0.0;
+  bool steady = false;
+  long cg_total = 0;  // CG iterations over its fluid steps
+};
+
+// Stage 1 read back: the poured bed at rest in the liquid's DEM system (velocities zeroed).
+PouredBed load_poured_bed(const Case& c, const std::string& checkpoint, DemSystem& dem,
+                          std::vector<int>& coord, std::vector<double>& ovl)
+{
+  double t_bed;
+  long s_bed;
+  io::read_checkpoint(checkpoint, t_bed, s_bed, dem.particles);
+  ParticleSoA& p = dem.particles;
+  const Index n = p.size();
+  for (Index i = 0; i < n; ++i) p.vx[i] = p.vy[i] = p.vz[i] = p.wx[i] = p.wy[i] = p.wz[i] = 0.0;
+  dem.set_time(t_bed, s_bed);
+  dem.finalize(true);
+
+  double dmax = 0.0;
+  for (const auto& s : c.species) dmax = std::max(dmax, s.diameter);
+  dem.contact_stats(coord, ovl);
+  PouredBed b;
+  b.metrics = bed_metrics(p, dem.box, coord, ovl, 3.0 * dmax);
+  // Eq. 2.15: the mass-weighted mean diameter <d> (the diameter of Eq. 4.1 for a mixture; the
+  // particle diameter for one species). Total particle volume for the buoyancy.
+  double m_over_d = 0.0;
+  for (Index i = 0; i < n; ++i) {
+    b.mass += p.mass[i];
+    m_over_d += p.mass[i] / (2.0 * p.radius[i]);
+    b.volume += 4.0 / 3.0 * kPi * std::pow(p.radius[i], 3);
+  }
+  b.d_mean = b.mass / m_over_d;
+  return b;
+}
+
+// Stage 2: the bed frozen, the fluid alone marched to a steady through-flow (10 fluid steps within
+// 1e-6 of each other).
+FrozenFlow flow_through_frozen_bed(Simulation& sim, double bed_height)
+{
+  const Case& c = sim.c;
+  const FluidSolver& fs = *sim.fluid;
+  Progress bar0("consolidation: flow through the poured bed", c.end, !sim.opt.quiet);
+  FrozenFlow r;
+  double t = 0.0, prev = 0.0;
+  int steady_count = 0;
+  while (t < c.end * (1 - 1e-12)) {
+    sim.fluid_step();
+    t += sim.schedule.fluid_dt;
+    ++r.steps;
+    r.dpdz = modified_pressure_at(fs, c.size[2]) / bed_height;
+    steady_count = std::fabs(r.dpdz - prev) <= 1e-6 * std::fabs(r.dpdz) ? steady_count + 1 : 0;
+    prev = r.dpdz;
+    char extra[96];
+    std::snprintf(extra, sizeof extra, "dp/H %.6g Pa/m", r.dpdz);
+    bar0.update(t, extra);
+    if (steady_count >= 10) {
+      r.steady = true;
+      break;
+    }
+  }
+  bar0.finish(r.steady ? "steady" : "time.end reached before steady state");
+  sim.coupling->total_fluid_force(r.force);
+  return r;
+}
+
+// Stage 3: the particles released; runs until the bed is at rest and dp/H steady (see the top).
+LiveBed release_bed(Simulation& sim, io::ResultWriter& out, std::vector<int>& coord,
+                    std::vector<double>& ovl, double mass, double dpdz_before)
+{
+  const Case& c = sim.c;
+  DemSystem& dem = sim.dem;
+  const FluidSolver& fs = *sim.fluid;
+  ParticleSoA& p = dem.particles;
+  const Index n = p.size();
+  out.snapshot(dem.time(), dem.steps_done(), p, &coord);
+  const double ke_threshold = 0.5 * mass * c.settle_velocity * c.settle_velocity;
+  const Cadence every(c);
+  const double t_flow0 = dem.time();
+  const long s_flow0 = dem.steps_done();
+  Progress bar("consolidation: live bed", c.end, !sim.opt.quiet);
+  LiveBed r;
+  r.dpdz = dpdz_before;
+  double dpdz_check = dpdz_before;
+  char info[128] = "";
+  Observer obs;
+  obs.after_fluid_step = [&] {
+    r.cg_total += fs.last_cg().iterations;
+    r.max_fluid_speed = std::max(r.max_fluid_speed, fs.max_speed());
+  };
+  // Batches end at the next series row, steadiness check or snapshot (counted from the release).
+  obs.steps_to_next = [&](long k0) { return every.steps_to_next(k0 - s_flow0); };
+  obs.after_batch = [&] {
+    const long kk = dem.steps_done() - s_flow0;
+    if (kk % every.series == 0 || kk % every.check == 0) {
+      const StepStats e = dem.energies();
+      r.ke = e.ke_trans + (c.settle_rotation ? e.ke_rot : 0.0);
+      dem.sync_host();
+      double zmax = 0.0, v2max = 0.0;
+      for (Index i = 0; i < n; ++i) {
+        zmax = std::max(zmax, p.z[i]);
+        v2max = std::max(v2max, p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
+      }
+      r.max_speed = std::max(r.max_speed, std::sqrt(v2max));
+      r.dpdz = modified_pressure_at(fs, c.size[2]) / zmax;
+      if (kk % every.series == 0)
+        out.series_row(dem.time(), {{"pressure_drop_per_height", r.dpdz}, {"kinetic_energy", e.ke_trans},
+                                    {"rotational_energy", e.ke_rot}, {"z_top", zmax},
+                                    {"max_particle_speed", std::sqrt(v2max)}});
+      if (kk % every.check == 0) {
+        if (dem.history_overflowed())
+          throw CaseError(c.file, "particles.contact_capacity",
+                          "a particle has more contacts than history slots; increase it");
+        const bool dp_steady = std::fabs(r.dpdz - dpdz_check) <= c.steady_tolerance * std::fabs(r.dpdz);
+        dpdz_check = r.dpdz;
+        std::snprintf(info, sizeof info, "dp/H %.6g Pa/m, KE %.2e J (rest below %.2e)", r.dpdz, r.ke, ke_threshold);
+        if (dem.time() - t_flow0 >= c.min_flow_time && r.ke < ke_threshold && dp_steady) {
+          r.steady = true;
+          return true;
+        }
+      }
+    }
+    if (kk % every.snapshot == 0) {
+      dem.contact_stats(coord, ovl);
+      out.snapshot(dem.time(), dem.steps_done(), p, &coord);
+    }
+    bar.update(dem.time() - t_flow0, info);
+    return false;
+  };
+  sim.run(t_flow0, c.end, obs);
+  bar.finish(r.steady ? "steady" : "time.end reached before steady state");
+  return r;
+}
+
+// The summary of a consolidation run: the bed before (as poured) and after the liquid moved it.
+ExperimentResult summarize(Simulation& sim, const PouredBed& poured, const FrozenFlow& frozen, const LiveBed& live,
+                           const ExperimentResult& bed, const std::vector<int>& coord,
+                           const std::vector<double>& ovl, double t_flow0, long s_flow0)
+{
+  const Case& c = sim.c;
+  const DemSystem& dem = sim.dem;
+  const ParticleSoA& p = dem.particles;
+  const Index n = p.size();
+  const FluidSolver& fs = *sim.fluid;
+  const FluidGrid& g = fs.grid;
+  const FluidProps& pr = fs.props;
+  const BedMetrics& before = poured.metrics;
+  const double area = c.size[0] * c.size[1];
+  const double U = c.inlet_velocity;
+  const long fluid_steps = sim.fluid_steps - frozen.steps;
+  double dmax = 0.0;
+  for (const auto& s : c.species) dmax = std::max(dmax, s.diameter);
+  const BedMetrics after = bed_metrics(p, dem.box, coord, ovl, 3.0 * dmax);
+  const double dpdz = modified_pressure_at(fs, c.size[2]) / after.bed_height;
+  double dpdz_int = 0.0, eps_int = 0.0;
+  const int n_int = interior_gradient(fs, after.slab_lo, after.slab_hi, dpdz_int, eps_int);
+  // In steady flow the drag and pressure forces on the particles, less their buoyancy, balance
+  // the modified-pressure drop across the domain times its cross-section.
+  double f[3];
+  sim.coupling->total_fluid_force(f);
+  const double buoyancy = -pr.rho * pr.g[2] * poured.volume;
+  const long flow_steps = dem.steps_done() - s_flow0;
+
+  ExperimentResult r;
+  r.n_particles = n;
+  r.steps = bed.steps + flow_steps;
+  r.sim_time = dem.time() - t_flow0;
+  r.particle_steps = bed.particle_steps + flow_steps * n;
+  r.summary.set("pressure_drop_per_height", dpdz)
+      .set("pressure_drop_per_height_ergun", ergun_41(after.void_fraction_top, poured.d_mean, pr.mu, pr.rho, U))
+      .set("void_fraction_top", after.void_fraction_top)
+      .set("void_fraction_bulk", after.void_fraction_bulk)
+      .set("bed_height", after.bed_height)
+      .set("coordination_mean", after.coordination_mean)
+      .set("max_overlap_ratio", after.max_overlap_ratio)
+      .set("pressure_drop_per_height_before", frozen.dpdz)
+      .set("pressure_drop_per_height_ergun_before", ergun_41(before.void_fraction_top, poured.d_mean, pr.mu, pr.rho, U))
+      .set("void_fraction_top_before", before.void_fraction_top)
+      .set("void_fraction_bulk_before", before.void_fraction_bulk)
+      .set("bed_height_before", before.bed_height)
+      .set("coordination_mean_before", before.coordination_mean)
+      .set("fluid_force_on_particles", -(f[2] - buoyancy))
+      .set("fluid_force_on_particles_before", -(frozen.force[2] - buoyancy))
+      .set("pressure_force", modified_pressure_at(fs, c.size[2]) * area)
+      .set("pressure_drop", modified_pressure_at(fs, c.size[2]))
+      .set("interior_layers", static_cast<long>(n_int));
+  if (n_int >= 2)
+    r.summary.set("pressure_drop_per_height_interior", dpdz_int)
+        .set("void_fraction_interior_cells", eps_int)
+        .set("pressure_drop_per_height_ergun_bulk", ergun_41(after.void_fraction_bulk, poured.d_mean, pr.mu, pr.rho, U));
+  r.summary.set("mean_diameter", poured.d_mean)
+      .set("reynolds_number", pr.rho * U * poured.d_mean / pr.mu)
+      .set("steady", live.steady)
+      .set("steady_before", frozen.steady)
+      .set("kinetic_energy", live.ke)
+      .set("max_particle_speed", live.max_speed)
+      .set("max_fluid_speed", live.max_fluid_speed)
+      .set("drag_model", std::string(name_of(c.drag_model)))
+      .set("fluid_dt", sim.schedule.fluid_dt)
+      .set("coupling_interval", sim.schedule.n_c)
+      .set("fluid_steps_before", frozen.steps)
+      .set("fluid_steps", fluid_steps)
+      .set("fluid_cells", static_cast<long>(g.ncell()))
+      .set("cell_size_ratio", g.h[2] / poured.d_mean)
+      .set("cg_iterations_mean", fluid_steps > 0 ? static_cast<double>(live.cg_total) / fluid_steps : 0.0)
+      .set("pour_time", bed.sim_time)
+      .set("flow_time", dem.time() - t_flow0);
+  return r;
+}
+
 }  // namespace
 
 ExperimentResult run_consolidation(const Case& c, const RunOptions& opt)
 {
   // Fluid step: time.fluid_dt or 100 DEM steps, a whole multiple of dt (Eq. 2.65); checked before
   // the pour (the CFL limit needs the poured bed's void fraction, below).
-  const CouplingSchedule schedule = coupling_schedule(c);
-  const double dt_f = schedule.fluid_dt;
-  const long n_c = schedule.n_c;
+  coupling_schedule(c);
 
   // 1. The dry pour (DIR/bed/; --restart DIR/bed/checkpoint.h5 reuses a poured bed).
   RunOptions bed_opt = opt;
@@ -111,31 +318,12 @@ ExperimentResult run_consolidation(const Case& c, const RunOptions& opt)
   // 2. The bed, at rest, in the liquid.
   Simulation sim(c, opt);  // the liquid's contact table (restitution_model) and lubrication
   DemSystem& dem = sim.dem;
-  double t_bed;
-  long s_bed;
-  io::read_checkpoint((std::filesystem::path(bed_opt.out_dir) / "checkpoint.h5").string(), t_bed,
-                      s_bed, dem.particles);
-  ParticleSoA& p = dem.particles;
-  const Index n = p.size();
-  for (Index i = 0; i < n; ++i) p.vx[i] = p.vy[i] = p.vz[i] = p.wx[i] = p.wy[i] = p.wz[i] = 0.0;
-  dem.set_time(t_bed, s_bed);
-  dem.finalize(true);
-
-  double dmax = 0.0;
-  for (const auto& s : c.species) dmax = std::max(dmax, s.diameter);
   std::vector<int> coord;
   std::vector<double> ovl;
-  dem.contact_stats(coord, ovl);
-  const BedMetrics before = bed_metrics(p, dem.box, coord, ovl, 3.0 * dmax);
-  // Eq. 2.15: the mass-weighted mean diameter <d> (the diameter of Eq. 4.1 for a mixture; the
-  // particle diameter for one species). Total particle volume for the buoyancy.
-  double msum = 0.0, m_over_d = 0.0, vsum = 0.0;
-  for (Index i = 0; i < n; ++i) {
-    msum += p.mass[i];
-    m_over_d += p.mass[i] / (2.0 * p.radius[i]);
-    vsum += 4.0 / 3.0 * kPi * std::pow(p.radius[i], 3);
-  }
-  const double d_mean = msum / m_over_d;
+  const PouredBed poured = load_poured_bed(c, (std::filesystem::path(bed_opt.out_dir) / "checkpoint.h5").string(),
+                                           dem, coord, ovl);
+  const BedMetrics& before = poured.metrics;
+  const ParticleSoA& p = dem.particles;
 
   FluidSolver& fs = sim.add_fluid(ZBoundary::Outlet, ZBoundary::Inlet, false);
   const FluidGrid& g = fs.grid;
@@ -144,112 +332,23 @@ ExperimentResult run_consolidation(const Case& c, const RunOptions& opt)
   for (int k = 0; k < g.nz; ++k)
     for (int j = 0; j < g.ny; ++j)
       for (int i = 0; i < g.nx; ++i) fs.p[g.cell(i, j, k)] = pr.rho * pr.g[2] * (k + 0.5) * g.h[2];
-  Coupling& coupling = *sim.coupling;
-  coupling.deposit();
+  sim.coupling->deposit();
   double emin = 1.0;
   for (double e : fs.eps) emin = std::min(emin, e);
-
   // The fluid step below the CFL limit (Eq. 2.66) at twice the interstitial speed in the densest
   // cell, and the explicit viscous limit.
-  check_fluid_step(c, fs, dt_f, c.inlet_velocity, emin, 2.0, "twice the interstitial speed in the densest cell",
-                   opt.force);
+  check_fluid_step(c, fs, sim.schedule.fluid_dt, c.inlet_velocity, emin, 2.0,
+                   "twice the interstitial speed in the densest cell", opt.force);
 
   io::ResultWriter out(opt.out_dir);
   out.attribute("case", c.file);
   out.attribute("kind", name_of(c.kind));
-  const double area = c.size[0] * c.size[1];
-  const double U = c.inlet_velocity;
-
-  // 2. Frozen bed: the fluid alone, to a steady through-flow (10 fluid steps within 1e-6).
-  Progress bar0("consolidation: flow through the poured bed", c.end, !opt.quiet);
-  double t = 0.0, dpdz_before = 0.0, prev = 0.0;
-  long frozen_steps = 0;
-  int steady_count = 0;
-  bool frozen_steady = false;
-  while (t < c.end * (1 - 1e-12)) {
-    sim.fluid_step();
-    t += dt_f;
-    ++frozen_steps;
-    dpdz_before = modified_pressure_at(fs, c.size[2]) / before.bed_height;
-    steady_count = std::fabs(dpdz_before - prev) <= 1e-6 * std::fabs(dpdz_before) ? steady_count + 1 : 0;
-    prev = dpdz_before;
-    char extra[96];
-    std::snprintf(extra, sizeof extra, "dp/H %.6g Pa/m", dpdz_before);
-    bar0.update(t, extra);
-    if (steady_count >= 10) {
-      frozen_steady = true;
-      break;
-    }
-  }
-  bar0.finish(frozen_steady ? "steady" : "time.end reached before steady state");
-  double f0[3];
-  coupling.total_fluid_force(f0);
+  const FrozenFlow frozen = flow_through_frozen_bed(sim, before.bed_height);
 
   // 3. The live bed.
-  out.snapshot(dem.time(), dem.steps_done(), p, &coord);
-  const double ke_threshold = 0.5 * msum * c.settle_velocity * c.settle_velocity;
-  const long check_every = std::max(1L, std::lround(c.check_interval / c.dt));
-  const long snap_every = std::max(1L, std::lround(c.snapshot_interval / c.dt));
-  const double series_dt = c.series_interval > 0 ? c.series_interval : c.snapshot_interval / 10.0;
-  const long series_every = std::max(1L, std::lround(series_dt / c.dt));
   const double t_flow0 = dem.time();
   const long s_flow0 = dem.steps_done();
-  Progress bar("consolidation: live bed", c.end, !opt.quiet);
-  double dpdz = dpdz_before, dpdz_check = dpdz_before, ke = 0.0, max_speed = 0.0, max_fluid_speed = 0.0;
-  bool steady = false;
-  long cg_total = 0;
-  const long frozen_fluid_steps = sim.fluid_steps;
-  char info[128] = "";
-  Observer obs;
-  obs.after_fluid_step = [&] {
-    cg_total += fs.last_cg().iterations;
-    max_fluid_speed = std::max(max_fluid_speed, fs.max_speed());
-  };
-  // Batches end at the next series row, steadiness check or snapshot (counted from the release).
-  obs.steps_to_next = [&](long k0) {
-    const long k = k0 - s_flow0;
-    return std::min({series_every - k % series_every, check_every - k % check_every, snap_every - k % snap_every});
-  };
-  obs.after_batch = [&] {
-    const long kk = dem.steps_done() - s_flow0;
-    if (kk % series_every == 0 || kk % check_every == 0) {
-      const StepStats e = dem.energies();
-      ke = e.ke_trans + (c.settle_rotation ? e.ke_rot : 0.0);
-      dem.sync_host();
-      double zmax = 0.0, v2max = 0.0;
-      for (Index i = 0; i < n; ++i) {
-        zmax = std::max(zmax, p.z[i]);
-        v2max = std::max(v2max, p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
-      }
-      max_speed = std::max(max_speed, std::sqrt(v2max));
-      dpdz = modified_pressure_at(fs, c.size[2]) / zmax;
-      if (kk % series_every == 0)
-        out.series_row(dem.time(), {{"pressure_drop_per_height", dpdz}, {"kinetic_energy", e.ke_trans},
-                                    {"rotational_energy", e.ke_rot}, {"z_top", zmax},
-                                    {"max_particle_speed", std::sqrt(v2max)}});
-      if (kk % check_every == 0) {
-        if (dem.history_overflowed())
-          throw CaseError(c.file, "particles.contact_capacity",
-                          "a particle has more contacts than history slots; increase it");
-        const bool dp_steady = std::fabs(dpdz - dpdz_check) <= c.steady_tolerance * std::fabs(dpdz);
-        dpdz_check = dpdz;
-        std::snprintf(info, sizeof info, "dp/H %.6g Pa/m, KE %.2e J (rest below %.2e)", dpdz, ke, ke_threshold);
-        if (dem.time() - t_flow0 >= c.min_flow_time && ke < ke_threshold && dp_steady) {
-          steady = true;
-          return true;
-        }
-      }
-    }
-    if (kk % snap_every == 0) {
-      dem.contact_stats(coord, ovl);
-      out.snapshot(dem.time(), dem.steps_done(), p, &coord);
-    }
-    bar.update(dem.time() - t_flow0, info);
-    return false;
-  };
-  sim.run(t_flow0, c.end, obs);
-  const long fluid_steps = sim.fluid_steps - frozen_fluid_steps;
-  bar.finish(steady ? "steady" : "time.end reached before steady state");
+  const LiveBed live = release_bed(sim, out, coord, ovl, poured.mass, frozen.dpdz);
 
   dem.contact_stats(coord, ovl);
   out.snapshot(dem.time(), dem.steps_done(), p, &coord);
@@ -258,63 +357,7 @@ ExperimentResult run_consolidation(const Case& c, const RunOptions& opt)
   dem.pack_history();
   io::write_checkpoint((std::filesystem::path(opt.out_dir) / "checkpoint.h5").string(), dem.time(),
                        dem.steps_done(), p);
-
-  const BedMetrics after = bed_metrics(p, dem.box, coord, ovl, 3.0 * dmax);
-  dpdz = modified_pressure_at(fs, c.size[2]) / after.bed_height;
-  double dpdz_int = 0.0, eps_int = 0.0;
-  const int n_int = interior_gradient(fs, after.slab_lo, after.slab_hi, dpdz_int, eps_int);
-  // In steady flow the drag and pressure forces on the particles, less their buoyancy, balance
-  // the modified-pressure drop across the domain times its cross-section.
-  double f[3];
-  coupling.total_fluid_force(f);
-  const double buoyancy = -pr.rho * pr.g[2] * vsum;
-  const long flow_steps = dem.steps_done() - s_flow0;
-
-  ExperimentResult r;
-  r.n_particles = n;
-  r.steps = bed.steps + flow_steps;
-  r.sim_time = dem.time() - t_flow0;
-  r.particle_steps = bed.particle_steps + flow_steps * n;
-  r.summary.set("pressure_drop_per_height", dpdz)
-      .set("pressure_drop_per_height_ergun", ergun_41(after.void_fraction_top, d_mean, pr.mu, pr.rho, U))
-      .set("void_fraction_top", after.void_fraction_top)
-      .set("void_fraction_bulk", after.void_fraction_bulk)
-      .set("bed_height", after.bed_height)
-      .set("coordination_mean", after.coordination_mean)
-      .set("max_overlap_ratio", after.max_overlap_ratio)
-      .set("pressure_drop_per_height_before", dpdz_before)
-      .set("pressure_drop_per_height_ergun_before", ergun_41(before.void_fraction_top, d_mean, pr.mu, pr.rho, U))
-      .set("void_fraction_top_before", before.void_fraction_top)
-      .set("void_fraction_bulk_before", before.void_fraction_bulk)
-      .set("bed_height_before", before.bed_height)
-      .set("coordination_mean_before", before.coordination_mean)
-      .set("fluid_force_on_particles", -(f[2] - buoyancy))
-      .set("fluid_force_on_particles_before", -(f0[2] - buoyancy))
-      .set("pressure_force", modified_pressure_at(fs, c.size[2]) * area)
-      .set("pressure_drop", modified_pressure_at(fs, c.size[2]))
-      .set("interior_layers", static_cast<long>(n_int));
-  if (n_int >= 2)
-    r.summary.set("pressure_drop_per_height_interior", dpdz_int)
-        .set("void_fraction_interior_cells", eps_int)
-        .set("pressure_drop_per_height_ergun_bulk", ergun_41(after.void_fraction_bulk, d_mean, pr.mu, pr.rho, U));
-  r.summary.set("mean_diameter", d_mean)
-      .set("reynolds_number", pr.rho * U * d_mean / pr.mu)
-      .set("steady", steady)
-      .set("steady_before", frozen_steady)
-      .set("kinetic_energy", ke)
-      .set("max_particle_speed", max_speed)
-      .set("max_fluid_speed", max_fluid_speed)
-      .set("drag_model", std::string(name_of(c.drag_model)))
-      .set("fluid_dt", dt_f)
-      .set("coupling_interval", n_c)
-      .set("fluid_steps_before", frozen_steps)
-      .set("fluid_steps", fluid_steps)
-      .set("fluid_cells", static_cast<long>(g.ncell()))
-      .set("cell_size_ratio", g.h[2] / d_mean)
-      .set("cg_iterations_mean", fluid_steps > 0 ? static_cast<double>(cg_total) / fluid_steps : 0.0)
-      .set("pour_time", bed.sim_time)
-      .set("flow_time", dem.time() - t_flow0);
-  return r;
+  return summarize(sim, poured, frozen, live, bed, coord, ovl, t_flow0, s_flow0);
 }
 
 }  // namespace cakeflow

@@ -19,6 +19,7 @@
 #include "coupling.hpp"
 #include "../kernels/drag_law.hpp"
 #include "output.hpp"
+#include "packing_metrics.hpp"
 #include "progress.hpp"
 #include "run.hpp"
 #include "simulation.hpp"
@@ -81,22 +82,12 @@ double bed_pressure_gradient(const FluidSolver& fs, const Case& c, int layers)
   return (n * szp - sz * sp) / (n * szz - sz * sz);
 }
 
-}  // namespace
-
-ExperimentResult run_fixed_bed_packed(const Case& c, const RunOptions& opt);
-
-ExperimentResult run_fixed_bed(const Case& c, const RunOptions& opt)
+// The prescribed bed: eps below bed.height, volume-weighted in the cut cell; clear liquid above.
+// Returns the number of whole bed layers; adds the bed's volume and void volume in layer units.
+int prescribe_bed(const Case& c, FluidSolver& fs, double& bed_volume, double& bed_eps_volume)
 {
-  if (c.bed_source == BedSource::Packing) return run_fixed_bed_packed(c, opt);
-  if (c.species.size() != 1)
-    throw CaseError(c.file, "species", "a fixed_bed with a prescribed void fraction takes one species (its diameter sets the drag)");
-  const double d = c.species.front().diameter;
-  FluidSolver fs = make_fluid(c, ZBoundary::Outlet, ZBoundary::Inlet, false);
   const FluidGrid& g = fs.grid;
-
-  // The bed: eps below bed.height, volume-weighted in the cut cell; clear liquid above.
   int full_layers = 0;
-  double bed_volume = 0.0, bed_eps_volume = 0.0;
   for (int k = 0; k < g.nz; ++k) {
     const double z0 = k * g.h[2], z1 = z0 + g.h[2];
     const double frac = std::clamp((c.bed_height - z0) / g.h[2], 0.0, 1.0);
@@ -110,6 +101,24 @@ ExperimentResult run_fixed_bed(const Case& c, const RunOptions& opt)
   if (full_layers < 2)
     throw CaseError(c.file, "bed.height", "the bed must span at least 2 fluid cells in z (it spans " +
                                               std::to_string(full_layers) + ")");
+  return full_layers;
+}
+
+}  // namespace
+
+ExperimentResult run_fixed_bed_packed(const Case& c, const RunOptions& opt);
+
+ExperimentResult run_fixed_bed(const Case& c, const RunOptions& opt)
+{
+  if (c.bed_source == BedSource::Packing) return run_fixed_bed_packed(c, opt);
+  if (c.species.size() != 1)
+    throw CaseError(c.file, "species", "a fixed_bed with a prescribed void fraction takes one species (its diameter sets the drag)");
+  const double d = c.species.front().diameter;
+  FluidSolver fs = make_fluid(c, ZBoundary::Outlet, ZBoundary::Inlet, false);
+  const FluidGrid& g = fs.grid;
+
+  double bed_volume = 0.0, bed_eps_volume = 0.0;
+  const int full_layers = prescribe_bed(c, fs, bed_volume, bed_eps_volume);
   fs.eps_old = fs.eps;
 
   // Fluid step: time.fluid_dt, or half the stability limit (Eq. 2.66) at the bed's interstitial
@@ -258,20 +267,7 @@ ExperimentResult run_fixed_bed_packed(const Case& c, const RunOptions& opt)
   out.attribute("case", c.file);
   out.attribute("kind", name_of(c.kind));
   Progress bar("fixed_bed flow", c.end, !opt.quiet);
-  const Index nl = static_cast<Index>(g.nx) * g.ny;
-  // Modified pressure at height z (layer means, linear between layer centres; P = 0 at the outlet).
-  auto pressure_at = [&](double z) {
-    auto layer = [&](int k) {
-      double s = 0.0;
-      for (Index a = 0; a < nl; ++a) s += fs.p[a + nl * k];
-      return s / static_cast<double>(nl) - pr.rho * pr.g[2] * (k + 0.5) * g.h[2];
-    };
-    const double kz = z / g.h[2] - 0.5;
-    if (kz <= 0.0) return layer(0) * z / (0.5 * g.h[2]);
-    const int k0 = std::min(static_cast<int>(kz), g.nz - 2);
-    const double w = kz - k0;
-    return (1 - w) * layer(k0) + w * layer(k0 + 1);
-  };
+  auto pressure_at = [&](double z) { return modified_pressure_at(fs, z); };
   double t = 0.0, dpdz = 0.0, prev = 0.0;
   long steps = 0, cg_total = 0;
   int steady_count = 0;

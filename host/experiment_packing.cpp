@@ -18,125 +18,35 @@
 
 namespace cakeflow {
 
-ExperimentResult run_packing(const Case& c, const RunOptions& opt)
+namespace {
+
+// Particles from the case's insertion, or from a checkpoint (--restart) with its time and step.
+void insert_or_restart(const Case& c, const RunOptions& opt, DemSystem& dem, double& t0, long& s0)
 {
-  Simulation sim(c, opt);
-  DemSystem& dem = sim.dem;
-  if (!c.bottom_wall) throw CaseError(c.file, "domain.bottom_wall", "a packing needs the bottom wall");
-  ParticleSoA& p = dem.particles;
-  double t0 = 0.0;
-  long s0 = 0;
   if (!opt.restart.empty()) {
     try {
-      io::read_checkpoint(opt.restart, t0, s0, p);
+      io::read_checkpoint(opt.restart, t0, s0, dem.particles);
     } catch (const std::runtime_error& e) {
       // A bad restart file is bad input (exit code 2), like a bad case file.
       throw CaseError(opt.restart, "--restart", e.what());
     }
   } else {
-    insert_particles(c, dem.box, p);
+    insert_particles(c, dem.box, dem.particles);
   }
-  if (p.size() == 0) throw CaseError(c.file, "species", "the case inserts no particles");
+  if (dem.particles.size() == 0) throw CaseError(c.file, "species", "the case inserts no particles");
+}
 
-  // Largest expected impact speed: free fall over the domain height (Eq. 2.70 needs it).
-  const double g = std::sqrt(c.gravity[0] * c.gravity[0] + c.gravity[1] * c.gravity[1] +
-                             c.gravity[2] * c.gravity[2]);
-  const double v_max = c.max_velocity > 0 ? c.max_velocity : std::sqrt(2.0 * g * c.size[2]);
-  check_time_step(c, std::max(v_max, 1e-6), opt.force);
-  dem.set_time(t0, s0);
-  dem.finalize(/*forces_known=*/!opt.restart.empty());
-
+// The bed's measures (sec. 4.3.1.2: void fraction from the top-particle height; bulk slab;
+// coordination) and the run's own.
+ExperimentResult packing_summary(Simulation& sim, const std::vector<int>& coord, const std::vector<double>& ovl,
+                                 long s0, bool settled, const StepStats& last_e, double max_particle_speed,
+                                 double max_fluid_speed)
+{
+  const Case& c = sim.c;
+  const DemSystem& dem = sim.dem;
+  const ParticleSoA& p = dem.particles;
   const Index n = p.size();
-  double mass_sum = 0.0;
-  for (Index i = 0; i < n; ++i) mass_sum += p.mass[i];
-  // Settled when the kinetic energy is below that of all particles moving at settle_velocity. By
-  // default the translational energy: the model has no twisting resistance (Eq. 2.51 acts on the
-  // rolling part), so a lone sphere on the wall may keep spinning about the normal forever without
-  // changing the bed; experiment.settle_rotation = true counts the rotational energy too.
-  const double ke_threshold = 0.5 * mass_sum * c.settle_velocity * c.settle_velocity;
-  const double min_time = c.min_time >= 0 ? c.min_time : (g > 0 ? std::sqrt(2.0 * c.size[2] / g) : 0.0);
-
-  std::filesystem::create_directories(opt.out_dir);
-  io::ResultWriter out(opt.out_dir);
-  out.attribute("case", c.file);
-  out.attribute("kind", name_of(c.kind));
-  std::vector<int> coord;
-  std::vector<double> ovl;
-  dem.contact_stats(coord, ovl);
-  out.snapshot(dem.time(), dem.steps_done(), p, &coord);
-
-  const long check_every = std::max(1L, std::lround(c.check_interval / c.dt));
-  const long snap_every = std::max(1L, std::lround(c.snapshot_interval / c.dt));
-  const long ckpt_every = std::max(1L, std::lround(c.checkpoint_interval / c.dt));
-  const double series_dt = c.series_interval > 0 ? c.series_interval : c.snapshot_interval / 10.0;
-  const long series_every = std::max(1L, std::lround(series_dt / c.dt));
-  const std::string ckpt = (std::filesystem::path(opt.out_dir) / "checkpoint.h5").string();
-
-  // Sedimentation in a liquid (Table 4.1: top outlet, bottom wall): the coupled fluid advances one
-  // step every N_c DEM steps (Eq. 2.65).
-  FluidSolver* fluid = c.fluid_enabled ? &sim.add_fluid(ZBoundary::Wall, ZBoundary::Outlet, true) : nullptr;
-  double max_fluid_speed = 0.0, max_particle_speed = 0.0;
-
-  Progress bar("packing", c.end, !opt.quiet);
-  bool settled = false;
-  double ke = 0.0;
-  StepStats last_e;
-  char info[128] = "";
-  Observer obs;
-  obs.after_fluid_step = [&] { max_fluid_speed = std::max(max_fluid_speed, fluid->max_speed()); };
-  // Batches end at the next series row, settling check, snapshot or checkpoint.
-  obs.steps_to_next = [&](long k0) {
-    return std::min({series_every - k0 % series_every, check_every - k0 % check_every,
-                     snap_every - k0 % snap_every, ckpt_every - k0 % ckpt_every});
-  };
-  obs.after_batch = [&] {
-    const long k = dem.steps_done();
-    if (k % series_every == 0 || k % check_every == 0) {
-      const StepStats e = dem.energies();
-      last_e = e;
-      ke = e.ke_trans + (c.settle_rotation ? e.ke_rot : 0.0);
-      dem.sync_host();
-      double zmax = 0.0, v2max = 0.0;
-      for (Index i = 0; i < n; ++i) {
-        zmax = std::max(zmax, p.z[i]);
-        v2max = std::max(v2max, p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
-      }
-      max_particle_speed = std::max(max_particle_speed, std::sqrt(v2max));
-      if (k % series_every == 0)
-        out.series_row(dem.time(), {{"kinetic_energy", e.ke_trans}, {"rotational_energy", e.ke_rot},
-                                    {"z_top", zmax}});
-      if (k % check_every == 0) {
-        if (dem.history_overflowed())
-          throw CaseError(c.file, "particles.contact_capacity",
-                          "a particle has more contacts than history slots; increase it");
-        std::snprintf(info, sizeof info, "KE %.2e J (settled below %.2e)", ke, ke_threshold);
-        if (dem.time() >= min_time && ke < ke_threshold) {
-          settled = true;
-          return true;
-        }
-      }
-    }
-    if (k % snap_every == 0) {
-      dem.contact_stats(coord, ovl);
-      out.snapshot(dem.time(), k, p, &coord);
-    }
-    if (k % ckpt_every == 0) {
-      dem.pack_history();
-      io::write_checkpoint(ckpt, dem.time(), k, p);
-    }
-    bar.update(dem.time(), info);
-    return false;
-  };
-  sim.run(0.0, c.end, obs);
-  bar.finish(settled ? "settled" : "NOT settled by time.end");
-
-  dem.contact_stats(coord, ovl);
-  out.snapshot(dem.time(), dem.steps_done(), p, &coord);
-  if (fluid) write_fluid_output(opt.out_dir, dem.time(), *fluid);
-  out.close();
-  dem.pack_history();
-  io::write_checkpoint(ckpt, dem.time(), dem.steps_done(), p);
-
+  const FluidSolver* fluid = sim.fluid.get();
   double dmax = 0.0;
   for (const auto& s : c.species) dmax = std::max(dmax, s.diameter);
   const BedMetrics m = bed_metrics(p, dem.box, coord, ovl, 3.0 * dmax);
@@ -167,6 +77,113 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
         .set("drag_model", std::string(name_of(c.drag_model)));
   }
   return r;
+}
+
+}  // namespace
+
+ExperimentResult run_packing(const Case& c, const RunOptions& opt)
+{
+  Simulation sim(c, opt);
+  DemSystem& dem = sim.dem;
+  if (!c.bottom_wall) throw CaseError(c.file, "domain.bottom_wall", "a packing needs the bottom wall");
+  ParticleSoA& p = dem.particles;
+  double t0 = 0.0;
+  long s0 = 0;
+  insert_or_restart(c, opt, dem, t0, s0);
+
+  // Largest expected impact speed: free fall over the domain height (Eq. 2.70 needs it).
+  const double g = std::sqrt(c.gravity[0] * c.gravity[0] + c.gravity[1] * c.gravity[1] +
+                             c.gravity[2] * c.gravity[2]);
+  const double v_max = c.max_velocity > 0 ? c.max_velocity : std::sqrt(2.0 * g * c.size[2]);
+  check_time_step(c, std::max(v_max, 1e-6), opt.force);
+  dem.set_time(t0, s0);
+  dem.finalize(/*forces_known=*/!opt.restart.empty());
+
+  const Index n = p.size();
+  double mass_sum = 0.0;
+  for (Index i = 0; i < n; ++i) mass_sum += p.mass[i];
+  // Settled when the kinetic energy is below that of all particles moving at settle_velocity. By
+  // default the translational energy: the model has no twisting resistance (Eq. 2.51 acts on the
+  // rolling part), so a lone sphere on the wall may keep spinning about the normal forever without
+  // changing the bed; experiment.settle_rotation = true counts the rotational energy too.
+  const double ke_threshold = 0.5 * mass_sum * c.settle_velocity * c.settle_velocity;
+  const double min_time = c.min_time >= 0 ? c.min_time : (g > 0 ? std::sqrt(2.0 * c.size[2] / g) : 0.0);
+
+  std::filesystem::create_directories(opt.out_dir);
+  io::ResultWriter out(opt.out_dir);
+  out.attribute("case", c.file);
+  out.attribute("kind", name_of(c.kind));
+  std::vector<int> coord;
+  std::vector<double> ovl;
+  dem.contact_stats(coord, ovl);
+  out.snapshot(dem.time(), dem.steps_done(), p, &coord);
+
+  const Cadence every(c);
+  const std::string ckpt = (std::filesystem::path(opt.out_dir) / "checkpoint.h5").string();
+
+  // Sedimentation in a liquid (Table 4.1: top outlet, bottom wall): the coupled fluid advances one
+  // step every N_c DEM steps (Eq. 2.65).
+  FluidSolver* fluid = c.fluid_enabled ? &sim.add_fluid(ZBoundary::Wall, ZBoundary::Outlet, true) : nullptr;
+  double max_fluid_speed = 0.0, max_particle_speed = 0.0;
+
+  Progress bar("packing", c.end, !opt.quiet);
+  bool settled = false;
+  double ke = 0.0;
+  StepStats last_e;
+  char info[128] = "";
+  Observer obs;
+  obs.after_fluid_step = [&] { max_fluid_speed = std::max(max_fluid_speed, fluid->max_speed()); };
+  // Batches end at the next series row, settling check, snapshot or checkpoint.
+  obs.steps_to_next = [&](long k0) { return every.steps_to_next(k0); };
+  obs.after_batch = [&] {
+    const long k = dem.steps_done();
+    if (k % every.series == 0 || k % every.check == 0) {
+      const StepStats e = dem.energies();
+      last_e = e;
+      ke = e.ke_trans + (c.settle_rotation ? e.ke_rot : 0.0);
+      dem.sync_host();
+      double zmax = 0.0, v2max = 0.0;
+      for (Index i = 0; i < n; ++i) {
+        zmax = std::max(zmax, p.z[i]);
+        v2max = std::max(v2max, p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
+      }
+      max_particle_speed = std::max(max_particle_speed, std::sqrt(v2max));
+      if (k % every.series == 0)
+        out.series_row(dem.time(), {{"kinetic_energy", e.ke_trans}, {"rotational_energy", e.ke_rot},
+                                    {"z_top", zmax}});
+      if (k % every.check == 0) {
+        if (dem.history_overflowed())
+          throw CaseError(c.file, "particles.contact_capacity",
+                          "a particle has more contacts than history slots; increase it");
+        std::snprintf(info, sizeof info, "KE %.2e J (settled below %.2e)", ke, ke_threshold);
+        if (dem.time() >= min_time && ke < ke_threshold) {
+          settled = true;
+          return true;
+        }
+      }
+    }
+    if (k % every.snapshot == 0) {
+      dem.contact_stats(coord, ovl);
+      out.snapshot(dem.time(), k, p, &coord);
+    }
+    if (k % every.checkpoint == 0) {
+      dem.pack_history();
+      io::write_checkpoint(ckpt, dem.time(), k, p);
+    }
+    bar.update(dem.time(), info);
+    return false;
+  };
+  sim.run(0.0, c.end, obs);
+  bar.finish(settled ? "settled" : "NOT settled by time.end");
+
+  dem.contact_stats(coord, ovl);
+  out.snapshot(dem.time(), dem.steps_done(), p, &coord);
+  if (fluid) write_fluid_output(opt.out_dir, dem.time(), *fluid);
+  out.close();
+  dem.pack_history();
+  io::write_checkpoint(ckpt, dem.time(), dem.steps_done(), p);
+
+  return packing_summary(sim, coord, ovl, s0, settled, last_e, max_particle_speed, max_fluid_speed);
 }
 
 }  // namespace cakeflow

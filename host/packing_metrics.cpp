@@ -58,4 +58,20 @@ BedMetrics bed_metrics(const ParticleSoA& p, const Box& box, const std::vector<i
   return m;
 }
 
+double modified_pressure_at(const FluidSolver& fs, double z)
+{
+  const FluidGrid& g = fs.grid;
+  const Index nl = static_cast<Index>(g.nx) * g.ny;
+  auto layer = [&](int k) {
+    double s = 0.0;
+    for (Index a = 0; a < nl; ++a) s += fs.p[a + nl * k];
+    return s / static_cast<double>(nl) - fs.props.rho * fs.props.g[2] * (k + 0.5) * g.h[2];
+  };
+  const double kz = z / g.h[2] - 0.5;
+  if (kz <= 0.0) return layer(0) * z / (0.5 * g.h[2]);
+  const int k0 = std::min(static_cast<int>(kz), g.nz - 2);
+  const double w = kz - k0;
+  return (1 - w) * layer(k0) + w * layer(k0 + 1);
+}
+
 }  // namespace cakeflow

@@ -1,10 +1,11 @@
-// host/packing_metrics.hpp -- measurements of a packed bed (sec. 4.3.1.2, 4.3.3).
+// host/packing_metrics.hpp -- measurements of a packed bed and of the flow through it (sec. 4.3.1.2, 4.3.3).
 #pragma once
 
 #include <vector>
 
 #include "cakeflow/params.hpp"
 #include "cakeflow/particles.hpp"
+#include "cakeflow/fluid.hpp"
 
 namespace cakeflow {
 
@@ -25,5 +26,10 @@ double sphere_slab_volume(double z, double r, double a, double b);
 // `margin`: thickness excluded at the bottom and below the top for the bulk slab (3 d).
 BedMetrics bed_metrics(const ParticleSoA& p, const Box& box, const std::vector<int>& coordination,
                        const std::vector<double>& overlap_ratio, double margin);
+
+// Modified pressure P = p - rho g.x at height z of a through-flow (sec. 4.3.1.2): layer means,
+// linear between layer centres (extrapolated above the top centre); P = 0 at the outlet face z = 0
+// (Table 4.1). The reference's cake pressure drop is P at the inlet over the bed height.
+double modified_pressure_at(const FluidSolver& fs, double z);
 
 }  // namespace cakeflow

@@ -167,6 +167,20 @@ void check_fluid_field(const FluidSolver& fluid, double dt_f, double courant, do
                              " s (Eq. 2.66); reduce time.fluid_dt");
 }
 
+Cadence::Cadence(const Case& c)
+{
+  check = std::max(1L, std::lround(c.check_interval / c.dt));
+  snapshot = std::max(1L, std::lround(c.snapshot_interval / c.dt));
+  checkpoint = std::max(1L, std::lround(c.checkpoint_interval / c.dt));
+  const double series_dt = c.series_interval > 0 ? c.series_interval : c.snapshot_interval / 10.0;
+  series = std::max(1L, std::lround(series_dt / c.dt));
+}
+
+long Cadence::steps_to_next(long k) const
+{
+  return std::min({series - k % series, check - k % check, snapshot - k % snapshot, checkpoint - k % checkpoint});
+}
+
 Simulation::Simulation(const Case& cs, const RunOptions& o) : c(cs), opt(o)
 {
   setup_dem(c, dem);

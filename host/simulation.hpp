@@ -58,6 +58,15 @@ void check_fluid_step(const Case& c, const FluidSolver& fluid, double dt_f, doub
 // std::runtime_error naming the time t unless forced.
 void check_fluid_field(const FluidSolver& fluid, double dt_f, double courant, double t, bool force);
 
+// How often a run checks, writes snapshots, checkpoints and series rows, in DEM steps
+// (experiment.check_interval, [output]; the series defaults to a tenth of the snapshot interval).
+struct Cadence {
+  explicit Cadence(const Case& c);
+  // DEM steps from step k to the next multiple of any of the four.
+  long steps_to_next(long k) const;
+  long check = 1, snapshot = 1, checkpoint = 1, series = 1;
+};
+
 // What an experiment watches while the loop runs. Every member is optional.
 struct Observer {
   // DEM steps from step `k` (DemSystem::steps_done) to the next step the observer wants to see;
