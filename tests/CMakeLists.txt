@@ -142,3 +142,15 @@ cakeflow_test(test_consolidation unit test_consolidation.cpp)
 cakeflow_driver(validate_consolidation validate_consolidation.cpp)
 add_test(NAME validation.consolidation_live_bed COMMAND validate_consolidation ${CMAKE_CURRENT_BINARY_DIR}/out)
 set_tests_properties(validation.consolidation_live_bed PROPERTIES LABELS validation TIMEOUT 400)
+
+# The layout rules of docs/architecture.md, checked on the source tree (tests/test_structure.py).
+find_program(CAKEFLOW_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT CAKEFLOW_PYTHON3)
+  find_program(CAKEFLOW_PYTHON3 python3 REQUIRED)
+endif()
+foreach(check include_is_kernel_api_only laws_are_included_from_the_api coupling_schedule_in_one_place
+              case_enums_named_only_in_case_cpp no_long_functions)
+  add_test(NAME Structure.${check}
+           COMMAND ${CAKEFLOW_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_structure.py ${CMAKE_SOURCE_DIR} ${check})
+  set_tests_properties(Structure.${check} PROPERTIES LABELS unit)
+endforeach()
