@@ -158,14 +158,14 @@ int export_positions(long n, const std::string& file)
   std::ofstream out(file);
   out << "FoamFile\n{\n    version 2.0;\n    format ascii;\n    class vectorField;\n"
       << "    object kinematicCloudPositions;\n}\n// cakeflow bench_coupled: cases/packing_liquid.toml, "
-      << p.size() << " spheres in " << c.size[0] << " x " << c.size[1] << " x " << c.size[2] << " m\n\n"
+      << p.size() << " spheres in " << c.domain.size[0] << " x " << c.domain.size[1] << " x " << c.domain.size[2] << " m\n\n"
       << p.size() << "\n(\n";
   out.precision(17);
   for (Index i = 0; i < p.size(); ++i) out << "(" << p.x[i] << " " << p.y[i] << " " << p.z[i] << ")\n";
   out << ")\n";
   std::fprintf(stderr, "%ld positions, box %g x %g x %g m, fluid cells %d x %d x %d\n",
-               static_cast<long>(p.size()), c.size[0], c.size[1], c.size[2], c.fluid_cells[0],
-               c.fluid_cells[1], c.fluid_cells[2]);
+               static_cast<long>(p.size()), c.domain.size[0], c.domain.size[1], c.domain.size[2], c.fluid.cells[0],
+               c.fluid.cells[1], c.fluid.cells[2]);
   return out ? 0 : 1;
 }
 

@@ -54,7 +54,7 @@ ParticleSoA settled_bed(const Case& c)
     o.quiet = true;
     run_packing(c, o);
   }
-  ParticleSoA p(c.contact_capacity);
+  ParticleSoA p(c.particles.contact_capacity);
   double t;
   long s;
   io::read_checkpoint(ckpt, t, s, p);
@@ -65,14 +65,14 @@ ParticleSoA settled_bed(const Case& c)
 void replicate(const Case& c, const ParticleSoA& bed, int R, DemSystem& dem)
 {
   Case big = c;
-  big.size[0] *= R;
-  big.size[1] *= R;
+  big.domain.size[0] *= R;
+  big.domain.size[1] *= R;
   setup_dem(big, dem);
   Id id = 0;
   for (int a = 0; a < R; ++a)
     for (int b = 0; b < R; ++b)
       for (Index i = 0; i < bed.size(); ++i)
-        dem.particles.add(id++, bed.species[i], bed.x[i] + a * c.size[0], bed.y[i] + b * c.size[1],
+        dem.particles.add(id++, bed.species[i], bed.x[i] + a * c.domain.size[0], bed.y[i] + b * c.domain.size[1],
                           bed.z[i], bed.radius[i], c.species[0].density);
   dem.finalize();
 }
@@ -252,7 +252,7 @@ int export_liggghts(int R, const std::string& file)
   const long n = static_cast<long>(bed.size()) * R * R;
   out << "cakeflow settled bed (cases/packing.toml) replicated " << R << "x" << R << "\n\n"
       << n << " atoms\n1 atom types\n\n"
-      << "0 " << R * c.size[0] << " xlo xhi\n0 " << R * c.size[1] << " ylo yhi\n0 " << c.size[2]
+      << "0 " << R * c.domain.size[0] << " xlo xhi\n0 " << R * c.domain.size[1] << " ylo yhi\n0 " << c.domain.size[2]
       << " zlo zhi\n\nAtoms\n\n";
   out.precision(17);
   long id = 1;
@@ -260,7 +260,7 @@ int export_liggghts(int R, const std::string& file)
     for (int b = 0; b < R; ++b)
       for (Index i = 0; i < bed.size(); ++i)
         out << id++ << " 1 " << 2 * bed.radius[i] << " " << c.species[0].density << " "
-            << bed.x[i] + a * c.size[0] << " " << bed.y[i] + b * c.size[1] << " " << bed.z[i] << "\n";
+            << bed.x[i] + a * c.domain.size[0] << " " << bed.y[i] + b * c.domain.size[1] << " " << bed.z[i] << "\n";
   return out ? 0 : 1;
 }
 

@@ -263,8 +263,8 @@ std::vector<Variable> variables(const Dataset& d, const std::vector<Outcome>& ba
     for (const auto& s : c.species)
       if (s.diameter > sp->diameter) sp = &s;
     const double dp = sp->diameter, rhop = sp->density;
-    const double rhof = c.fluid_enabled ? c.fluid_density : 0.0, mu = c.fluid_viscosity;
-    const double gmag = std::sqrt(c.gravity[0] * c.gravity[0] + c.gravity[1] * c.gravity[1] + c.gravity[2] * c.gravity[2]);
+    const double rhof = c.fluid.enabled ? c.fluid.density : 0.0, mu = c.fluid.viscosity;
+    const double gmag = std::sqrt(c.domain.gravity[0] * c.domain.gravity[0] + c.domain.gravity[1] * c.domain.gravity[1] + c.domain.gravity[2] * c.domain.gravity[2]);
     const auto& s = base[i].summary;
     auto get = [&](const char* k) { const auto it = s.find(k); return it == s.end() ? NAN : it->second; };
     put("d", i, dp);
@@ -273,11 +273,11 @@ std::vector<Variable> variables(const Dataset& d, const std::vector<Outcome>& ba
       put("impact_velocity", i, get("impact_velocity"));
     } else if (d.experiment == "settling") {
       const double u = get("terminal_velocity");
-      if (c.fluid_enabled) {
+      if (c.fluid.enabled) {
         put("Re_p", i, rhof * u * dp / mu);
         put("Ar", i, gmag * dp * dp * dp * rhof * (rhop - rhof) / (mu * mu));
       }
-      if (c.cell_size > 0) put("h/d_p", i, c.cell_size / dp);
+      if (c.domain.cell_size > 0) put("h/d_p", i, c.domain.cell_size / dp);
       for (const auto& col : d.extra) {
         const double D = d.column(col)[i];
         if (D > 1.5 * dp && D < 10.0) put("d/" + col, i, dp / D);
@@ -288,7 +288,7 @@ std::vector<Variable> variables(const Dataset& d, const std::vector<Outcome>& ba
       const double R = 0.25 * dp, W = 1e-3;
       put("Cn_1mJ", i, 0.211 / ((rhop - rhof) * gmag) * std::cbrt(std::pow(W, 5) / (E * E * std::pow(R, 8))));
     } else if (d.experiment == "fixed_bed") {
-      put("Re_p", i, rhof * std::fabs(c.inlet_velocity) * dp / mu);
+      put("Re_p", i, rhof * std::fabs(c.fluid.inlet_velocity) * dp / mu);
       put("eps", i, get("void_fraction_bulk"));
     } else if (d.experiment == "suspension") {
       put("eps", i, get("void_fraction"));
@@ -784,10 +784,10 @@ int calibrate(const CalibrateOptions& opt, CalibrationResult* result)
     // Rank the candidates by the structure their variables explain.
     const Case cur_case = load_case(d.case_file, model_sets(d, loop.used_rows().front(), added));
     CaseView view;
-    view.fluid = cur_case.fluid_enabled;
-    view.lubrication = cur_case.lubrication_enabled;
+    view.fluid = cur_case.fluid.enabled;
+    view.lubrication = cur_case.lubrication.enabled;
     view.adhesion = cur_case.interaction.work_of_adhesion > 0;
-    view.drag_model = name_of(cur_case.drag_model);
+    view.drag_model = name_of(cur_case.drag.model);
     view.restitution_model = name_of(cur_case.interaction.restitution_model);
     for (const auto& sp : cur_case.species) view.diameter = std::max(view.diameter, sp.diameter);
     std::vector<Candidate> cands;

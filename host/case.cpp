@@ -330,30 +330,30 @@ int species_index(const Case& c, const std::string& name)
 // Boundary settings and the fluid grid (Table 4.1; issue 3 bad input). Throws CaseError.
 void check_fluid(Case& c, const std::string& file)
 {
-  if (!c.periodic[0] || !c.periodic[1])
+  if (!c.domain.periodic[0] || !c.domain.periodic[1])
     throw CaseError(file, "domain.periodic",
                     "the fluid phase needs periodic x and y (Table 4.1, vertical sides)");
   const bool suspension = c.kind == ExperimentKind::Suspension;
-  if (c.periodic[2] != suspension)
+  if (c.domain.periodic[2] != suspension)
     throw CaseError(file, "domain.periodic",
                     suspension
                         ? "a suspension is periodic in x, y and z: set [true, true, true]"
                         : "z must not be periodic with the fluid phase (Table 4.1: top and bottom boundaries)");
   if (suspension) {
-    c.fluid_boundary = FluidBoundary::Periodic;
-    if (c.inlet_velocity != 0.0)
+    c.fluid.boundary = FluidBoundary::Periodic;
+    if (c.fluid.inlet_velocity != 0.0)
       throw CaseError(file, "fluid.inlet_velocity", "a periodic suspension has no inlet; set it to 0");
   }
-  if (c.fluid_boundary == FluidBoundary::Sedimentation && c.inlet_velocity != 0.0)
+  if (c.fluid.boundary == FluidBoundary::Sedimentation && c.fluid.inlet_velocity != 0.0)
     throw CaseError(file, "fluid.inlet_velocity",
-                    "is " + fmt(c.inlet_velocity) + " m/s but fluid.boundary = \"sedimentation\" has "
+                    "is " + fmt(c.fluid.inlet_velocity) + " m/s but fluid.boundary = \"sedimentation\" has "
                     "no inlet (top outlet, bottom wall); use \"consolidation\" or set it to 0");
-  if (c.fluid_boundary == FluidBoundary::Consolidation && !(c.inlet_velocity > 0.0))
+  if (c.fluid.boundary == FluidBoundary::Consolidation && !(c.fluid.inlet_velocity > 0.0))
     throw CaseError(file, "fluid.inlet_velocity",
                     "must be > 0 with fluid.boundary = \"consolidation\" (the superficial velocity "
                     "entering at the top, m/s)");
   if ((c.kind == ExperimentKind::FixedBed || c.kind == ExperimentKind::Consolidation) &&
-      c.fluid_boundary != FluidBoundary::Consolidation)
+      c.fluid.boundary != FluidBoundary::Consolidation)
     throw CaseError(file, "fluid.boundary",
                     "a " + std::string(name_of(c.kind)) + " case pushes fluid through the bed: it needs \"consolidation\"");
   // Grid: domain.cell_size must divide every extent; default about 3 d_p (sec. 4.3.1).
@@ -361,22 +361,22 @@ void check_fluid(Case& c, const std::string& file)
   for (const auto& s : c.species) dmax = std::max(dmax, s.diameter);
   for (int d = 0; d < 3; ++d) {
     int n;
-    if (c.cell_size > 0.0) {
-      const double ratio = c.size[d] / c.cell_size;
+    if (c.domain.cell_size > 0.0) {
+      const double ratio = c.domain.size[d] / c.domain.cell_size;
       n = static_cast<int>(std::lround(ratio));
       if (n < 1 || std::fabs(ratio - n) > 1e-6 * ratio)
         throw CaseError(file, "domain.cell_size",
-                        fmt(c.cell_size) + " m does not divide domain.size[" + std::to_string(d) +
-                        "] = " + fmt(c.size[d]) + " m (ratio " + fmt(ratio) + ")");
+                        fmt(c.domain.cell_size) + " m does not divide domain.size[" + std::to_string(d) +
+                        "] = " + fmt(c.domain.size[d]) + " m (ratio " + fmt(ratio) + ")");
     } else {
-      n = std::max(1, static_cast<int>(std::lround(c.size[d] / (3.0 * dmax))));
+      n = std::max(1, static_cast<int>(std::lround(c.domain.size[d] / (3.0 * dmax))));
     }
-    c.fluid_cells[d] = n;
-    c.fluid_h[d] = c.size[d] / n;
+    c.fluid.cells[d] = n;
+    c.fluid.h[d] = c.domain.size[d] / n;
   }
-  if (c.fluid_cells[2] < 2)
+  if (c.fluid.cells[2] < 2)
     throw CaseError(file, "domain.cell_size", "the fluid grid needs at least 2 cells along z");
-  const long long cells = 1LL * c.fluid_cells[0] * c.fluid_cells[1] * c.fluid_cells[2];
+  const long long cells = 1LL * c.fluid.cells[0] * c.fluid.cells[1] * c.fluid.cells[2];
   if (cells > 400000000LL)
     throw CaseError(file, "domain.cell_size", "gives " + std::to_string(cells) + " fluid cells (limit 4e8)");
 }
@@ -388,19 +388,19 @@ bool read_domain(Reader& r, Case& c)
 {
   bool return_in_diameters = false;
   // [domain]
-  c.size = r.vec3("domain.size", c.size);
+  c.domain.size = r.vec3("domain.size", c.domain.size);
   for (int d = 0; d < 3; ++d)
-    if (!(c.size[d] > 0.0)) r.fail("domain.size", "every extent must be > 0");
-  c.periodic = r.bool3("domain.periodic", c.periodic);
-  c.cell_size = r.nonnegative("domain.cell_size", 0.0);
+    if (!(c.domain.size[d] > 0.0)) r.fail("domain.size", "every extent must be > 0");
+  c.domain.periodic = r.bool3("domain.periodic", c.domain.periodic);
+  c.domain.cell_size = r.nonnegative("domain.cell_size", 0.0);
   // domain.units = "diameters": domain.size, domain.cell_size and the insertion region are given in
   // multiples of the largest particle diameter, so that one case scales with the particle size (a
   // calibration dataset whose rows change the diameter).
   return_in_diameters = r.string("domain.units", "m", {"m", "diameters"}) == "diameters";
-  c.gravity = r.vec3("domain.gravity", c.gravity);
-  c.bottom_wall = r.boolean("domain.bottom_wall", !c.periodic[2]);
-  c.top_wall = r.boolean("domain.top_wall", !c.periodic[2]);
-  if (c.periodic[2] && (c.bottom_wall || c.top_wall))
+  c.domain.gravity = r.vec3("domain.gravity", c.domain.gravity);
+  c.domain.bottom_wall = r.boolean("domain.bottom_wall", !c.domain.periodic[2]);
+  c.domain.top_wall = r.boolean("domain.top_wall", !c.domain.periodic[2]);
+  if (c.domain.periodic[2] && (c.domain.bottom_wall || c.domain.top_wall))
     r.fail("domain.periodic", "z is periodic but a bottom/top wall is enabled");
 
   return return_in_diameters;
@@ -410,30 +410,30 @@ bool read_domain(Reader& r, Case& c)
 void read_time_and_fluid(Reader& r, Case& c)
 {
   // [time]
-  c.dt = r.positive("time.dt", c.dt);
-  c.end = r.positive("time.end", c.end);
-  c.fluid_dt = r.nonnegative("time.fluid_dt", 0.0);
-  c.max_velocity = r.nonnegative("time.max_velocity", 0.0);
+  c.time.dt = r.positive("time.dt", c.time.dt);
+  c.time.end = r.positive("time.end", c.time.end);
+  c.time.fluid_dt = r.nonnegative("time.fluid_dt", 0.0);
+  c.time.max_velocity = r.nonnegative("time.max_velocity", 0.0);
 
   // [fluid]
-  c.fluid_enabled = r.boolean("fluid.enabled", false);
-  c.fluid_density = r.positive("fluid.density", c.fluid_density);
-  c.fluid_viscosity = r.positive("fluid.viscosity", c.fluid_viscosity);
-  c.inlet_velocity = r.number("fluid.inlet_velocity", 0.0);
+  c.fluid.enabled = r.boolean("fluid.enabled", false);
+  c.fluid.density = r.positive("fluid.density", c.fluid.density);
+  c.fluid.viscosity = r.positive("fluid.viscosity", c.fluid.viscosity);
+  c.fluid.inlet_velocity = r.number("fluid.inlet_velocity", 0.0);
   const bool fixed_bed = c.kind == ExperimentKind::FixedBed;
   const bool through_flow = fixed_bed || c.kind == ExperimentKind::Consolidation;
   // "periodic" is not a choice: a suspension gets it (check_fluid).
-  c.fluid_boundary = r.choice("fluid.boundary", through_flow ? FluidBoundary::Consolidation : FluidBoundary::Sedimentation,
+  c.fluid.boundary = r.choice("fluid.boundary", through_flow ? FluidBoundary::Consolidation : FluidBoundary::Sedimentation,
                               kFluidBoundaries, 2);
-  c.preconditioner = r.choice("fluid.preconditioner", c.preconditioner, kPreconditioners);
-  c.cg_tolerance = r.in_range("fluid.cg_tolerance", c.cg_tolerance, 0.0, 1.0, true);
-  c.cg_max_iterations = r.integer("fluid.cg_max_iterations", c.cg_max_iterations);
-  if (c.cg_max_iterations < 1) r.fail("fluid.cg_max_iterations", "must be >= 1");
-  c.upwind = r.in_range("fluid.upwind", c.upwind, 0.0, 1.0, false);
-  c.courant = r.in_range("fluid.courant", c.courant, 0.0, 1.0, true);
+  c.fluid.preconditioner = r.choice("fluid.preconditioner", c.fluid.preconditioner, kPreconditioners);
+  c.fluid.cg_tolerance = r.in_range("fluid.cg_tolerance", c.fluid.cg_tolerance, 0.0, 1.0, true);
+  c.fluid.cg_max_iterations = r.integer("fluid.cg_max_iterations", c.fluid.cg_max_iterations);
+  if (c.fluid.cg_max_iterations < 1) r.fail("fluid.cg_max_iterations", "must be >= 1");
+  c.fluid.upwind = r.in_range("fluid.upwind", c.fluid.upwind, 0.0, 1.0, false);
+  c.fluid.courant = r.in_range("fluid.courant", c.fluid.courant, 0.0, 1.0, true);
   // A frozen bed keeps the reference's nearest-cell points (more accurate bed averages, Table 4.3);
   // moving particles need the linear points (no d eps/dt jumps; docs/physics.md).
-  c.void_fraction = r.choice("fluid.void_fraction",
+  c.fluid.void_fraction = r.choice("fluid.void_fraction",
                              fixed_bed ? VoidFractionMethod::Divided : VoidFractionMethod::DividedLinear,
                              kVoidFractionMethods);
 
@@ -470,15 +470,15 @@ void read_species(Reader& r, Case& c, bool in_diameters)
   if (in_diameters) {
     double dmax = 0.0;
     for (const auto& sp : c.species) dmax = std::max(dmax, sp.diameter);
-    for (double& x : c.size) x *= dmax;
-    c.cell_size *= dmax;
+    for (double& x : c.domain.size) x *= dmax;
+    c.domain.cell_size *= dmax;
   }
   // Bigger particles first (sec. 4.2.2: big ones are inserted first).
   std::stable_sort(c.species.begin(), c.species.end(),
                    [](const SpeciesSpec& a, const SpeciesSpec& b) { return a.diameter > b.diameter; });
   if (static_cast<int>(c.species.size()) + 1 > 8) r.fail("species", "at most 7 species are supported");
-  c.total_mass = r.number("particles.total_mass", -1.0);
-  if (r.has("particles.total_mass") && !(c.total_mass > 0.0))
+  c.particles.total_mass = r.number("particles.total_mass", -1.0);
+  if (r.has("particles.total_mass") && !(c.particles.total_mass > 0.0))
     r.fail("particles.total_mass", "must be a positive number");
   bool any_frac = false;
   double frac_sum = 0.0;
@@ -487,14 +487,14 @@ void read_species(Reader& r, Case& c, bool in_diameters)
       any_frac = true;
       frac_sum += s.mass_fraction;
     }
-  if (any_frac && c.total_mass <= 0.0)
+  if (any_frac && c.particles.total_mass <= 0.0)
     r.fail("particles.total_mass", "missing: species use mass_fraction");
   if (any_frac && std::fabs(frac_sum - 1.0) > 1e-9)
     r.fail("species", "mass_fraction values must add up to 1 (sum = " + fmt(frac_sum) + ")");
-  c.contact_capacity = static_cast<int>(r.integer("particles.contact_capacity", 16));
-  if (c.contact_capacity < 1 || c.contact_capacity > 256)
+  c.particles.contact_capacity = static_cast<int>(r.integer("particles.contact_capacity", 16));
+  if (c.particles.contact_capacity < 1 || c.particles.contact_capacity > 256)
     r.fail("particles.contact_capacity", "must lie in [1, 256]");
-  c.skin = r.positive("particles.skin", c.skin);
+  c.particles.skin = r.positive("particles.skin", c.particles.skin);
 
 }
 
@@ -503,9 +503,9 @@ void read_species(Reader& r, Case& c, bool in_diameters)
 std::map<std::pair<int, int>, std::string> read_interactions(Reader& r, Case& c)
 {
   // [wall] material
-  c.wall_youngs_modulus = r.positive("wall.youngs_modulus", c.species.front().youngs_modulus);
-  c.wall_poisson_ratio = r.in_range("wall.poisson_ratio", c.species.front().poisson_ratio, 0.0, 0.5, false);
-  if (c.wall_poisson_ratio >= 0.5) r.fail("wall.poisson_ratio", "must be < 0.5");
+  c.wall.youngs_modulus = r.positive("wall.youngs_modulus", c.species.front().youngs_modulus);
+  c.wall.poisson_ratio = r.in_range("wall.poisson_ratio", c.species.front().poisson_ratio, 0.0, 0.5, false);
+  if (c.wall.poisson_ratio >= 0.5) r.fail("wall.poisson_ratio", "must be < 0.5");
 
   // [interaction] defaults and [interaction.A-B] overrides
   c.interaction = read_interaction(r, "interaction", InteractionSpec{});
@@ -534,29 +534,29 @@ std::map<std::pair<int, int>, std::string> read_interactions(Reader& r, Case& c)
 void read_lubrication_and_drag(Reader& r, Case& c)
 {
   // [lubrication], [drag]
-  c.lubrication_enabled = r.boolean("lubrication.enabled", false);
-  c.lubrication_cutoff = r.positive("lubrication.cutoff", c.lubrication_cutoff);
-  c.lubrication_roughness = r.nonnegative("lubrication.roughness", c.lubrication_roughness);
-  c.lubrication_amplification = r.boolean("lubrication.amplification", true);
+  c.lubrication.enabled = r.boolean("lubrication.enabled", false);
+  c.lubrication.cutoff = r.positive("lubrication.cutoff", c.lubrication.cutoff);
+  c.lubrication.roughness = r.nonnegative("lubrication.roughness", c.lubrication.roughness);
+  c.lubrication.amplification = r.boolean("lubrication.amplification", true);
   if (r.has("drag.model") && r.string("drag.model", "") == "lu_wei_wei")
     r.fail("drag.model", "lu_wei_wei is the non-spherical (multisphere) drag, not in this build yet");
-  c.drag_model = r.choice("drag.model", c.drag_model, kDragLaws);
-  c.ergun_viscous = r.positive("drag.viscous_coefficient", c.ergun_viscous);
-  c.ergun_inertial = r.positive("drag.inertial_coefficient", c.ergun_inertial);
+  c.drag.model = r.choice("drag.model", c.drag.model, kDragLaws);
+  c.drag.ergun_viscous = r.positive("drag.viscous_coefficient", c.drag.ergun_viscous);
+  c.drag.ergun_inertial = r.positive("drag.inertial_coefficient", c.drag.ergun_inertial);
   if ((r.has("drag.viscous_coefficient") || r.has("drag.inertial_coefficient")) &&
-      c.drag_model != DragLaw::Ergun)
+      c.drag.model != DragLaw::Ergun)
     r.fail(r.has("drag.viscous_coefficient") ? "drag.viscous_coefficient" : "drag.inertial_coefficient",
-           "only used by drag.model = \"ergun\" (model is \"" + std::string(name_of(c.drag_model)) + "\")");
+           "only used by drag.model = \"ergun\" (model is \"" + std::string(name_of(c.drag.model)) + "\")");
   // Wall hindrance of a bounded column (drag::wall_factor) and Di Felice's voidage exponent.
-  c.column_diameter = r.nonnegative("drag.column_diameter", c.column_diameter);
-  c.wall_exponent = r.positive("drag.wall_exponent", c.wall_exponent);
-  if (r.has("drag.wall_exponent") && !(c.column_diameter > 0.0))
+  c.drag.column_diameter = r.nonnegative("drag.column_diameter", c.drag.column_diameter);
+  c.drag.wall_exponent = r.positive("drag.wall_exponent", c.drag.wall_exponent);
+  if (r.has("drag.wall_exponent") && !(c.drag.column_diameter > 0.0))
     r.fail("drag.wall_exponent", "needs drag.column_diameter > 0 (the bounded column it describes)");
-  c.voidage_exponent = r.has("drag.voidage_exponent") ? r.positive("drag.voidage_exponent", 1.0) : 0.0;
+  c.drag.voidage_exponent = r.has("drag.voidage_exponent") ? r.positive("drag.voidage_exponent", 1.0) : 0.0;
   for (const auto& sp : c.species)
-    if (c.column_diameter > 0.0 && !(c.column_diameter > sp.diameter))
+    if (c.drag.column_diameter > 0.0 && !(c.drag.column_diameter > sp.diameter))
       r.fail("drag.column_diameter", "must exceed the particle diameter of species '" + sp.name + "'");
-  if (r.has("drag.voidage_exponent") && c.drag_model != DragLaw::DiFelice)
+  if (r.has("drag.voidage_exponent") && c.drag.model != DragLaw::DiFelice)
     r.fail("drag.voidage_exponent", "replaces Di Felice's chi: only used by drag.model = \"di_felice\"");
 
 }
@@ -568,65 +568,65 @@ void read_experiment(Reader& r, Case& c, bool in_diameters)
   // [experiment] consolidation: steady once the bed is at rest and dp/H changes by less than this
   // (relative) between two checks (moving particles keep the void fraction jittering).
   if (c.kind == ExperimentKind::Consolidation) {
-    c.steady_tolerance = r.positive("experiment.steady_tolerance", 1e-3);
-    c.min_flow_time = r.positive("experiment.min_flow_time", c.min_flow_time);
+    c.experiment.steady_tolerance = r.positive("experiment.steady_tolerance", 1e-3);
+    c.experiment.min_flow_time = r.positive("experiment.min_flow_time", c.experiment.min_flow_time);
   }
 
   // [bed] (fixed_bed with a prescribed void fraction)
-  if (fixed_bed) c.bed_source = r.choice("bed.source", c.bed_source, kBedSources);
-  if (fixed_bed && c.bed_source == BedSource::Packing) {
-    c.steady_tolerance = r.positive("experiment.steady_tolerance", c.steady_tolerance);
+  if (fixed_bed) c.bed.source = r.choice("bed.source", c.bed.source, kBedSources);
+  if (fixed_bed && c.bed.source == BedSource::Packing) {
+    c.experiment.steady_tolerance = r.positive("experiment.steady_tolerance", c.experiment.steady_tolerance);
     if (r.has("bed.void_fraction") || r.has("bed.height"))
       r.fail(r.has("bed.void_fraction") ? "bed.void_fraction" : "bed.height",
              "is set by the DEM-poured bed with bed.source = \"packing\"; remove it");
   } else if (fixed_bed) {
     if (!r.has("bed.void_fraction")) r.fail("bed.void_fraction", "missing (the bed's uniform void fraction)");
-    c.bed_void_fraction = r.in_range("bed.void_fraction", 0.0, 0.0, 1.0, false);
-    if (!(c.bed_void_fraction > 0.2 && c.bed_void_fraction < 1.0))
+    c.bed.void_fraction = r.in_range("bed.void_fraction", 0.0, 0.0, 1.0, false);
+    if (!(c.bed.void_fraction > 0.2 && c.bed.void_fraction < 1.0))
       r.fail("bed.void_fraction", "must lie in (0.2, 1)");
-    c.bed_height = r.positive("bed.height", c.size[2]);
-    if (c.bed_height > c.size[2] * (1 + 1e-12))
-      r.fail("bed.height", "exceeds the domain height " + fmt(c.size[2]) + " m");
-    c.steady_tolerance = r.positive("experiment.steady_tolerance", c.steady_tolerance);
+    c.bed.height = r.positive("bed.height", c.domain.size[2]);
+    if (c.bed.height > c.domain.size[2] * (1 + 1e-12))
+      r.fail("bed.height", "exceeds the domain height " + fmt(c.domain.size[2]) + " m");
+    c.experiment.steady_tolerance = r.positive("experiment.steady_tolerance", c.experiment.steady_tolerance);
   }
 
   // [output], [random]
-  c.snapshot_interval = r.positive("output.snapshot_interval", c.snapshot_interval);
-  c.checkpoint_interval = r.positive("output.checkpoint_interval", c.checkpoint_interval);
-  c.series_interval = r.nonnegative("output.series_interval", 0.0);
+  c.output.snapshot_interval = r.positive("output.snapshot_interval", c.output.snapshot_interval);
+  c.output.checkpoint_interval = r.positive("output.checkpoint_interval", c.output.checkpoint_interval);
+  c.output.series_interval = r.nonnegative("output.series_interval", 0.0);
   c.seed = r.integer("random.seed", 1);
   if (c.seed < 1) r.fail("random.seed", "must be >= 1 (Park-Miller generator)");
 
   // [insertion]
   if (r.has("insertion.region_min") || r.has("insertion.region_max")) {
-    c.insert_region_set = true;
-    c.insert_min = r.vec3("insertion.region_min", {0.0, 0.0, 0.0});
-    c.insert_max = r.vec3("insertion.region_max", c.size);
+    c.insertion.region_set = true;
+    c.insertion.min = r.vec3("insertion.region_min", {0.0, 0.0, 0.0});
+    c.insertion.max = r.vec3("insertion.region_max", c.domain.size);
     if (in_diameters) {
       double dmax = 0.0;
       for (const auto& sp : c.species) dmax = std::max(dmax, sp.diameter);
       for (int d = 0; d < 3; ++d) {
-        c.insert_min[d] *= dmax;
-        if (r.has("insertion.region_max")) c.insert_max[d] *= dmax;
+        c.insertion.min[d] *= dmax;
+        if (r.has("insertion.region_max")) c.insertion.max[d] *= dmax;
       }
     }
     for (int d = 0; d < 3; ++d)
-      if (!(c.insert_max[d] > c.insert_min[d]) || c.insert_min[d] < 0.0 ||
-          c.insert_max[d] > c.size[d] * (1 + 1e-12))
+      if (!(c.insertion.max[d] > c.insertion.min[d]) || c.insertion.min[d] < 0.0 ||
+          c.insertion.max[d] > c.domain.size[d] * (1 + 1e-12))
         r.fail("insertion.region_max", "the region must be non-empty and inside domain.size");
   }
 
   // [experiment]
-  c.target = r.choice("experiment.target", c.target, kTargets);
-  c.impact_velocity = r.nonnegative("experiment.impact_velocity", c.impact_velocity);
-  c.impact_angle = r.in_range("experiment.impact_angle", 0.0, 0.0, 89.9, false);
-  c.initial_gap = r.positive("experiment.initial_gap", c.initial_gap);
-  c.release_height = r.nonnegative("experiment.release_height", 0.0);
-  c.settle_velocity = r.positive("experiment.settle_velocity", c.settle_velocity);
-  c.settle_rotation = r.boolean("experiment.settle_rotation", c.settle_rotation);
-  c.check_interval = r.positive("experiment.check_interval", c.check_interval);
-  c.min_time = r.number("experiment.min_time", -1.0);
-  if (c.kind == ExperimentKind::Collision && c.impact_velocity <= 0.0 && c.release_height <= 0.0)
+  c.experiment.target = r.choice("experiment.target", c.experiment.target, kTargets);
+  c.experiment.impact_velocity = r.nonnegative("experiment.impact_velocity", c.experiment.impact_velocity);
+  c.experiment.impact_angle = r.in_range("experiment.impact_angle", 0.0, 0.0, 89.9, false);
+  c.experiment.initial_gap = r.positive("experiment.initial_gap", c.experiment.initial_gap);
+  c.experiment.release_height = r.nonnegative("experiment.release_height", 0.0);
+  c.experiment.settle_velocity = r.positive("experiment.settle_velocity", c.experiment.settle_velocity);
+  c.experiment.settle_rotation = r.boolean("experiment.settle_rotation", c.experiment.settle_rotation);
+  c.experiment.check_interval = r.positive("experiment.check_interval", c.experiment.check_interval);
+  c.experiment.min_time = r.number("experiment.min_time", -1.0);
+  if (c.kind == ExperimentKind::Collision && c.experiment.impact_velocity <= 0.0 && c.experiment.release_height <= 0.0)
     r.fail("experiment.impact_velocity", "must be > 0, or give experiment.release_height > 0");
 
 }
@@ -636,13 +636,13 @@ void check_media(Reader& r, Case& c, const std::map<std::pair<int, int>, std::st
 {
   const std::string& file = c.file;
   const bool fixed_bed = c.kind == ExperimentKind::FixedBed;
-  if (c.kind == ExperimentKind::Consolidation && !c.fluid_enabled)
+  if (c.kind == ExperimentKind::Consolidation && !c.fluid.enabled)
     throw CaseError(file, "fluid.enabled", "a consolidation case needs fluid.enabled = true");
-  if (c.kind == ExperimentKind::Suspension && !c.fluid_enabled)
+  if (c.kind == ExperimentKind::Suspension && !c.fluid.enabled)
     throw CaseError(file, "fluid.enabled", "a suspension case needs fluid.enabled = true");
-  if (c.kind == ExperimentKind::Settling && !c.fluid_enabled)
+  if (c.kind == ExperimentKind::Settling && !c.fluid.enabled)
     throw CaseError(file, "fluid.enabled", "a settling case needs fluid.enabled = true");
-  if (c.lubrication_enabled && !c.fluid_enabled)
+  if (c.lubrication.enabled && !c.fluid.enabled)
     throw CaseError(file, "lubrication.enabled", "lubrication acts in a liquid: it needs fluid.enabled = true");
   // restitution_model = "stokes": the constant equivalent restitution of Eq. 3.7 (sec. 4.3.3.3), the
   // cheaper alternative to the lubrication force, for collisions in the case's liquid.
@@ -654,27 +654,27 @@ void check_media(Reader& r, Case& c, const std::map<std::pair<int, int>, std::st
       if (s.restitution_model != RestitutionModel::Stokes) continue;
       auto k = interaction_key.find({a, b});
       const std::string prefix = k == interaction_key.end() ? "interaction" : k->second;
-      if (!c.fluid_enabled)
+      if (!c.fluid.enabled)
         r.fail(prefix + ".restitution_model",
                "'stokes' (Eq. 3.7) is the restitution of an impact in a liquid: it needs "
                "fluid.enabled = true; use 'constant' in dry runs");
-      if (c.lubrication_enabled)
+      if (c.lubrication.enabled)
         r.fail(prefix + ".restitution_model",
                "'stokes' (Eq. 3.7) and lubrication.enabled = true are alternatives (sec. 4.3.3.3): "
                "the lubrication force already damps the impact; disable one of them");
       if (s.stokes_impact_velocity > 0.0) continue;
-      const double g = std::sqrt(c.gravity[0] * c.gravity[0] + c.gravity[1] * c.gravity[1] +
-                                 c.gravity[2] * c.gravity[2]);
+      const double g = std::sqrt(c.domain.gravity[0] * c.domain.gravity[0] + c.domain.gravity[1] * c.domain.gravity[1] +
+                                 c.domain.gravity[2] * c.domain.gravity[2]);
       for (int m : {a, b})
-        if (m < ns && !(c.species[m].density > c.fluid_density && g > 0.0))
+        if (m < ns && !(c.species[m].density > c.fluid.density && g > 0.0))
           r.fail(prefix + ".stokes_impact_velocity",
                  "not given, and species '" + c.species[m].name + "' does not settle in the liquid "
                  "(density <= fluid.density or no gravity): its terminal velocity (Eq. 3.4) cannot "
                  "stand for the impact speed of Eq. 3.1; give the impact speed [m/s]");
     }
-  if (fixed_bed && !c.fluid_enabled)
+  if (fixed_bed && !c.fluid.enabled)
     throw CaseError(file, "fluid.enabled", "a fixed_bed case needs fluid.enabled = true");
-  if (c.fluid_enabled) check_fluid(c, file);
+  if (c.fluid.enabled) check_fluid(c, file);
 }
 
 }  // namespace

@@ -69,98 +69,123 @@ struct InteractionSpec {
   double stokes_impact_velocity = 0.0;  // m/s, impact speed of Eq. 3.1 for "stokes"; 0: terminal velocity
 };
 
-struct Case {
-  std::string file;  // path as given
-  std::string name;  // file stem
-  ExperimentKind kind = ExperimentKind::Packing;
+// The blocks of a case file, one struct per TOML table (docs/cases.md has every key).
 
-  // [domain]
-  std::array<double, 3> size{3e-3, 3e-3, 12e-3};
+struct DomainSpec {  // [domain]
+  std::array<double, 3> size{3e-3, 3e-3, 12e-3};  // m (domain.units = "diameters" scales it)
   std::array<bool, 3> periodic{true, true, false};
-  double cell_size = 0.0;
+  double cell_size = 0.0;  // fluid cell [m]; 0: about 3 d_p (sec. 4.3.1)
   std::array<double, 3> gravity{0.0, 0.0, -9.81};
   bool bottom_wall = true;
   bool top_wall = true;
+};
 
-  // [time]
+struct TimeSpec {  // [time]
   double dt = 5e-7;
   double end = 0.5;
-  double fluid_dt = 0.0;
+  double fluid_dt = 0.0;      // 0: kDefaultCouplingSteps x dt (host/simulation.hpp, Eq. 2.65)
   double max_velocity = 0.0;  // expected largest impact velocity for Eq. 2.70; 0: estimated
+};
 
-  // [fluid]
-  bool fluid_enabled = false;
-  double fluid_density = 1000.0;
-  double fluid_viscosity = 1e-3;
-  double inlet_velocity = 0.0;      // superficial velocity entering at the top inlet [m/s]
-  FluidBoundary fluid_boundary = FluidBoundary::Sedimentation;
+struct FluidSpec {  // [fluid]
+  bool enabled = false;
+  double density = 1000.0;
+  double viscosity = 1e-3;
+  double inlet_velocity = 0.0;  // superficial velocity entering at the top inlet [m/s]
+  FluidBoundary boundary = FluidBoundary::Sedimentation;
   Preconditioner preconditioner = Preconditioner::Multigrid;
-  double cg_tolerance = 1e-10;      // relative residual of the pressure CG
+  double cg_tolerance = 1e-10;  // relative residual of the pressure CG
   long cg_max_iterations = 500;
-  double upwind = 1.0;              // 0 central ... 1 hybrid upwind advection
-  double courant = 0.5;             // CFL number limit of the fluid step (Eq. 2.66)
+  double upwind = 1.0;   // 0 central ... 1 hybrid upwind advection
+  double courant = 0.5;  // CFL number limit of the fluid step (Eq. 2.66)
   VoidFractionMethod void_fraction = VoidFractionMethod::DividedLinear;  // 29 points (Eq. 2.71)
-  int fluid_cells[3] = {0, 0, 0};   // grid: cells per axis (from domain.cell_size)
-  double fluid_h[3] = {0, 0, 0};    // cell size per axis [m]
+  int cells[3] = {0, 0, 0};  // grid: cells per axis (from domain.cell_size)
+  double h[3] = {0, 0, 0};   // cell size per axis [m]
+};
 
-  // [species.NAME], [particles]
-  std::vector<SpeciesSpec> species;
+struct ParticlesSpec {  // [particles]
   double total_mass = -1.0;
   int contact_capacity = 16;  // history slots per particle
   double skin = 0.25;         // neighbour skin, x largest diameter
+};
 
-  // [wall] material and [interaction], [interaction.A-B] (B may be "wall")
-  double wall_youngs_modulus = -1.0;  // -1: the first species' value
-  double wall_poisson_ratio = -1.0;
-  InteractionSpec interaction;
-  std::map<std::pair<int, int>, InteractionSpec> pair_interaction;  // wall = species.size()
+struct WallSpec {  // [wall] material
+  double youngs_modulus = -1.0;  // -1: the first species' value
+  double poisson_ratio = -1.0;
+};
 
-  // [lubrication] (parsed for the coupled solver; must stay disabled in dry runs)
-  bool lubrication_enabled = false;
-  double lubrication_cutoff = 0.001;
-  double lubrication_roughness = 0.01;
-  bool lubrication_amplification = true;
+struct LubricationSpec {  // [lubrication] (coupled runs only; must stay disabled in dry runs)
+  bool enabled = false;
+  double cutoff = 0.001;
+  double roughness = 0.01;
+  bool amplification = true;
+};
 
-  // [drag]
-  DragLaw drag_model = DragLaw::Beetstra;
+struct DragSpec {  // [drag]
+  DragLaw model = DragLaw::Beetstra;
   double ergun_viscous = 150.0;  // Ergun coefficients for drag.model = "ergun" (Eq. 2.31)
   double ergun_inertial = 1.75;
   double column_diameter = 0.0;   // m, bounded column for the wall hindrance factor; 0: none
   double wall_exponent = 4.0;     // exponent of the Francis wall factor
   double voidage_exponent = 0.0;  // Di Felice chi override; 0: his Re-dependent chi
+};
 
-  // [bed] prescribed bed of a fixed_bed case: uniform void fraction up to bed.height
-  BedSource bed_source = BedSource::Prescribed;  // Packing: a DEM-poured bed, then frozen
-  double bed_void_fraction = 0.0;
-  double bed_height = 0.0;
-  double steady_tolerance = 1e-8;  // fixed_bed: steady when dp/H changes less than this per step
+struct BedSpec {  // [bed] of a fixed_bed case
+  BedSource source = BedSource::Prescribed;  // Packing: a DEM-poured bed, then frozen
+  double void_fraction = 0.0;                // prescribed: uniform void fraction up to height
+  double height = 0.0;
+};
 
-  // [output]
+struct OutputSpec {  // [output]
   double snapshot_interval = 0.01;
   double checkpoint_interval = 0.1;
   double series_interval = 0.0;  // 0: snapshot_interval / 10
+};
 
-  // [random]
-  long seed = 1;
+struct InsertionSpec {  // [insertion]: region of random insertion (default: the whole domain)
+  std::array<double, 3> min{0, 0, 0};
+  std::array<double, 3> max{0, 0, 0};
+  bool region_set = false;
+};
 
-  // [insertion]: region of random insertion (default: the whole domain)
-  std::array<double, 3> insert_min{0, 0, 0};
-  std::array<double, 3> insert_max{0, 0, 0};
-  bool insert_region_set = false;
-
-  // [experiment] collision
+struct ExperimentSpec {  // [experiment] (besides kind)
+  // collision
   CollisionTarget target = CollisionTarget::Wall;
-  double impact_velocity = 0.1;      // m/s, relative approach speed
-  double impact_angle = 0.0;         // degrees from the normal
-  double initial_gap = 1e-6;         // m, surface gap at the start
-  double release_height = 0.0;       // m, used by the liquid collision case
-  // [experiment] packing
-  double settle_velocity = 1e-4;     // settled when KE < N 1/2 m v^2 with this v [m/s]
-  bool settle_rotation = false;      // include the rotational KE in the settling criterion
-  double check_interval = 5e-3;      // s between settling checks
-  double min_time = -1.0;            // s; -1: free-fall time across the domain
-  // [experiment] consolidation (flow through the live bed after the pour)
-  double min_flow_time = 0.02;       // s of live flow before the steady-state test
+  double impact_velocity = 0.1;  // m/s, relative approach speed
+  double impact_angle = 0.0;     // degrees from the normal
+  double initial_gap = 1e-6;     // m, surface gap at the start
+  double release_height = 0.0;   // m, used by the liquid collision case
+  // packing
+  double settle_velocity = 1e-4;  // settled when KE < N 1/2 m v^2 with this v [m/s]
+  bool settle_rotation = false;   // include the rotational KE in the settling criterion
+  double check_interval = 5e-3;   // s between settling checks
+  double min_time = -1.0;         // s; -1: free-fall time across the domain
+  // consolidation (flow through the live bed after the pour), fixed_bed
+  double min_flow_time = 0.02;     // s of live flow before the steady-state test
+  double steady_tolerance = 1e-8;  // fixed_bed: steady when dp/H changes less than this per step
+};
+
+struct Case {
+  std::string file;  // path as given
+  std::string name;  // file stem
+  ExperimentKind kind = ExperimentKind::Packing;
+
+  DomainSpec domain;
+  TimeSpec time;
+  FluidSpec fluid;
+  std::vector<SpeciesSpec> species;  // [species.NAME], biggest first
+  ParticlesSpec particles;
+  WallSpec wall;
+  // [interaction] defaults and [interaction.A-B] (B may be "wall", index species.size())
+  InteractionSpec interaction;
+  std::map<std::pair<int, int>, InteractionSpec> pair_interaction;
+  LubricationSpec lubrication;
+  DragSpec drag;
+  BedSpec bed;
+  OutputSpec output;
+  long seed = 1;  // [random]
+  InsertionSpec insertion;
+  ExperimentSpec experiment;
 
   // Which keys came from --set (for messages).
   std::vector<std::string> overrides;

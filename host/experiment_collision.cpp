@@ -29,16 +29,16 @@ void place_pair(const Case& c, bool wall, ParticleSoA& p)
   const SpeciesSpec& s0 = c.species.front();
   const SpeciesSpec& s1 = c.species.back();
   const double r0 = 0.5 * s0.diameter, r1 = 0.5 * s1.diameter;
-  const double v = c.impact_velocity;
-  const double th = c.impact_angle * M_PI / 180.0;
-  const double cx = 0.5 * c.size[0], cy = 0.5 * c.size[1], cz = 0.5 * c.size[2];
+  const double v = c.experiment.impact_velocity;
+  const double th = c.experiment.impact_angle * M_PI / 180.0;
+  const double cx = 0.5 * c.domain.size[0], cy = 0.5 * c.domain.size[1], cz = 0.5 * c.domain.size[2];
   if (wall) {
     // Approach along -z onto the bottom wall; the oblique part along +x.
     // Launched at impact_velocity from initial_gap, or released from rest at release_height (the
     // case's gravity then sets the impact speed).
     const bool release = v <= 0.0;
-    const double gap = release ? c.release_height : c.initial_gap;
-    if (r0 + gap + r0 > c.size[2]) throw CaseError(c.file, "experiment.release_height", "above the domain");
+    const double gap = release ? c.experiment.release_height : c.experiment.initial_gap;
+    if (r0 + gap + r0 > c.domain.size[2]) throw CaseError(c.file, "experiment.release_height", "above the domain");
     p.add(0, 0, cx, cy, r0 + gap, r0, s0.density);
     p.vx[0] = v * std::sin(th);
     p.vz[0] = -v * std::cos(th);
@@ -46,8 +46,8 @@ void place_pair(const Case& c, bool wall, ParticleSoA& p)
     // Two spheres on the x axis approaching each other with relative speed v.
     if (v <= 0.0)
       throw CaseError(c.file, "experiment.impact_velocity", "a sphere-sphere collision needs an impact velocity > 0");
-    const double half = 0.5 * (r0 + r1 + c.initial_gap);
-    if (2 * half + r0 + r1 > c.size[0]) throw CaseError(c.file, "domain.size", "too small for two spheres");
+    const double half = 0.5 * (r0 + r1 + c.experiment.initial_gap);
+    if (2 * half + r0 + r1 > c.domain.size[0]) throw CaseError(c.file, "domain.size", "too small for two spheres");
     p.add(0, 0, cx - half, cy, cz, r0, s0.density);
     p.add(1, static_cast<int>(c.species.size()) - 1, cx + half, cy, cz, r1, s1.density);
     const double m0 = p.mass[0], m1 = p.mass[1];
@@ -66,18 +66,18 @@ ExperimentResult run_collision(const Case& c, const RunOptions& opt)
 {
   Simulation sim(c, opt);
   DemSystem& dem = sim.dem;
-  const bool wall = c.target == CollisionTarget::Wall;
-  if (wall && !c.bottom_wall)
+  const bool wall = c.experiment.target == CollisionTarget::Wall;
+  if (wall && !c.domain.bottom_wall)
     throw CaseError(c.file, "domain.bottom_wall", "a collision with the wall needs the bottom wall");
   const SpeciesSpec& s0 = c.species.front();
   const SpeciesSpec& s1 = c.species.back();
   const double r0 = 0.5 * s0.diameter, r1 = 0.5 * s1.diameter;
-  const double v = c.impact_velocity;
+  const double v = c.experiment.impact_velocity;
   ParticleSoA& p = dem.particles;
   place_pair(c, wall, p);
-  const double g = std::sqrt(c.gravity[0] * c.gravity[0] + c.gravity[1] * c.gravity[1] +
-                             c.gravity[2] * c.gravity[2]);
-  const double v_impact = v > 0.0 ? v : std::sqrt(2.0 * g * c.release_height);
+  const double g = std::sqrt(c.domain.gravity[0] * c.domain.gravity[0] + c.domain.gravity[1] * c.domain.gravity[1] +
+                             c.domain.gravity[2] * c.domain.gravity[2]);
+  const double v_impact = v > 0.0 ? v : std::sqrt(2.0 * g * c.experiment.release_height);
   if (!(v_impact > 0.0))
     throw CaseError(c.file, "experiment.release_height", "a release from rest needs gravity and a height > 0");
   check_time_step(c, v_impact, opt.force);
@@ -113,7 +113,7 @@ ExperimentResult run_collision(const Case& c, const RunOptions& opt)
   out.attribute("kind", name_of(c.kind));
   out.snapshot(0.0, 0, p);
 
-  Progress bar("collision", c.end, !opt.quiet);
+  Progress bar("collision", c.time.end, !opt.quiet);
   PairState prev = state();
   PairState before{}, after{};  // the states just before the first overlap and just after parting
   double t_start = -1.0, t_end = -1.0, max_overlap = 0.0;
@@ -126,11 +126,11 @@ ExperimentResult run_collision(const Case& c, const RunOptions& opt)
     const double t = dem.time();
     // Gap zero crossings, interpolated linearly within the step.
     if (t_start < 0 && prev.gap > 0 && st.gap <= 0) {
-      t_start = t_prev + c.dt * prev.gap / (prev.gap - st.gap);
+      t_start = t_prev + c.time.dt * prev.gap / (prev.gap - st.gap);
       before = prev;
     }
     if (t_start >= 0 && t_end < 0 && prev.gap <= 0 && st.gap > 0) {
-      t_end = t_prev + c.dt * (-prev.gap) / (st.gap - prev.gap);
+      t_end = t_prev + c.time.dt * (-prev.gap) / (st.gap - prev.gap);
       after = st;
     }
     max_overlap = std::max(max_overlap, -st.gap);
@@ -142,7 +142,7 @@ ExperimentResult run_collision(const Case& c, const RunOptions& opt)
     bar.update(t);
     return false;
   };
-  sim.run(0.0, c.end, obs);
+  sim.run(0.0, c.time.end, obs);
   out.snapshot(dem.time(), dem.steps_done(), p);
   out.close();
   bar.finish();
@@ -158,9 +158,9 @@ ExperimentResult run_collision(const Case& c, const RunOptions& opt)
   const double m_eff = wall ? p.mass[0] : p.mass[0] * p.mass[1] / (p.mass[0] + p.mass[1]);
   const double r_eff = wall ? r0 : r0 * r1 / (r0 + r1);
   const double e_star = dem.table.at(0, wall ? static_cast<int>(c.species.size()) : static_cast<int>(c.species.size()) - 1).e_star;
-  r.summary.set("target", std::string(name_of(c.target)))
+  r.summary.set("target", std::string(name_of(c.experiment.target)))
       .set("impact_velocity", vn_in)
-      .set("impact_angle", c.impact_angle)
+      .set("impact_angle", c.experiment.impact_angle)
       .set("restitution", -after.vn / before.vn)
       .set("rebound_velocity", std::fabs(after.vn))
       .set("tangential_restitution", before.vt != 0.0 ? after.vt / before.vt : 0.0)

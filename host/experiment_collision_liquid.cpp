@@ -23,23 +23,23 @@ namespace cakeflow {
 
 ExperimentResult run_collision_liquid(const Case& c, const RunOptions& opt)
 {
-  if (c.species.size() != 1 || c.target != CollisionTarget::Wall)
+  if (c.species.size() != 1 || c.experiment.target != CollisionTarget::Wall)
     throw CaseError(c.file, "experiment.target", "a collision in liquid takes one species against the wall");
   const SpeciesSpec& sp = c.species.front();
   const double R = 0.5 * sp.diameter;
   Simulation sim(c, opt);
   DemSystem& dem = sim.dem;
-  const double range = (c.lubrication_enabled ? dem.lubrication.range : 1.0) * R;  // Eq. 4.2 region
-  const bool launched = c.impact_velocity > 0.0 && c.release_height <= 0.0;
-  const double gap0 = launched ? 1.05 * range : c.release_height;
+  const double range = (c.lubrication.enabled ? dem.lubrication.range : 1.0) * R;  // Eq. 4.2 region
+  const bool launched = c.experiment.impact_velocity > 0.0 && c.experiment.release_height <= 0.0;
+  const double gap0 = launched ? 1.05 * range : c.experiment.release_height;
   if (gap0 <= range)
     throw CaseError(c.file, "experiment.release_height",
                     "must be above the lubrication region (> " + std::to_string(range) + " m)");
-  if (R + gap0 + 10.0 * R > c.size[2])
+  if (R + gap0 + 10.0 * R > c.domain.size[2])
     throw CaseError(c.file, "domain.size", "the column must reach 10 R above the release point");
-  check_time_step(c, std::max(c.impact_velocity, 1.0), opt.force);
-  dem.particles.add(0, 0, 0.5 * c.size[0], 0.5 * c.size[1], R + gap0, R, sp.density);
-  if (launched) dem.particles.vz[0] = -c.impact_velocity;
+  check_time_step(c, std::max(c.experiment.impact_velocity, 1.0), opt.force);
+  dem.particles.add(0, 0, 0.5 * c.domain.size[0], 0.5 * c.domain.size[1], R + gap0, R, sp.density);
+  if (launched) dem.particles.vz[0] = -c.experiment.impact_velocity;
   dem.finalize();
 
   const FluidProps& pr = sim.add_fluid(ZBoundary::Wall, ZBoundary::Outlet, true).props;
@@ -47,7 +47,7 @@ ExperimentResult run_collision_liquid(const Case& c, const RunOptions& opt)
   io::ResultWriter out(opt.out_dir);
   out.attribute("case", c.file);
   out.attribute("kind", name_of(c.kind));
-  Progress bar("collision in liquid", c.end, !opt.quiet);
+  Progress bar("collision in liquid", c.time.end, !opt.quiet);
   // Phases: 0 approaching, 1 inside the lubrication region, 2 left it after the impact.
   int phase = 0;
   bool touched = false;
@@ -79,7 +79,7 @@ ExperimentResult run_collision_liquid(const Case& c, const RunOptions& opt)
     if (phase == 2 && vz < 0.0) return true;
     return phase == 1 && touched && std::fabs(vz) < 1e-6 * std::max(u_in, 1e-9) && gap < 0.01 * R;
   };
-  sim.run(0.0, c.end, obs);
+  sim.run(0.0, c.time.end, obs);
   const long steps = dem.steps_done();
   bar.finish(phase == 2 ? "rebounded" : "no rebound");
   out.close();
@@ -98,7 +98,7 @@ ExperimentResult run_collision_liquid(const Case& c, const RunOptions& opt)
       .set("stokes_restitution", lubrication::stokes_restitution(c.interaction.restitution, st))
       .set("touched_wall", touched)
       .set("min_gap", min_gap)
-      .set("lubrication", c.lubrication_enabled);
+      .set("lubrication", c.lubrication.enabled);
   return r;
 }
 

@@ -134,15 +134,15 @@ FrozenFlow flow_through_frozen_bed(Simulation& sim, double bed_height)
 {
   const Case& c = sim.c;
   const FluidSolver& fs = *sim.fluid;
-  Progress bar0("consolidation: flow through the poured bed", c.end, !sim.opt.quiet);
+  Progress bar0("consolidation: flow through the poured bed", c.time.end, !sim.opt.quiet);
   FrozenFlow r;
   double t = 0.0, prev = 0.0;
   int steady_count = 0;
-  while (t < c.end * (1 - 1e-12)) {
+  while (t < c.time.end * (1 - 1e-12)) {
     sim.fluid_step();
     t += sim.schedule.fluid_dt;
     ++r.steps;
-    r.dpdz = modified_pressure_at(fs, c.size[2]) / bed_height;
+    r.dpdz = modified_pressure_at(fs, c.domain.size[2]) / bed_height;
     steady_count = std::fabs(r.dpdz - prev) <= 1e-6 * std::fabs(r.dpdz) ? steady_count + 1 : 0;
     prev = r.dpdz;
     char extra[96];
@@ -168,11 +168,11 @@ LiveBed release_bed(Simulation& sim, io::ResultWriter& out, std::vector<int>& co
   ParticleSoA& p = dem.particles;
   const Index n = p.size();
   out.snapshot(dem.time(), dem.steps_done(), p, &coord);
-  const double ke_threshold = 0.5 * mass * c.settle_velocity * c.settle_velocity;
+  const double ke_threshold = 0.5 * mass * c.experiment.settle_velocity * c.experiment.settle_velocity;
   const Cadence every(c);
   const double t_flow0 = dem.time();
   const long s_flow0 = dem.steps_done();
-  Progress bar("consolidation: live bed", c.end, !sim.opt.quiet);
+  Progress bar("consolidation: live bed", c.time.end, !sim.opt.quiet);
   LiveBed r;
   r.dpdz = dpdz_before;
   double dpdz_check = dpdz_before;
@@ -188,7 +188,7 @@ LiveBed release_bed(Simulation& sim, io::ResultWriter& out, std::vector<int>& co
     const long kk = dem.steps_done() - s_flow0;
     if (kk % every.series == 0 || kk % every.check == 0) {
       const StepStats e = dem.energies();
-      r.ke = e.ke_trans + (c.settle_rotation ? e.ke_rot : 0.0);
+      r.ke = e.ke_trans + (c.experiment.settle_rotation ? e.ke_rot : 0.0);
       dem.sync_host();
       double zmax = 0.0, v2max = 0.0;
       for (Index i = 0; i < n; ++i) {
@@ -196,7 +196,7 @@ LiveBed release_bed(Simulation& sim, io::ResultWriter& out, std::vector<int>& co
         v2max = std::max(v2max, p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
       }
       r.max_speed = std::max(r.max_speed, std::sqrt(v2max));
-      r.dpdz = modified_pressure_at(fs, c.size[2]) / zmax;
+      r.dpdz = modified_pressure_at(fs, c.domain.size[2]) / zmax;
       if (kk % every.series == 0)
         out.series_row(dem.time(), {{"pressure_drop_per_height", r.dpdz}, {"kinetic_energy", e.ke_trans},
                                     {"rotational_energy", e.ke_rot}, {"z_top", zmax},
@@ -205,10 +205,10 @@ LiveBed release_bed(Simulation& sim, io::ResultWriter& out, std::vector<int>& co
         if (dem.history_overflowed())
           throw CaseError(c.file, "particles.contact_capacity",
                           "a particle has more contacts than history slots; increase it");
-        const bool dp_steady = std::fabs(r.dpdz - dpdz_check) <= c.steady_tolerance * std::fabs(r.dpdz);
+        const bool dp_steady = std::fabs(r.dpdz - dpdz_check) <= c.experiment.steady_tolerance * std::fabs(r.dpdz);
         dpdz_check = r.dpdz;
         std::snprintf(info, sizeof info, "dp/H %.6g Pa/m, KE %.2e J (rest below %.2e)", r.dpdz, r.ke, ke_threshold);
-        if (dem.time() - t_flow0 >= c.min_flow_time && r.ke < ke_threshold && dp_steady) {
+        if (dem.time() - t_flow0 >= c.experiment.min_flow_time && r.ke < ke_threshold && dp_steady) {
           r.steady = true;
           return true;
         }
@@ -221,7 +221,7 @@ LiveBed release_bed(Simulation& sim, io::ResultWriter& out, std::vector<int>& co
     bar.update(dem.time() - t_flow0, info);
     return false;
   };
-  sim.run(t_flow0, c.end, obs);
+  sim.run(t_flow0, c.time.end, obs);
   bar.finish(r.steady ? "steady" : "time.end reached before steady state");
   return r;
 }
@@ -239,13 +239,13 @@ ExperimentResult summarize(Simulation& sim, const PouredBed& poured, const Froze
   const FluidGrid& g = fs.grid;
   const FluidProps& pr = fs.props;
   const BedMetrics& before = poured.metrics;
-  const double area = c.size[0] * c.size[1];
-  const double U = c.inlet_velocity;
+  const double area = c.domain.size[0] * c.domain.size[1];
+  const double U = c.fluid.inlet_velocity;
   const long fluid_steps = sim.fluid_steps - frozen.steps;
   double dmax = 0.0;
   for (const auto& s : c.species) dmax = std::max(dmax, s.diameter);
   const BedMetrics after = bed_metrics(p, dem.box, coord, ovl, 3.0 * dmax);
-  const double dpdz = modified_pressure_at(fs, c.size[2]) / after.bed_height;
+  const double dpdz = modified_pressure_at(fs, c.domain.size[2]) / after.bed_height;
   double dpdz_int = 0.0, eps_int = 0.0;
   const int n_int = interior_gradient(fs, after.slab_lo, after.slab_hi, dpdz_int, eps_int);
   // In steady flow the drag and pressure forces on the particles, less their buoyancy, balance
@@ -275,8 +275,8 @@ ExperimentResult summarize(Simulation& sim, const PouredBed& poured, const Froze
       .set("coordination_mean_before", before.coordination_mean)
       .set("fluid_force_on_particles", -(f[2] - buoyancy))
       .set("fluid_force_on_particles_before", -(frozen.force[2] - buoyancy))
-      .set("pressure_force", modified_pressure_at(fs, c.size[2]) * area)
-      .set("pressure_drop", modified_pressure_at(fs, c.size[2]))
+      .set("pressure_force", modified_pressure_at(fs, c.domain.size[2]) * area)
+      .set("pressure_drop", modified_pressure_at(fs, c.domain.size[2]))
       .set("interior_layers", static_cast<long>(n_int));
   if (n_int >= 2)
     r.summary.set("pressure_drop_per_height_interior", dpdz_int)
@@ -289,7 +289,7 @@ ExperimentResult summarize(Simulation& sim, const PouredBed& poured, const Froze
       .set("kinetic_energy", live.ke)
       .set("max_particle_speed", live.max_speed)
       .set("max_fluid_speed", live.max_fluid_speed)
-      .set("drag_model", std::string(name_of(c.drag_model)))
+      .set("drag_model", std::string(name_of(c.drag.model)))
       .set("fluid_dt", sim.schedule.fluid_dt)
       .set("coupling_interval", sim.schedule.n_c)
       .set("fluid_steps_before", frozen.steps)
@@ -337,7 +337,7 @@ ExperimentResult run_consolidation(const Case& c, const RunOptions& opt)
   for (double e : fs.eps) emin = std::min(emin, e);
   // The fluid step below the CFL limit (Eq. 2.66) at twice the interstitial speed in the densest
   // cell, and the explicit viscous limit.
-  check_fluid_step(c, fs, sim.schedule.fluid_dt, c.inlet_velocity, emin, 2.0,
+  check_fluid_step(c, fs, sim.schedule.fluid_dt, c.fluid.inlet_velocity, emin, 2.0,
                    "twice the interstitial speed in the densest cell", opt.force);
 
   io::ResultWriter out(opt.out_dir);

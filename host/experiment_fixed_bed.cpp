@@ -33,14 +33,14 @@ namespace {
 double cell_drag(const Case& c, double eps, double d, double slip)
 {
   if (eps >= 1.0) return 0.0;
-  const double mu = c.fluid_viscosity, rho = c.fluid_density;
+  const double mu = c.fluid.viscosity, rho = c.fluid.density;
   double k;
-  switch (c.drag_model) {
+  switch (c.drag.model) {
     case DragLaw::Beetstra:
       k = drag::beetstra_mono(eps, d, mu, rho, slip);
       break;
     case DragLaw::Ergun:
-      k = drag::ergun(eps, d, mu, rho, slip, c.ergun_viscous, c.ergun_inertial);
+      k = drag::ergun(eps, d, mu, rho, slip, c.drag.ergun_viscous, c.drag.ergun_inertial);
       break;
     case DragLaw::ErgunFand: {
       double A, B;
@@ -70,7 +70,7 @@ double bed_pressure_gradient(const FluidSolver& fs, const Case& c, int layers)
     for (int j = 0; j < g.ny; ++j)
       for (int i = 0; i < g.nx; ++i) {
         const double x = (i + 0.5) * g.h[0], y = (j + 0.5) * g.h[1];
-        pm += fs.p[g.cell(i, j, k)] - c.fluid_density * (c.gravity[0] * x + c.gravity[1] * y + c.gravity[2] * z);
+        pm += fs.p[g.cell(i, j, k)] - c.fluid.density * (c.domain.gravity[0] * x + c.domain.gravity[1] * y + c.domain.gravity[2] * z);
       }
     pm /= static_cast<double>(g.nx) * g.ny;
     sz += z;
@@ -90,13 +90,13 @@ int prescribe_bed(const Case& c, FluidSolver& fs, double& bed_volume, double& be
   int full_layers = 0;
   for (int k = 0; k < g.nz; ++k) {
     const double z0 = k * g.h[2], z1 = z0 + g.h[2];
-    const double frac = std::clamp((c.bed_height - z0) / g.h[2], 0.0, 1.0);
-    if (z1 <= c.bed_height * (1 + 1e-12)) ++full_layers;
-    const double e = 1.0 - (1.0 - c.bed_void_fraction) * frac;
+    const double frac = std::clamp((c.bed.height - z0) / g.h[2], 0.0, 1.0);
+    if (z1 <= c.bed.height * (1 + 1e-12)) ++full_layers;
+    const double e = 1.0 - (1.0 - c.bed.void_fraction) * frac;
     for (int j = 0; j < g.ny; ++j)
       for (int i = 0; i < g.nx; ++i) fs.eps[g.cell(i, j, k)] = e;
     bed_volume += frac;
-    bed_eps_volume += frac * c.bed_void_fraction;
+    bed_eps_volume += frac * c.bed.void_fraction;
   }
   if (full_layers < 2)
     throw CaseError(c.file, "bed.height", "the bed must span at least 2 fluid cells in z (it spans " +
@@ -110,7 +110,7 @@ ExperimentResult run_fixed_bed_packed(const Case& c, const RunOptions& opt);
 
 ExperimentResult run_fixed_bed(const Case& c, const RunOptions& opt)
 {
-  if (c.bed_source == BedSource::Packing) return run_fixed_bed_packed(c, opt);
+  if (c.bed.source == BedSource::Packing) return run_fixed_bed_packed(c, opt);
   if (c.species.size() != 1)
     throw CaseError(c.file, "species", "a fixed_bed with a prescribed void fraction takes one species (its diameter sets the drag)");
   const double d = c.species.front().diameter;
@@ -123,21 +123,21 @@ ExperimentResult run_fixed_bed(const Case& c, const RunOptions& opt)
 
   // Fluid step: time.fluid_dt, or half the stability limit (Eq. 2.66) at the bed's interstitial
   // velocity (u_bed on every axis).
-  const double u_bed = c.inlet_velocity / c.bed_void_fraction;
-  const double dt = c.fluid_dt > 0.0 ? c.fluid_dt : 0.5 * fs.stable_dt_at(c.courant, u_bed, 1.0, 1.0);
+  const double u_bed = c.fluid.inlet_velocity / c.bed.void_fraction;
+  const double dt = c.time.fluid_dt > 0.0 ? c.time.fluid_dt : 0.5 * fs.stable_dt_at(c.fluid.courant, u_bed, 1.0, 1.0);
   check_fluid_step(c, fs, dt, u_bed, 1.0, 1.0, "the bed's interstitial speed", opt.force);
 
   io::ResultWriter out(opt.out_dir);
   out.attribute("case", c.file);
   out.attribute("kind", name_of(c.kind));
-  Progress bar("fixed_bed", c.end, !opt.quiet);
+  Progress bar("fixed_bed", c.time.end, !opt.quiet);
   const auto t0 = std::chrono::steady_clock::now();
   double t = 0.0, dpdz = 0.0, dpdz_prev = 0.0;
   long steps = 0, cg_total = 0;
   int cg_max = 0, steady_count = 0;
   bool steady = false;
   const Index nc = g.ncell(), nl = static_cast<Index>(g.nx) * g.ny;
-  while (t < c.end * (1 - 1e-12)) {
+  while (t < c.time.end * (1 - 1e-12)) {
     // Drag coefficient from the cell-centred interstitial slip (particles at rest).
     for (Index cc = 0; cc < nc; ++cc) {
       const int i = static_cast<int>(cc % g.nx), j = static_cast<int>((cc / g.nx) % g.ny);
@@ -164,13 +164,13 @@ ExperimentResult run_fixed_bed(const Case& c, const RunOptions& opt)
     ++steps;
     cg_total += fs.last_cg().iterations;
     cg_max = std::max(cg_max, fs.last_cg().iterations);
-    check_fluid_field(fs, dt, c.courant, t, opt.force);
+    check_fluid_field(fs, dt, c.fluid.courant, t, opt.force);
     dpdz = bed_pressure_gradient(fs, c, full_layers);
     out.series_row(t, {{"pressure_drop_per_height", dpdz},
                        {"cg_iterations", static_cast<double>(fs.last_cg().iterations)},
                        {"max_speed", fs.max_speed()}});
     // Steady: the pressure drop changes by less than the tolerance for 10 steps running.
-    steady_count = std::fabs(dpdz - dpdz_prev) <= c.steady_tolerance * std::fabs(dpdz) ? steady_count + 1 : 0;
+    steady_count = std::fabs(dpdz - dpdz_prev) <= c.experiment.steady_tolerance * std::fabs(dpdz) ? steady_count + 1 : 0;
     dpdz_prev = dpdz;
     char extra[96];
     std::snprintf(extra, sizeof extra, "dp/H %.6g Pa/m, CG %d it", dpdz, fs.last_cg().iterations);
@@ -195,9 +195,9 @@ ExperimentResult run_fixed_bed(const Case& c, const RunOptions& opt)
     q -= e * fs.w[f];
   }
   q /= static_cast<double>(nl);
-  const double e = c.bed_void_fraction, U = c.inlet_velocity;
-  const double ergun41 = 182.0 * c.fluid_viscosity * (1 - e) * (1 - e) * U / (e * e * e * d * d) +
-                         1.92 * (1 - e) * c.fluid_density * U * U / (e * e * e * d);
+  const double e = c.bed.void_fraction, U = c.fluid.inlet_velocity;
+  const double ergun41 = 182.0 * c.fluid.viscosity * (1 - e) * (1 - e) * U / (e * e * e * d * d) +
+                         1.92 * (1 - e) * c.fluid.density * U * U / (e * e * e * d);
 
   ExperimentResult r;
   r.n_particles = 0;
@@ -208,14 +208,14 @@ ExperimentResult run_fixed_bed(const Case& c, const RunOptions& opt)
       .set("void_fraction_bulk", bed_eps_volume / bed_volume)
       .set("ergun_pressure_drop_per_height", ergun41)
       .set("superficial_velocity", q)
-      .set("drag_model", std::string(name_of(c.drag_model)))
+      .set("drag_model", std::string(name_of(c.drag.model)))
       .set("steady", steady)
       .set("fluid_dt", dt)
       .set("fluid_steps", steps)
       .set("fluid_cells", static_cast<long>(nc))
       .set("fluid_cell_size", g.h[2])
       .set("cell_size_ratio", g.h[2] / d)
-      .set("preconditioner", std::string(name_of(c.preconditioner)))
+      .set("preconditioner", std::string(name_of(c.fluid.preconditioner)))
       .set("cg_iterations_mean", steps > 0 ? static_cast<double>(cg_total) / steps : 0.0)
       .set("cg_iterations_max", static_cast<long>(cg_max))
       .set("fluid_cell_steps_per_second", wall > 0 ? static_cast<double>(nc) * steps / wall : 0.0);
@@ -258,29 +258,29 @@ ExperimentResult run_fixed_bed_packed(const Case& c, const RunOptions& opt)
   for (double e : fs.eps) emin = std::min(emin, e);
   // Fluid step: time.fluid_dt, or half the stability limit (Eq. 2.66) at twice the interstitial
   // speed in the densest cell. The bed is frozen: the fluid alone steps (no DEM sub-steps).
-  const double dt = c.fluid_dt > 0.0 ? c.fluid_dt : 0.5 * fs.stable_dt_at(c.courant, c.inlet_velocity, emin, 2.0);
-  check_fluid_step(c, fs, dt, c.inlet_velocity, emin, 2.0, "twice the interstitial speed in the densest cell",
+  const double dt = c.time.fluid_dt > 0.0 ? c.time.fluid_dt : 0.5 * fs.stable_dt_at(c.fluid.courant, c.fluid.inlet_velocity, emin, 2.0);
+  check_fluid_step(c, fs, dt, c.fluid.inlet_velocity, emin, 2.0, "twice the interstitial speed in the densest cell",
                    opt.force);
   sim.schedule.fluid_dt = dt;
 
   io::ResultWriter out(opt.out_dir);
   out.attribute("case", c.file);
   out.attribute("kind", name_of(c.kind));
-  Progress bar("fixed_bed flow", c.end, !opt.quiet);
+  Progress bar("fixed_bed flow", c.time.end, !opt.quiet);
   auto pressure_at = [&](double z) { return modified_pressure_at(fs, z); };
   double t = 0.0, dpdz = 0.0, prev = 0.0;
   long steps = 0, cg_total = 0;
   int steady_count = 0;
   bool steady = false;
-  while (t < c.end * (1 - 1e-12)) {
+  while (t < c.time.end * (1 - 1e-12)) {
     sim.fluid_step();
     t += dt;
     ++steps;
     cg_total += fs.last_cg().iterations;
     // The reference's measure: the pressure drop across the cake over its height H (top particle).
-    dpdz = pressure_at(c.size[2]) / ztop;
+    dpdz = pressure_at(c.domain.size[2]) / ztop;
     out.series_row(t, {{"pressure_drop_per_height", dpdz}, {"cg_iterations", double(fs.last_cg().iterations)}});
-    steady_count = std::fabs(dpdz - prev) <= c.steady_tolerance * std::fabs(dpdz) ? steady_count + 1 : 0;
+    steady_count = std::fabs(dpdz - prev) <= c.experiment.steady_tolerance * std::fabs(dpdz) ? steady_count + 1 : 0;
     prev = dpdz;
     char extra[96];
     std::snprintf(extra, sizeof extra, "dp/H %.6g Pa/m", dpdz);
@@ -298,11 +298,11 @@ ExperimentResult run_fixed_bed_packed(const Case& c, const RunOptions& opt)
   // the drag and pressure forces the particles take, less their buoyancy, balance dP A.
   double f[3];
   coupling.total_fluid_force(f);
-  const double area = c.size[0] * c.size[1];
+  const double area = c.domain.size[0] * c.domain.size[1];
   const double buoyancy = -pr.rho * pr.g[2] * vsum;
   const double e_top = 1.0 - vsum / (area * ztop);
   const double d = c.species.front().diameter;
-  const double U = c.inlet_velocity;
+  const double U = c.fluid.inlet_velocity;
   const double ergun41 = 182.0 * pr.mu * (1 - e_top) * (1 - e_top) * U / (e_top * e_top * e_top * d * d) +
                          1.92 * (1 - e_top) * pr.rho * U * U / (e_top * e_top * e_top * d);
   ExperimentResult r;
@@ -316,9 +316,9 @@ ExperimentResult run_fixed_bed_packed(const Case& c, const RunOptions& opt)
       .set("bed_height", ztop)
       .set("ergun_pressure_drop_per_height", ergun41)
       .set("fluid_force_on_particles", -(f[2] - buoyancy))
-      .set("pressure_force", pressure_at(c.size[2]) * area)
-      .set("pressure_drop", pressure_at(c.size[2]))
-      .set("drag_model", std::string(name_of(c.drag_model)))
+      .set("pressure_force", pressure_at(c.domain.size[2]) * area)
+      .set("pressure_drop", pressure_at(c.domain.size[2]))
+      .set("drag_model", std::string(name_of(c.drag.model)))
       .set("steady", steady)
       .set("fluid_dt", dt)
       .set("fluid_steps", steps)

@@ -74,7 +74,7 @@ ExperimentResult packing_summary(Simulation& sim, const std::vector<int>& coord,
         .set("fluid_dt", sim.schedule.fluid_dt)
         .set("coupling_interval", sim.schedule.n_c)
         .set("fluid_cells", static_cast<long>(fluid->grid.ncell()))
-        .set("drag_model", std::string(name_of(c.drag_model)));
+        .set("drag_model", std::string(name_of(c.drag.model)));
   }
   return r;
 }
@@ -85,16 +85,16 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
 {
   Simulation sim(c, opt);
   DemSystem& dem = sim.dem;
-  if (!c.bottom_wall) throw CaseError(c.file, "domain.bottom_wall", "a packing needs the bottom wall");
+  if (!c.domain.bottom_wall) throw CaseError(c.file, "domain.bottom_wall", "a packing needs the bottom wall");
   ParticleSoA& p = dem.particles;
   double t0 = 0.0;
   long s0 = 0;
   insert_or_restart(c, opt, dem, t0, s0);
 
   // Largest expected impact speed: free fall over the domain height (Eq. 2.70 needs it).
-  const double g = std::sqrt(c.gravity[0] * c.gravity[0] + c.gravity[1] * c.gravity[1] +
-                             c.gravity[2] * c.gravity[2]);
-  const double v_max = c.max_velocity > 0 ? c.max_velocity : std::sqrt(2.0 * g * c.size[2]);
+  const double g = std::sqrt(c.domain.gravity[0] * c.domain.gravity[0] + c.domain.gravity[1] * c.domain.gravity[1] +
+                             c.domain.gravity[2] * c.domain.gravity[2]);
+  const double v_max = c.time.max_velocity > 0 ? c.time.max_velocity : std::sqrt(2.0 * g * c.domain.size[2]);
   check_time_step(c, std::max(v_max, 1e-6), opt.force);
   dem.set_time(t0, s0);
   dem.finalize(/*forces_known=*/!opt.restart.empty());
@@ -106,8 +106,8 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
   // default the translational energy: the model has no twisting resistance (Eq. 2.51 acts on the
   // rolling part), so a lone sphere on the wall may keep spinning about the normal forever without
   // changing the bed; experiment.settle_rotation = true counts the rotational energy too.
-  const double ke_threshold = 0.5 * mass_sum * c.settle_velocity * c.settle_velocity;
-  const double min_time = c.min_time >= 0 ? c.min_time : (g > 0 ? std::sqrt(2.0 * c.size[2] / g) : 0.0);
+  const double ke_threshold = 0.5 * mass_sum * c.experiment.settle_velocity * c.experiment.settle_velocity;
+  const double min_time = c.experiment.min_time >= 0 ? c.experiment.min_time : (g > 0 ? std::sqrt(2.0 * c.domain.size[2] / g) : 0.0);
 
   std::filesystem::create_directories(opt.out_dir);
   io::ResultWriter out(opt.out_dir);
@@ -123,10 +123,10 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
 
   // Sedimentation in a liquid (Table 4.1: top outlet, bottom wall): the coupled fluid advances one
   // step every N_c DEM steps (Eq. 2.65).
-  FluidSolver* fluid = c.fluid_enabled ? &sim.add_fluid(ZBoundary::Wall, ZBoundary::Outlet, true) : nullptr;
+  FluidSolver* fluid = c.fluid.enabled ? &sim.add_fluid(ZBoundary::Wall, ZBoundary::Outlet, true) : nullptr;
   double max_fluid_speed = 0.0, max_particle_speed = 0.0;
 
-  Progress bar("packing", c.end, !opt.quiet);
+  Progress bar("packing", c.time.end, !opt.quiet);
   bool settled = false;
   double ke = 0.0;
   StepStats last_e;
@@ -140,7 +140,7 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
     if (k % every.series == 0 || k % every.check == 0) {
       const StepStats e = dem.energies();
       last_e = e;
-      ke = e.ke_trans + (c.settle_rotation ? e.ke_rot : 0.0);
+      ke = e.ke_trans + (c.experiment.settle_rotation ? e.ke_rot : 0.0);
       dem.sync_host();
       double zmax = 0.0, v2max = 0.0;
       for (Index i = 0; i < n; ++i) {
@@ -173,7 +173,7 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
     bar.update(dem.time(), info);
     return false;
   };
-  sim.run(0.0, c.end, obs);
+  sim.run(0.0, c.time.end, obs);
   bar.finish(settled ? "settled" : "NOT settled by time.end");
 
   dem.contact_stats(coord, ovl);

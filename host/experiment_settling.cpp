@@ -30,11 +30,11 @@ ExperimentResult run_settling(const Case& c, const RunOptions& opt)
   Simulation sim(c, opt);
   DemSystem& dem = sim.dem;
   check_time_step(c, 1.0, opt.force);
-  const double z0 = c.release_height > 0.0 ? c.release_height : 0.8 * c.size[2];
-  if (z0 + 0.5 * sp.diameter > c.size[2] || z0 < 10.5 * sp.diameter)
+  const double z0 = c.experiment.release_height > 0.0 ? c.experiment.release_height : 0.8 * c.domain.size[2];
+  if (z0 + 0.5 * sp.diameter > c.domain.size[2] || z0 < 10.5 * sp.diameter)
     throw CaseError(c.file, "experiment.release_height",
                     "the sphere must start inside the domain, more than 10 d above the bottom");
-  dem.particles.add(0, 0, 0.5 * c.size[0], 0.5 * c.size[1], z0, 0.5 * sp.diameter, sp.density);
+  dem.particles.add(0, 0, 0.5 * c.domain.size[0], 0.5 * c.domain.size[1], z0, 0.5 * sp.diameter, sp.density);
   dem.finalize();
 
   FluidSolver& fluid = sim.add_fluid(ZBoundary::Wall, ZBoundary::Outlet, true);
@@ -47,7 +47,7 @@ ExperimentResult run_settling(const Case& c, const RunOptions& opt)
   io::ResultWriter out(opt.out_dir);
   out.attribute("case", c.file);
   out.attribute("kind", name_of(c.kind));
-  Progress bar("settling", c.end, !opt.quiet);
+  Progress bar("settling", c.time.end, !opt.quiet);
   // Terminal velocity: the mean speed over windows of two cell crossings (the speed ripples by a
   // few 0.1 % as the sphere crosses cell faces); reached when two consecutive window means agree
   // within 0.1 %. u_tc only sets the window length.
@@ -81,7 +81,7 @@ ExperimentResult run_settling(const Case& c, const RunOptions& opt)
     }
     return z < 10.0 * sp.diameter;  // the wall would start to slow it down
   };
-  sim.run(0.0, c.end, obs);
+  sim.run(0.0, c.time.end, obs);
   const long steps = dem.steps_done(), fluid_steps = sim.fluid_steps;
   if (terminal <= 0.0) terminal = -dem.particles.vz[0];
   bar.finish(plateau ? "terminal velocity reached" : "stopped before a plateau");
@@ -103,7 +103,7 @@ ExperimentResult run_settling(const Case& c, const RunOptions& opt)
       .set("fluid_dt", dt_f)
       .set("fluid_steps", fluid_steps)
       .set("coupling_interval", sim.schedule.n_c)
-      .set("drag_model", std::string(name_of(c.drag_model)));
+      .set("drag_model", std::string(name_of(c.drag.model)));
   return r;
 }
 

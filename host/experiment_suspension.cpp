@@ -52,18 +52,18 @@ ExperimentResult run_suspension(const Case& c, const RunOptions& opt)
   ParticleSoA& p = dem.particles;
   const Index n = p.size();
   if (n == 0) throw CaseError(c.file, "species", "the case inserts no particles");
-  const double u_t = turton_clark_velocity(sp.diameter, sp.density, c.fluid_density, c.fluid_viscosity,
-                                           std::fabs(c.gravity[2]));
+  const double u_t = turton_clark_velocity(sp.diameter, sp.density, c.fluid.density, c.fluid.viscosity,
+                                           std::fabs(c.domain.gravity[2]));
   check_time_step(c, std::max(4.0 * u_t, 1e-3), opt.force);
   dem.finalize();
 
-  const double box_volume = c.size[0] * c.size[1] * c.size[2];
+  const double box_volume = c.domain.size[0] * c.domain.size[1] * c.domain.size[2];
   double solid = 0.0;
   for (Index i = 0; i < n; ++i) solid += 4.0 / 3.0 * 3.14159265358979323846 * std::pow(p.radius[i], 3);
   const double eps_mean = 1.0 - solid / box_volume;
-  const double rho_mix = eps_mean * c.fluid_density + (1.0 - eps_mean) * sp.density;
+  const double rho_mix = eps_mean * c.fluid.density + (1.0 - eps_mean) * sp.density;
   double G[3];
-  for (int a = 0; a < 3; ++a) G[a] = rho_mix * c.gravity[a];
+  for (int a = 0; a < 3; ++a) G[a] = rho_mix * c.domain.gravity[a];
 
   FluidSolver& fluid = sim.add_fluid(ZBoundary::Periodic, ZBoundary::Periodic, false);
   const FluidGrid& g = fluid.grid;
@@ -88,7 +88,7 @@ ExperimentResult run_suspension(const Case& c, const RunOptions& opt)
   io::ResultWriter out(opt.out_dir);
   out.attribute("case", c.file);
   out.attribute("kind", name_of(c.kind));
-  Progress bar("suspension", c.end, !opt.quiet);
+  Progress bar("suspension", c.time.end, !opt.quiet);
   // The suspension velocity is averaged over the second half of the run (the first half lets the
   // particles reach their hindered velocity and the fluid its return flow).
   double sum_v = 0.0, sum_flux = 0.0, t = 0.0;
@@ -109,7 +109,7 @@ ExperimentResult run_suspension(const Case& c, const RunOptions& opt)
     for (Index a = 0; a < nl; ++a) flux += 0.5 * (fluid.eps[a] + fluid.eps[a + nl * (g.nz - 1)]) * fluid.w[a];
     flux /= static_cast<double>(nl);
     const double j = flux + solid_flux;  // mixture volume flux
-    if (t >= 0.5 * c.end) {
+    if (t >= 0.5 * c.time.end) {
       sum_v += vz - j;
       sum_flux += j;
       ++samples;
@@ -120,16 +120,16 @@ ExperimentResult run_suspension(const Case& c, const RunOptions& opt)
     bar.update(t, extra);
     return false;
   };
-  sim.run(0.0, c.end, obs);
+  sim.run(0.0, c.time.end, obs);
   const long steps = dem.steps_done();
   bar.finish();
   write_fluid_output(opt.out_dir, t, fluid);
   out.close();
 
   const double us = samples > 0 ? -sum_v / samples : 0.0;
-  const double u_sn = terminal_velocity_standard(sp.diameter, sp.density, c.fluid_density,
-                                                 c.fluid_viscosity, std::fabs(c.gravity[2]));
-  const double re_t = c.fluid_density * u_sn * sp.diameter / c.fluid_viscosity;
+  const double u_sn = terminal_velocity_standard(sp.diameter, sp.density, c.fluid.density,
+                                                 c.fluid.viscosity, std::fabs(c.domain.gravity[2]));
+  const double re_t = c.fluid.density * u_sn * sp.diameter / c.fluid.viscosity;
   const double nrz = richardson_zaki_n(re_t);
   ExperimentResult r;
   r.n_particles = n;
@@ -144,7 +144,7 @@ ExperimentResult run_suspension(const Case& c, const RunOptions& opt)
       .set("richardson_zaki_exponent", nrz)
       .set("richardson_zaki_velocity", u_sn * std::pow(eps_mean, nrz))
       .set("mixture_volume_flux", samples > 0 ? sum_flux / samples : 0.0)
-      .set("drag_model", std::string(name_of(c.drag_model)))
+      .set("drag_model", std::string(name_of(c.drag.model)))
       .set("fluid_dt", sim.schedule.fluid_dt)
       .set("coupling_interval", sim.schedule.n_c);
   return r;

@@ -13,7 +13,7 @@ long species_count(const Case& c, int s)
   const SpeciesSpec& sp = c.species[s];
   if (sp.count >= 0) return sp.count;
   const double m = sp.density * M_PI / 6.0 * sp.diameter * sp.diameter * sp.diameter;
-  const double total = sp.mass > 0.0 ? sp.mass : sp.mass_fraction * c.total_mass;
+  const double total = sp.mass > 0.0 ? sp.mass : sp.mass_fraction * c.particles.total_mass;
   return std::lround(total / m);
 }
 
@@ -53,9 +53,9 @@ void insert_particles(const Case& c, const Box& box, ParticleSoA& p)
     const double r = 0.5 * sp.diameter;
     double lo[3], hi[3];
     for (int d = 0; d < 3; ++d) {
-      const double a = c.insert_region_set ? c.insert_min[d] + box.lo[d] : box.lo[d];
-      const double b = c.insert_region_set ? c.insert_max[d] + box.lo[d] : box.hi[d];
-      const bool shrink = c.insert_region_set || !box.periodic[d];
+      const double a = c.insertion.region_set ? c.insertion.min[d] + box.lo[d] : box.lo[d];
+      const double b = c.insertion.region_set ? c.insertion.max[d] + box.lo[d] : box.hi[d];
+      const bool shrink = c.insertion.region_set || !box.periodic[d];
       lo[d] = shrink ? a + r : a;
       hi[d] = shrink ? b - r : b;
       if (hi[d] <= lo[d])

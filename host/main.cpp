@@ -102,7 +102,7 @@ int main(int argc, char** argv)
     const std::string summary = cakeflow::run_case(c, opt);
     std::fputs(summary.c_str(), stdout);
     std::fprintf(stderr, "cakeflow: results in %s/ (summary.json, result.h5, result.xdmf%s)\n",
-                 opt.out_dir.c_str(), c.fluid_enabled ? ", fluid.h5, fluid.xdmf" : "");
+                 opt.out_dir.c_str(), c.fluid.enabled ? ", fluid.h5, fluid.xdmf" : "");
     return 0;
   } catch (const cakeflow::CaseError& e) {
     std::fprintf(stderr, "cakeflow: error: %s\n", e.what());

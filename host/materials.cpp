@@ -38,11 +38,11 @@ StokesRestitution stokes_equivalent(const Case& c, int a, int b)
 {
   const InteractionSpec& s = pair_spec(c, a, b);
   const int ns = static_cast<int>(c.species.size());
-  if (!c.fluid_enabled)  // host/case.cpp refuses it at load time; kept for hand-built cases
+  if (!c.fluid.enabled)  // host/case.cpp refuses it at load time; kept for hand-built cases
     throw CaseError(c.file, "interaction.restitution_model",
                     "'stokes' (Eq. 3.7) needs fluid.enabled = true; use 'constant' in dry runs");
-  const double g = std::sqrt(c.gravity[0] * c.gravity[0] + c.gravity[1] * c.gravity[1] +
-                             c.gravity[2] * c.gravity[2]);
+  const double g = std::sqrt(c.domain.gravity[0] * c.domain.gravity[0] + c.domain.gravity[1] * c.domain.gravity[1] +
+                             c.domain.gravity[2] * c.domain.gravity[2]);
   StokesRestitution best;
   best.stokes_number = 1e300;
   for (int m : {a, b}) {
@@ -50,12 +50,12 @@ StokesRestitution stokes_equivalent(const Case& c, int a, int b)
     const SpeciesSpec& sp = c.species[m];
     double v = s.stokes_impact_velocity;
     if (!(v > 0.0)) {
-      if (!(sp.density > c.fluid_density && g > 0.0))
+      if (!(sp.density > c.fluid.density && g > 0.0))
         throw CaseError(c.file, "interaction.stokes_impact_velocity",
                         "needed: species '" + sp.name + "' has no terminal velocity in the liquid");
-      v = turton_clark_velocity(sp.diameter, sp.density, c.fluid_density, c.fluid_viscosity, g);  // Eq. 3.4
+      v = turton_clark_velocity(sp.diameter, sp.density, c.fluid.density, c.fluid.viscosity, g);  // Eq. 3.4
     }
-    const double st = lubrication::stokes_number(sp.density, sp.diameter, v, c.fluid_viscosity);  // Eq. 3.1
+    const double st = lubrication::stokes_number(sp.density, sp.diameter, v, c.fluid.viscosity);  // Eq. 3.1
     if (st < best.stokes_number) {
       best.stokes_number = st;
       best.impact_velocity = v;
@@ -76,8 +76,8 @@ ContactTable build_contact_table(const Case& c)
       e = c.species[m].youngs_modulus;
       nu = c.species[m].poisson_ratio;
     } else {
-      e = c.wall_youngs_modulus;
-      nu = c.wall_poisson_ratio;
+      e = c.wall.youngs_modulus;
+      nu = c.wall.poisson_ratio;
     }
   };
   for (int a = 0; a <= ns; ++a)

@@ -53,7 +53,7 @@ ExperimentFn experiment_for(const Case& c)
 {
   for (const auto& e : kExperiments)
     if (e.kind == c.kind) {
-      const ExperimentFn f = c.fluid_enabled ? e.in_liquid : e.dry;
+      const ExperimentFn f = c.fluid.enabled ? e.in_liquid : e.dry;
       if (!f)  // host/case.cpp refuses it at load time; kept for hand-built cases
         throw CaseError(c.file, "fluid.enabled",
                         std::string("a ") + name_of(c.kind) + " case needs fluid.enabled = true");
@@ -82,7 +82,7 @@ std::string run_case(const Case& c, const RunOptions& opt)
       .set("wall_time", wall)
       .set("threads", static_cast<long>(omp_get_max_threads()))
       .set("particle_steps_per_second", wall > 0 ? r.particle_steps / wall : 0.0)
-      .set("dt", c.dt)
+      .set("dt", c.time.dt)
       .set("seed", c.seed)
       .set("version", std::string(CAKEFLOW_VERSION));
   // Kind-specific keys after the common ones (JsonObject keeps insertion order).

@@ -59,8 +59,8 @@ TEST(Case, DefaultsAndOverridesApply)
                                "domain.size=[1e-3,1e-3,2e-3]", "drag.model=di_felice"});
   EXPECT_DOUBLE_EQ(c.interaction.sliding_friction, 0.3);
   EXPECT_EQ(c.species[0].count, 20);
-  EXPECT_DOUBLE_EQ(c.size[2], 2e-3);
-  EXPECT_EQ(c.drag_model, DragLaw::DiFelice);  // a bare word is a string
+  EXPECT_DOUBLE_EQ(c.domain.size[2], 2e-3);
+  EXPECT_EQ(c.drag.model, DragLaw::DiFelice);  // a bare word is a string
   EXPECT_DOUBLE_EQ(c.interaction.restitution, 0.1);
 }
 
@@ -120,5 +120,5 @@ TEST(Case, TimeStepAboveStabilityLimitIsRefused)
   const Case c = load_case(p, {"time.dt=1e-5"});
   const StepLimits s = step_limits(c, 0.5);
   EXPECT_NEAR(s.t_rayleigh, 3.4218e-6, 1e-3 * 3.4218e-6);  // Eq. 2.69 by hand, 4 digits
-  EXPECT_GT(c.dt, s.allowed());
+  EXPECT_GT(c.time.dt, s.allowed());
 }

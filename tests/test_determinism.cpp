@@ -27,7 +27,7 @@ TEST(Determinism, PackingIsBitwiseIdenticalForOneAndTwoThreads)
     o.quiet = true;
     o.out_dir = std::string(CAKEFLOW_TEST_OUT) + "/determinism_" + std::to_string(threads);
     run_packing(c, o);
-    ParticleSoA p(c.contact_capacity);
+    ParticleSoA p(c.particles.contact_capacity);
     double t;
     long step;
     io::read_checkpoint(o.out_dir + "/checkpoint.h5", t, step, p);

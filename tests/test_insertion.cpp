@@ -64,11 +64,11 @@ TEST(Insertion, NoOverlapsIncludingPeriodicImagesAndInsideWalls)
   setup_dem(c, dem);
   insert_particles(c, dem.box, dem.particles);
   const ParticleSoA& p = dem.particles;
-  auto img = [&](double d, int a) { return d - c.size[a] * std::nearbyint(d / c.size[a]); };
+  auto img = [&](double d, int a) { return d - c.domain.size[a] * std::nearbyint(d / c.domain.size[a]); };
   long pairs = 0;
   for (Index i = 0; i < p.size(); ++i) {
     EXPECT_GE(p.z[i] - p.radius[i], 0.0);  // inside the bottom and top walls
-    EXPECT_LE(p.z[i] + p.radius[i], c.size[2]);
+    EXPECT_LE(p.z[i] + p.radius[i], c.domain.size[2]);
     for (Index j = i + 1; j < p.size(); ++j) {
       const double dx = img(p.x[i] - p.x[j], 0), dy = img(p.y[i] - p.y[j], 1), dz = p.z[i] - p.z[j];
       const double rs = p.radius[i] + p.radius[j];
