@@ -50,9 +50,12 @@ set(CAKEFLOW_WARNINGS -Wall -Wextra -Wno-unknown-pragmas)
 # static archive the offload tables come out empty and the link fails).
 add_library(cakeflow_kernels OBJECT
   kernels/binning.cpp
-  kernels/contact.cpp
+  kernels/contact_pass.cpp
+  kernels/contact_list.cpp
   kernels/drag.cpp
-  kernels/fluid.cpp
+  kernels/fluid_predictor.cpp
+  kernels/fluid_poisson.cpp
+  kernels/fluid_multigrid.cpp
   kernels/pressure_cg.cpp
   kernels/voidfraction.cpp
   kernels/integrate.cpp)
@@ -67,7 +70,10 @@ set_source_files_properties(kernels/pressure_cg.cpp PROPERTIES COMPILE_OPTIONS -
 # The contact law runs in SIMD lanes (target_clones) and in scalar code (walls, the tail of a run):
 # no contraction, so a pair's forces round alike wherever it is evaluated. -fno-trapping-math lets
 # the vectorizer evaluate both sides of the law's selects; no result changes.
-set_source_files_properties(kernels/contact.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-fno-trapping-math")
+# contact_list.cpp was split from the same file (the near list runs the same pair geometry) and
+# keeps its options.
+set_source_files_properties(kernels/contact_pass.cpp kernels/contact_list.cpp PROPERTIES
+                            COMPILE_OPTIONS "-ffp-contract=off;-fno-trapping-math")
 # -fopenmp at link time brings in the offload tables (crtoffloadbegin/end).
 target_link_options(cakeflow_kernels PUBLIC ${CAKEFLOW_OFFLOAD_FLAGS} $<$<BOOL:${CAKEFLOW_OFFLOAD_FLAG}>:-fopenmp>)
 

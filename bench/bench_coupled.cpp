@@ -71,7 +71,7 @@ struct Coupled {
     insert_particles(c, dem.box, dem.particles);
     dem.finalize();
     fluid = std::make_unique<FluidSolver>(make_fluid(c, ZBoundary::Wall, ZBoundary::Outlet, true));
-    coupling = std::make_unique<Coupling>(dem, *fluid, drag_params(c), 0);
+    coupling = std::make_unique<Coupling>(dem, *fluid, drag_params(c));
     coupling->linear_weights = c.void_fraction == "divided_linear";
     dt_f = c.fluid_dt;
     n_c = std::lround(dt_f / c.dt);
@@ -126,12 +126,12 @@ void BM_Deposition(benchmark::State& state)
   }
   kernels::counting_sort(cell_of.data(), n, nc, cell_start.data(), order.data());
   const CellParticles cp{cell_start.data(), order.data()};
-  std::vector<double> solid(nc), solid_big(nc), mass(nc), mod(nc), b(nc), bvx(nc), bvy(nc), bvz(nc);
+  std::vector<double> solid(nc), mass(nc), mod(nc), b(nc), bvx(nc), bvy(nc), bvz(nc);
   ParticleView pv = s.dem.particles.view();
   const ParticleFluidView pf = s.coupling->particle_view();
   const bool lin = s.coupling->linear_weights;
   for (auto _ : state) {
-    kernels::deposit_volume(pv, g, cp, 0, lin, solid.data(), solid_big.data(), mass.data(), mod.data());
+    kernels::deposit_volume(pv, g, cp, lin, solid.data(), mass.data(), mod.data());
     kernels::deposit_drag(pv, pf, g, cp, lin, b.data(), bvx.data(), bvy.data(), bvz.data());
     benchmark::DoNotOptimize(solid.data());
     benchmark::DoNotOptimize(bvz.data());

@@ -26,8 +26,8 @@
 #include <random>
 #include <vector>
 
-#include "cakeflow/fluid.hpp"
-#include "../kernels/drag_law.hpp"
+#include "fluid.hpp"
+#include "cakeflow/laws/drag.hpp"
 #include "../tests/fluid_reference.hpp"
 
 using namespace cakeflow;

@@ -6,8 +6,8 @@
 
 namespace cakeflow {
 
-Coupling::Coupling(DemSystem& dem, FluidSolver& fluid, const DragParams& d, int big)
-    : drag(d), big_species(big), dem_(dem), fluid_(fluid)
+Coupling::Coupling(DemSystem& dem, FluidSolver& fluid, const DragParams& d)
+    : drag(d), dem_(dem), fluid_(fluid)
 {
   // The coupling's per-particle arrays live on the host in this version: with the DEM on an offload
   // device (CAKEFLOW_DEVICE=gpu) its force kernel would read them through host addresses.
@@ -22,7 +22,7 @@ Coupling::Coupling(DemSystem& dem, FluidSolver& fluid, const DragParams& d, int 
   eps.assign(nid, 1.0);
   dmean.assign(nid, 0.0);
   const Index nc = fluid.grid.ncell();
-  for (auto* a : {&solid, &solid_big, &mass, &mass_over_d, &cell_dmean, &beta_sum, &beta_v[0],
+  for (auto* a : {&solid, &mass, &mass_over_d, &cell_dmean, &beta_sum, &beta_v[0],
                   &beta_v[1], &beta_v[2], &cux_, &cuy_, &cuz_, &gpx_, &gpy_, &gpz_})
     a->assign(nc, 0.0);
   cell_of_.assign(n, 0);
@@ -82,8 +82,7 @@ void Coupling::deposit()
   const CellParticles cp{cell_start_.data(), order_.data()};
   ParticleView pv = dem_.particles.view();
   // Eqs. 2.71-2.73 and 2.15: void fraction and <d> per cell.
-  kernels::deposit_volume(pv, g, cp, big_species, linear_weights, solid.data(), solid_big.data(), mass.data(),
-                          mass_over_d.data());
+  kernels::deposit_volume(pv, g, cp, linear_weights, solid.data(), mass.data(), mass_over_d.data());
   const double vcell = g.volume();
   fluid_.eps_old = fluid_.eps;
   for (Index c = 0; c < nc; ++c) {

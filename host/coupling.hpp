@@ -17,14 +17,14 @@
 #include <vector>
 
 #include "cakeflow/coupling_kernels.hpp"
-#include "cakeflow/dem.hpp"
-#include "cakeflow/fluid.hpp"
+#include "dem.hpp"
+#include "fluid.hpp"
 
 namespace cakeflow {
 
 class Coupling {
  public:
-  Coupling(DemSystem& dem, FluidSolver& fluid, const DragParams& drag, int big_species);
+  Coupling(DemSystem& dem, FluidSolver& fluid, const DragParams& drag);
   ~Coupling();
   Coupling(const Coupling&) = delete;
   Coupling& operator=(const Coupling&) = delete;
@@ -37,12 +37,11 @@ class Coupling {
   void sample();
 
   DragParams drag;
-  int big_species = 0;
   bool linear_weights = true;  // fluid.void_fraction = "divided_linear" (default) or "divided"
   // Per-particle state by id (see ParticleFluidView).
   std::vector<double> ux, uy, uz, eps, dmean, fx, fy, fz, beta;
   // Per-cell deposition results.
-  std::vector<double> solid, solid_big, mass, mass_over_d, cell_dmean, beta_v[3], beta_sum;
+  std::vector<double> solid, mass, mass_over_d, cell_dmean, beta_v[3], beta_sum;
   ParticleFluidView particle_view();
   // Total drag force on the particles at the current state [N] (diagnostic, host sum by id order).
   void total_fluid_force(double out[3]);

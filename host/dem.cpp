@@ -1,6 +1,6 @@
 // host/dem.cpp -- DEM time loop on the host: velocity Verlet around the contact kernel, with a
 // skin-triggered rebuild of the bin sort and neighbour list (sec. 2.8, "cell-based algorithm").
-#include "cakeflow/dem.hpp"
+#include "dem.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -16,8 +16,8 @@ void DemSystem::finalize(bool forces_known)
   for (double r : particles.radius) dmax = std::max(dmax, 2.0 * r);
   if (skin <= 0.0) skin = 0.25 * dmax;
   // Bins at least one interaction range (d_max + skin) wide; along periodic axes a multiple of 4
-  // bins (an even number of 2-bin blocks) or at most 3, so the 8 colour classes stay
-  // conflict-free across the wrap.
+  // bins or at most 3 (the rule of the colour classes that an earlier scatter used; kept, so the
+  // bins, and with them the particle order and every result, stay as they were).
   const double range = dmax + skin;
   for (int d = 0; d < 3; ++d) {
     int nb = std::max(1, static_cast<int>(std::floor(box.len[d] / std::max(range, 1e-300))));
@@ -239,30 +239,6 @@ void DemSystem::build_neighbors()
   kernels::history_unpack(v, pair_view(), wall_history_view(), walls.n, particles.slot_view());
   have_list_ = true;
 
-  // Colour classes: non-empty 2 x 2 x 2 blocks of bins, by the parity of the block coordinates.
-  const int nbk[3] = {(grid_.n[0] + 1) / 2, (grid_.n[1] + 1) / 2, (grid_.n[2] + 1) / 2};
-  colour_start_.assign(BinGrid::kColours + 1, 0);
-  block_start_.clear();
-  colour_cells_.clear();
-  for (int c = 0; c < BinGrid::kColours; ++c) {
-    colour_start_[c] = static_cast<Index>(block_start_.size());
-    for (int bk = 0; bk < nbk[2]; ++bk)
-      for (int bj = 0; bj < nbk[1]; ++bj)
-        for (int bi = 0; bi < nbk[0]; ++bi) {
-          if (BinGrid::colour(bi, bj, bk) != c) continue;
-          const Index first = static_cast<Index>(colour_cells_.size());
-          for (int k = 2 * bk; k < std::min(2 * bk + 2, grid_.n[2]); ++k)
-            for (int j = 2 * bj; j < std::min(2 * bj + 2, grid_.n[1]); ++j)
-              for (int i = 2 * bi; i < std::min(2 * bi + 2, grid_.n[0]); ++i) {
-                const Index cell = grid_.bin(i, j, k);
-                if (cell_start_[cell + 1] > cell_start_[cell]) colour_cells_.push_back(cell);
-              }
-          if (static_cast<Index>(colour_cells_.size()) > first) block_start_.push_back(first);
-        }
-  }
-  colour_start_[BinGrid::kColours] = static_cast<Index>(block_start_.size());
-  block_start_.push_back(static_cast<Index>(colour_cells_.size()));
-
   x0_ = particles.x;
   y0_ = particles.y;
   z0_ = particles.z;
@@ -397,17 +373,6 @@ void DemSystem::step_impl(bool open_next)
   contact_passes(0.5 * dt, open_next);
   ++steps_;
   time_ = time_origin_ + (steps_ - steps_origin_) * dt;  // no drift from summing dt
-}
-
-ColourView DemSystem::colours() const
-{
-  ColourView c;
-  c.n_colours = BinGrid::kColours;
-  c.start = colour_start_.data();
-  c.block_start = block_start_.data();
-  c.cells = colour_cells_.data();
-  c.cell_start = cell_start_.data();
-  return c;
 }
 
 StepStats DemSystem::energies()

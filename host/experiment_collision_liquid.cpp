@@ -12,7 +12,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "../kernels/lubrication_law.hpp"
+#include "cakeflow/laws/lubrication.hpp"
 #include "coupling.hpp"
 #include "output.hpp"
 #include "progress.hpp"
@@ -43,7 +43,7 @@ ExperimentResult run_collision_liquid(const Case& c, const RunOptions& opt)
 
   FluidSolver fluid = make_fluid(c, ZBoundary::Wall, ZBoundary::Outlet, true);
   const FluidProps& pr = fluid.props;
-  Coupling coupling(dem, fluid, drag_params(c), 0);
+  Coupling coupling(dem, fluid, drag_params(c));
   coupling.linear_weights = c.void_fraction == "divided_linear";
   const double dt_f = c.fluid_dt > 0.0 ? c.fluid_dt : 100.0 * c.dt;
   const long nc = std::max(1L, std::lround(dt_f / c.dt));

@@ -144,7 +144,7 @@ ExperimentResult run_consolidation(const Case& c, const RunOptions& opt)
   for (int k = 0; k < g.nz; ++k)
     for (int j = 0; j < g.ny; ++j)
       for (int i = 0; i < g.nx; ++i) fs.p[g.cell(i, j, k)] = pr.rho * pr.g[2] * (k + 0.5) * g.h[2];
-  Coupling coupling(dem, fs, drag_params(c), 0);
+  Coupling coupling(dem, fs, drag_params(c));
   coupling.linear_weights = c.void_fraction == "divided_linear";
   coupling.deposit();
   double emin = 1.0;

@@ -15,9 +15,9 @@
 #include <filesystem>
 #include <sstream>
 
-#include "cakeflow/fluid.hpp"
+#include "fluid.hpp"
 #include "coupling.hpp"
-#include "../kernels/drag_law.hpp"
+#include "cakeflow/laws/drag.hpp"
 #include "output.hpp"
 #include "progress.hpp"
 #include "run.hpp"
@@ -251,7 +251,7 @@ ExperimentResult run_fixed_bed_packed(const Case& c, const RunOptions& opt)
   FluidSolver fs = make_fluid(c, ZBoundary::Outlet, ZBoundary::Inlet, false);
   const FluidGrid& g = fs.grid;
   const FluidProps& pr = fs.props;
-  Coupling coupling(dem, fs, drag_params(c), 0);
+  Coupling coupling(dem, fs, drag_params(c));
   coupling.linear_weights = c.void_fraction == "divided_linear";
   coupling.deposit();
   double emin = 1.0;

@@ -81,7 +81,7 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
   double dt_f = 0.0, max_fluid_speed = 0.0, max_particle_speed = 0.0;
   if (c.fluid_enabled) {
     fluid = std::make_unique<FluidSolver>(make_fluid(c, ZBoundary::Wall, ZBoundary::Outlet, true));
-    coupling = std::make_unique<Coupling>(dem, *fluid, drag_params(c), 0);
+    coupling = std::make_unique<Coupling>(dem, *fluid, drag_params(c));
     coupling->linear_weights = c.void_fraction == "divided_linear";
     dt_f = c.fluid_dt > 0.0 ? c.fluid_dt : 100.0 * c.dt;
     n_c = std::max(1L, std::lround(dt_f / c.dt));

@@ -6,20 +6,13 @@
 #include <cmath>
 #include <cstdio>
 
+#include "cakeflow/laws/settling.hpp"
 #include "coupling.hpp"
 #include "output.hpp"
 #include "progress.hpp"
 #include "run.hpp"
 
 namespace cakeflow {
-
-// Eqs. 3.4-3.5, Turton and Clark: terminal velocity of a sphere [m/s].
-double turton_clark_velocity(double d, double rho_p, double rho_f, double mu, double g)
-{
-  const double dstar = d * std::cbrt(g * rho_f * (rho_p - rho_f) / (mu * mu));
-  const double a = std::pow(18.0 / (dstar * dstar), 0.824) + std::pow(0.321 / dstar, 0.412);
-  return 1.0 / (std::pow(a, 1.214) * std::cbrt(rho_f * rho_f / (g * mu * (rho_p - rho_f))));
-}
 
 ExperimentResult run_settling(const Case& c, const RunOptions& opt)
 {
@@ -41,7 +34,7 @@ ExperimentResult run_settling(const Case& c, const RunOptions& opt)
   const FluidProps& pr = fluid.props;
 
   DragParams dp = drag_params(c);
-  Coupling coupling(dem, fluid, dp, 0);
+  Coupling coupling(dem, fluid, dp);
   coupling.linear_weights = c.void_fraction == "divided_linear";
 
   const double dt_f = c.fluid_dt > 0.0 ? c.fluid_dt : 100.0 * c.dt;

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "cakeflow/laws/settling.hpp"
 #include "coupling.hpp"
 #include "insertion.hpp"
 #include "output.hpp"
@@ -66,7 +67,7 @@ ExperimentResult run_suspension(const Case& c, const RunOptions& opt)
 
   FluidSolver fluid = make_fluid(c, ZBoundary::Periodic, ZBoundary::Periodic, false);
   const FluidGrid& g = fluid.grid;
-  Coupling coupling(dem, fluid, drag_params(c), 0);
+  Coupling coupling(dem, fluid, drag_params(c));
   coupling.linear_weights = c.void_fraction == "divided_linear";
   const double dt_f = c.fluid_dt > 0.0 ? c.fluid_dt : 100.0 * c.dt;
   const long nc = std::max(1L, std::lround(dt_f / c.dt));

@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "cakeflow/fluid.hpp"
+#include "fluid.hpp"
 
 namespace cakeflow {
 

@@ -2,7 +2,7 @@
 #pragma once
 
 #include "case.hpp"
-#include "cakeflow/particles.hpp"
+#include "particles.hpp"
 #include "cakeflow/params.hpp"
 
 namespace cakeflow {

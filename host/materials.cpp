@@ -5,7 +5,8 @@
 #include <cmath>
 #include <limits>
 
-#include "../kernels/lubrication_law.hpp"
+#include "cakeflow/laws/lubrication.hpp"
+#include "cakeflow/laws/settling.hpp"
 #include "run.hpp"
 
 namespace cakeflow {

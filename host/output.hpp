@@ -10,7 +10,7 @@
 #include <utility>
 #include <vector>
 
-#include "cakeflow/particles.hpp"
+#include "particles.hpp"
 
 namespace cakeflow::io {
 

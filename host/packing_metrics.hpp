@@ -4,7 +4,7 @@
 #include <vector>
 
 #include "cakeflow/params.hpp"
-#include "cakeflow/particles.hpp"
+#include "particles.hpp"
 
 namespace cakeflow {
 

@@ -1,5 +1,5 @@
 // host/particles.cpp -- ParticleSoA storage management (host only: allocation lives here).
-#include "cakeflow/particles.hpp"
+#include "particles.hpp"
 
 #include <cmath>
 #include <utility>

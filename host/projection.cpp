@@ -14,7 +14,7 @@
 
 #include <omp.h>
 
-#include "cakeflow/fluid.hpp"
+#include "projection.hpp"
 
 namespace cakeflow {
 

@@ -5,8 +5,8 @@
 
 #include "case.hpp"
 #include "cakeflow/coupling_kernels.hpp"
-#include "cakeflow/dem.hpp"
-#include "cakeflow/fluid.hpp"
+#include "dem.hpp"
+#include "fluid.hpp"
 #include "json.hpp"
 
 namespace cakeflow {
@@ -52,8 +52,6 @@ FluidSolver make_fluid(const Case& c, ZBoundary bottom, ZBoundary top, bool hydr
 void write_fluid_output(const std::string& dir, double time, FluidSolver& fluid);
 // The drag closure and fluid properties of a case ([drag], [fluid]).
 DragParams drag_params(const Case& c);
-// Eqs. 3.4-3.5 (Turton and Clark): terminal velocity of a sphere [m/s].
-double turton_clark_velocity(double d, double rho_p, double rho_f, double mu, double g);
 
 // Measures a bed written by another code (LIGGGHTS `dump custom ... id type x y z radius ...`)
 // with the same metrics as a packing run: the case gives the box and walls. Throws CaseError.

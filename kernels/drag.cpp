@@ -7,16 +7,15 @@
 #include <cmath>
 
 #include "cakeflow/coupling_kernels.hpp"
-#include "drag_law.hpp"
+#include "cakeflow/laws/drag.hpp"
+#include "cakeflow/laws/sphere.hpp"
 
 namespace cakeflow::kernels {
 namespace {
 
 CAKEFLOW_KERNEL_BEGIN
 
-constexpr double kPiD = 3.14159265358979323846;
-
-// k per unit particle volume of the chosen law (kernels/drag_law.hpp) for one particle.
+// k per unit particle volume of the chosen law (cakeflow/laws/drag.hpp) for one particle.
 inline double law_k(const DragParams& dp, double eps, double d, double dmean, double slip)
 {
   const double e = eps < dp.eps_min ? dp.eps_min : (eps > 1.0 ? 1.0 : eps);
@@ -54,7 +53,7 @@ void drag_coefficients(const ParticleView& p, const ParticleFluidView& pf, const
     const double sx = pf.ux[id] - p.vx[i], sy = pf.uy[id] - p.vy[i], sz = pf.uz[id] - p.vz[i];
     const double slip = std::sqrt(sx * sx + sy * sy + sz * sz);
     const double r = p.radius[i];
-    const double vp = 4.0 / 3.0 * kPiD * r * r * r;
+    const double vp = sphere_volume(r);
     pf.beta[id] = vp * particle_k(d, pf.eps[id], 2.0 * r, pf.dmean[id], slip);
   });
 }

@@ -1,5 +1,5 @@
 // kernels/halo.hpp -- Newton's third law for the pairs a particle is partner of in another contact
-// block (kernels/contact.cpp): the sums of its halo records that carry this pass's stamp.
+// block (kernels/contact_pass.cpp): the sums of its halo records that carry this pass's stamp.
 #pragma once
 
 #include "cakeflow/kernels.hpp"

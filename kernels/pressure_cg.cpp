@@ -195,9 +195,7 @@ struct Slab {
 
 // The pass over slab s. On x86-64 host builds GCC also emits an AVX2 version of it, chosen at load
 // time on CPUs that have AVX2 (twice the SIMD width; no FMA, so no contraction either way).
-#if !CAKEFLOW_OFFLOAD && defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-__attribute__((target_clones("avx512f", "avx2", "default")))
-#endif
+CAKEFLOW_SIMD_CLONES
 void sweep_slab(const SweepArgs& A, Index s)
 {
   const int nx = A.nx, ny = A.ny, ns = A.ns;

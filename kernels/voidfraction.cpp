@@ -1,5 +1,6 @@
 // kernels/voidfraction.cpp -- the divided void-fraction method (sec. 2.6, Eqs. 2.71-2.73) and its
-// adjoint, the sampling of cell fields at the particles. Scatter formulation over coloured blocks of
+// adjoint, the sampling of cell fields at the particles, with the cell-centred fields it samples
+// (cell_fields: velocity and grad p - div tau, Eqs. 2.8-2.9). Scatter formulation over coloured blocks of
 // cells: every particle visits its 29 points once and adds their weights to the cells they fall in;
 // blocks of one colour are far enough apart that no two write the same cell, so a colour runs in
 // parallel without atomics, and every cell sums its contributions in one fixed order (colour,
@@ -7,6 +8,8 @@
 #include <cmath>
 
 #include "cakeflow/coupling_kernels.hpp"
+#include "cakeflow/laws/sphere.hpp"
+#include "fluid_stencil.hpp"
 
 namespace cakeflow::kernels {
 namespace {
@@ -145,8 +148,6 @@ inline int deposition_reach(double r_max, double h, bool linear)
 
 CAKEFLOW_KERNEL_END
 
-constexpr double kPi = 3.14159265358979323846;
-
 // Calls f(particle) for every particle of the cell-sorted list s, colour by colour; the blocks of one
 // colour run in parallel, each visiting its cells and their particles in order.
 template <class F>
@@ -180,21 +181,24 @@ void zero(Index n, double* a, double* b, double* c, double* d)
   parallel_for(n, [=](Index i) { a[i] = b[i] = c[i] = d[i] = 0.0; });
 }
 
+void zero(Index n, double* a, double* b, double* c)
+{
+  parallel_for(n, [=](Index i) { a[i] = b[i] = c[i] = 0.0; });
+}
+
 }  // namespace
 
-void deposit_volume(const ParticleView& p, const FluidGrid& g, CellParticles s, int big_species,
-                    bool linear, double* solid, double* solid_big, double* mass, double* mass_over_d)
+void deposit_volume(const ParticleView& p, const FluidGrid& g, CellParticles s, bool linear,
+                    double* solid, double* mass, double* mass_over_d)
 {
-  zero(g.ncell(), solid, solid_big, mass, mass_over_d);
+  zero(g.ncell(), solid, mass, mass_over_d);
   for_particles_coloured(p, g, s, linear, [=](Index i) {
     // Eq. 2.71: each point carries V_p / 29 (and m / 29, m / (29 d) for Eqs. 2.15-2.16).
     const double r = p.radius[i];
-    const double v = 4.0 / 3.0 * kPi * r * r * r / kDividedPoints;
+    const double v = sphere_volume(r) / kDividedPoints;
     const double m = p.mass[i] / kDividedPoints, md = m / (2.0 * r);
-    const bool big = p.species[i] == big_species;  // Eq. 2.72: the biggest size alone
     for_points(g, linear, p.x[i], p.y[i], p.z[i], r, [&](Index c, double w) {
       solid[c] += v * w;
-      if (big) solid_big[c] += v * w;
       mass[c] += m * w;
       mass_over_d[c] += md * w;
     });
@@ -245,10 +249,67 @@ void sample_fluid(const ParticleView& p, const FluidGrid& g, bool linear, const 
     pf.eps[id] = e * w;
     pf.dmean[id] = dm * w;
     // Eqs. 2.8-2.9 (Model A): -V_p grad p (Archimedes and fluid acceleration) + V_p div tau.
-    const double vp = 4.0 / 3.0 * kPi * r * r * r;
+    const double vp = sphere_volume(r);
     pf.fx[id] = -vp * gx * w;
     pf.fy[id] = -vp * gy * w;
     pf.fz[id] = -vp * gz * w;
+  });
+}
+
+// ---- cell-centred fields for the sampling ----------------------------------------------------
+
+void cell_fields(const FluidView& f, const FluidProps& pr, double* cux, double* cuy, double* cuz,
+                 double* gpx, double* gpy, double* gpz)
+{
+  const FluidGrid g = f.g;
+  const double* p = f.p;
+  const double mu = pr.mu;
+  // Cell-centred velocity first (the stress term below differentiates it).
+  parallel_for(g.ncell(), [=](Index c) {
+    int i, j, k;
+    cell_ijk(g, c, i, j, k);
+    cux[c] = 0.5 * (f.u[c] + f.u[g.cell(wrap_p(i, g.nx), j, k)]);
+    cuy[c] = 0.5 * (f.v[c] + f.v[g.cell(i, wrap_p(j, g.ny), k)]);
+    cuz[c] = 0.5 * (f.w[zface(g, i, j, k)] + f.w[zface(g, i, j, k + 1)]);
+  });
+  parallel_for(g.ncell(), [=](Index c) {
+    int i, j, k;
+    cell_ijk(g, c, i, j, k);
+    const Index xp = g.cell(wrap_p(i, g.nx), j, k), xm = g.cell(wrap_m(i, g.nx), j, k);
+    const Index yp = g.cell(i, wrap_p(j, g.ny), k), ym = g.cell(i, wrap_m(j, g.ny), k);
+    const double hx = g.h[0], hy = g.h[1], hz = g.h[2];
+    const double gx = (p[xp] - p[xm]) / (2.0 * hx), gy = (p[yp] - p[ym]) / (2.0 * hy);
+    // z: mean of the two face gradients.
+    const bool per = g.periodic_z();
+    auto face_grad = [&](int kf) -> double {  // gradient on the face below cell kf
+      if (per) return (p[cell_z(g, i, j, kf)] - p[cell_z(g, i, j, kf - 1)]) / hz;
+      if (kf == 0 || kf == g.nz) {
+        const ZBoundary b = kf == 0 ? g.bottom : g.top;
+        if (b == ZBoundary::Outlet)
+          return kf == 0 ? p[g.cell(i, j, 0)] / (0.5 * hz) : -p[g.cell(i, j, g.nz - 1)] / (0.5 * hz);
+        if (g.nz < 2) return 0.0;
+        const int ki = kf == 0 ? 1 : g.nz - 1;  // adjacent interior face
+        return (p[g.cell(i, j, ki)] - p[g.cell(i, j, ki - 1)]) / hz;
+      }
+      return (p[g.cell(i, j, kf)] - p[g.cell(i, j, kf - 1)]) / hz;
+    };
+    const double gz = 0.5 * (face_grad(k) + face_grad(k + 1));
+    // mu lap(u) of the cell-centred velocity; z ends: no slip at walls / inlets, zero gradient at outlets.
+    auto lap = [&](const double* q) -> double {
+      double s = (q[xp] - 2.0 * q[c] + q[xm]) / (hx * hx) + (q[yp] - 2.0 * q[c] + q[ym]) / (hy * hy);
+      double up, dn;
+      if (per) {
+        up = q[cell_z(g, i, j, k + 1)];
+        dn = q[cell_z(g, i, j, k - 1)];
+      } else {
+        up = k + 1 < g.nz ? q[g.cell(i, j, k + 1)] : tangential_ghost(g.top, q[c]);
+        dn = k > 0 ? q[g.cell(i, j, k - 1)] : tangential_ghost(g.bottom, q[c]);
+      }
+      return s + (up - 2.0 * q[c] + dn) / (hz * hz);
+    };
+    gpx[c] = gx - mu * lap(cux);
+    gpy[c] = gy - mu * lap(cuy);
+    gpz[c] = gz - mu * lap(cuz);
   });
 }
 

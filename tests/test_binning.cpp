@@ -1,4 +1,4 @@
-// Binning, colour classes and the half neighbour list against O(N^2) brute force.
+// Binning and the half neighbour list against O(N^2) brute force.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -6,7 +6,7 @@
 #include <random>
 #include <set>
 
-#include "cakeflow/dem.hpp"
+#include "dem.hpp"
 
 using namespace cakeflow;
 
@@ -70,48 +70,15 @@ TEST(Binning, ParticlesAreSortedByBin)
     }
 }
 
-TEST(Binning, SameColourBlocksNeverShareAStencilParticle)
+TEST(Binning, PeriodicBinCountsAreMultiplesOfFour)
 {
-  // Any bin of one block and any bin of another block of the same colour must be >= 3 bins apart
-  // along some axis (with the periodic wrap), so the 27-bin stencils they write to are disjoint:
-  // the one-writer rule of the scatter kernels. Every non-empty bin is in exactly one block.
+  // Along periodic axes the bin count is a multiple of 4 or at most 3 (host/dem.cpp): the rule
+  // that fixes the bins, and with them the particle order.
   for (unsigned seed : {2u, 5u}) {
     DemSystem dem = random_system(400, seed);
     const auto& g = dem.grid();
     for (int d = 0; d < 2; ++d)
       if (g.n[d] >= 4) EXPECT_EQ(g.n[d] % 4, 0) << "periodic axis " << d;
-    const ColourView col = dem.colours();
-    // Bin storage index -> (i, j, k), inverting the Morton rank.
-    std::vector<std::array<int, 3>> where(g.ncell());
-    for (int k = 0; k < g.n[2]; ++k)
-      for (int j = 0; j < g.n[1]; ++j)
-        for (int i = 0; i < g.n[0]; ++i) where[g.bin(i, j, k)] = {i, j, k};
-    auto dist = [&](Index a, Index b, int d) {
-      const auto& ca = where[a];
-      const auto& cb = where[b];
-      int q = std::abs(ca[d] - cb[d]);
-      if (g.periodic[d]) q = std::min(q, g.n[d] - q);
-      return q;
-    };
-    long pairs = 0;
-    std::set<Index> seen;
-    for (int c = 0; c < col.n_colours; ++c)
-      for (Index u = col.start[c]; u < col.start[c + 1]; ++u) {
-        for (Index q = col.block_start[u]; q < col.block_start[u + 1]; ++q)
-          EXPECT_TRUE(seen.insert(col.cells[q]).second) << "bin in two blocks";
-        for (Index v = u + 1; v < col.start[c + 1]; ++v)
-          for (Index qa = col.block_start[u]; qa < col.block_start[u + 1]; ++qa)
-            for (Index qb = col.block_start[v]; qb < col.block_start[v + 1]; ++qb) {
-              const Index a = col.cells[qa], b = col.cells[qb];
-              const int far = std::max({dist(a, b, 0), dist(a, b, 1), dist(a, b, 2)});
-              EXPECT_GE(far, 3) << "bins " << a << " and " << b << " of colour " << c;
-              ++pairs;
-            }
-      }
-    EXPECT_GT(pairs, 0);
-    long nonempty = 0;
-    for (Index c = 0; c < g.ncell(); ++c) nonempty += dem.cell_start()[c + 1] > dem.cell_start()[c];
-    EXPECT_EQ(static_cast<long>(seen.size()), nonempty);
   }
 }
 

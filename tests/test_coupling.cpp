@@ -10,10 +10,10 @@
 #include <random>
 #include <vector>
 
-#include "../kernels/drag_law.hpp"
+#include "cakeflow/laws/drag.hpp"
 #include "cakeflow/coupling_kernels.hpp"
-#include "cakeflow/dem.hpp"
-#include "cakeflow/fluid.hpp"
+#include "dem.hpp"
+#include "fluid.hpp"
 #include "coupling.hpp"
 #include "run.hpp"
 
@@ -57,7 +57,7 @@ struct Bed {
 };
 
 struct Deposit {
-  std::vector<double> solid, big, mass, md;
+  std::vector<double> solid, mass, md;
   std::vector<Index> start, order;
 };
 
@@ -75,9 +75,9 @@ Deposit deposit(Bed& s, bool linear = false)
   d.start.assign(nc + 1, 0);
   d.order.assign(n, 0);
   kernels::counting_sort(cell.data(), n, nc, d.start.data(), d.order.data());
-  for (auto* v : {&d.solid, &d.big, &d.mass, &d.md}) v->assign(nc, 0.0);
-  kernels::deposit_volume(s.dem.particles.view(), s.g, {d.start.data(), d.order.data()}, 0, linear,
-                          d.solid.data(), d.big.data(), d.mass.data(), d.md.data());
+  for (auto* v : {&d.solid, &d.mass, &d.md}) v->assign(nc, 0.0);
+  kernels::deposit_volume(s.dem.particles.view(), s.g, {d.start.data(), d.order.data()}, linear,
+                          d.solid.data(), d.mass.data(), d.md.data());
   return d;
 }
 
@@ -91,21 +91,18 @@ TEST(Deposition, ConservesParticleVolumeIncludingPeriodicWrap)
  for (bool linear : {false, true}) {
   Bed s;
   const Deposit d = deposit(s, linear);
-  double vp = 0.0, vb = 0.0, vc = 0.0, vcb = 0.0, m = 0.0, mc = 0.0;
+  double vp = 0.0, vc = 0.0, m = 0.0, mc = 0.0;
   const auto& p = s.dem.particles;
   for (Index i = 0; i < p.size(); ++i) {
     const double v = 4.0 / 3.0 * kPi * std::pow(p.radius[i], 3);
     vp += v;
-    if (p.species[i] == 0) vb += v;
     m += p.mass[i];
   }
   for (Index c = 0; c < s.g.ncell(); ++c) {
     vc += d.solid[c];
-    vcb += d.big[c];
     mc += d.mass[c];
   }
   EXPECT_NEAR(vc / vp, 1.0, 1e-14);
-  EXPECT_NEAR(vcb / vb, 1.0, 1e-14);  // Eq. 2.72, big particles alone
   EXPECT_NEAR(mc / m, 1.0, 1e-14);
   // A straddling particle really is split: the cells of the x = 0 and x = L columns both hold parts.
   double left = 0.0, right = 0.0;
@@ -164,10 +161,10 @@ TEST(Deposition, ColouredScatterMatchesSerialSumOnAwkwardGrids)
     std::vector<double> got[2];
     for (int t = 0; t < 2; ++t) {
       omp_set_num_threads(t + 1);
-      std::vector<double> big(nc), mass(nc), md(nc);
+      std::vector<double> mass(nc), md(nc);
       got[t].assign(nc, -1.0);  // every cell must be written, touched or not
-      kernels::deposit_volume(p.view(), s.g, {start.data(), order.data()}, 0, false, got[t].data(),
-                              big.data(), mass.data(), md.data());
+      kernels::deposit_volume(p.view(), s.g, {start.data(), order.data()}, false, got[t].data(),
+                              mass.data(), md.data());
     }
     omp_set_num_threads(2);
     for (Index c = 0; c < nc; ++c) {
@@ -273,7 +270,7 @@ TEST(Coupling, FluidLosesWhatTheParticlesGain)
   DragParams dp;
   dp.rho = pr.rho;
   dp.mu = pr.mu;
-  Coupling c(s.dem, fluid, dp, 0);
+  Coupling c(s.dem, fluid, dp);
   c.deposit();
   double fluid_side[3] = {0, 0, 0};
   const double vc = s.g.volume();

@@ -7,8 +7,8 @@
 #include <cstdio>
 #include <vector>
 
-#include "cakeflow/fluid.hpp"
-#include "../kernels/drag_law.hpp"
+#include "fluid.hpp"
+#include "cakeflow/laws/drag.hpp"
 
 using namespace cakeflow;
 

@@ -10,7 +10,7 @@
 #include <random>
 #include <vector>
 
-#include "cakeflow/fluid.hpp"
+#include "fluid.hpp"
 #include "fluid_reference.hpp"
 
 using namespace cakeflow;

@@ -1,6 +1,6 @@
 // tests/test_lubrication.cpp -- the lubrication law of sec. 2.4.1 (Eqs. 2.34, 2.35, cut-off,
 // roughness, search sphere) and the Stokes-number restitution of sec. 3.2 (Eqs. 3.1, 3.2, 3.7),
-// kernels/lubrication_law.hpp.
+// cakeflow/laws/lubrication.hpp.
 //
 // The expected values are written out here from the equations, independently of the kernel:
 //   F = 6 pi mu R* v_n A(h),  A = R*/h - 0.2 ln(h/R*) - (1/21) ln(h/R*) + 0.24 h/R* + 1.048,
@@ -15,7 +15,7 @@
 #include <limits>
 #include <vector>
 
-#include "../kernels/lubrication_law.hpp"
+#include "cakeflow/laws/lubrication.hpp"
 
 namespace lub = cakeflow::lubrication;
 
@@ -30,9 +30,9 @@ constexpr double kMu = 1.2e-3;    // Pa s (ethanol)
 
 double sphere_mass(double r, double rho) { return rho * 4.0 / 3.0 * kPi * r * r * r; }
 
-lub::LubricationParams params(bool amplification)
+cakeflow::LubricationParams params(bool amplification)
 {
-  lub::LubricationParams p{kMu};
+  cakeflow::LubricationParams p{kMu};
   p.amplification = amplification;
   return p;  // cutoff 0.001, roughness 0.01, range 1 (x R_j): the reference's values
 }
@@ -222,7 +222,7 @@ TEST(Lubrication, MonotonicDecreasingInGap)
 }
 
 // Eq. 2.35 as printed has -(1/21) ln(h/R*); the series form is probably -(1/21)(h/R*) ln(h/R*)
-// (see kernels/lubrication_law.hpp). This bounds what the choice changes: < 0.06 % at the
+// (see cakeflow/laws/lubrication.hpp). This bounds what the choice changes: < 0.06 % at the
 // cut-off and < 1 % of A between the cut-off and the range for a sphere and a wall (1.8 % for
 // equal spheres). The test fails if the kernel stops following the printed form or if the bounds
 // quoted in the kernel's header are wrong.
@@ -322,7 +322,7 @@ struct State {
 };
 
 // One classical RK4 step of dh/dt = -v, m dv/dt = -F(h, v) with F = sphere_wall(...).
-State rk4_step(const State& s, double dt, double m, const lub::LubricationParams& p)
+State rk4_step(const State& s, double dt, double m, const cakeflow::LubricationParams& p)
 {
   auto deriv = [&](const State& q) {
     return State{-q.v, -lub::sphere_wall(kR, q.h, q.v, p) / m};
@@ -338,7 +338,7 @@ State rk4_step(const State& s, double dt, double m, const lub::LubricationParams
 // Time step: 1e-3 of the local viscous relaxation time m / c(h) and of the time to travel the
 // local length scale max(|h|, h_c) (the law changes on that scale; h_c keeps the step finite at
 // contact).
-double time_step(const State& s, double m, const lub::LubricationParams& p)
+double time_step(const State& s, double m, const cakeflow::LubricationParams& p)
 {
   const double h_c = p.cutoff * kR;
   const double c = lub::sphere_wall(kR, std::max(s.h, h_c), 1.0, p);  // c(h) at v_n = 1

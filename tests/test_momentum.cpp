@@ -1,7 +1,7 @@
 // tests/test_momentum.cpp -- conservation of linear momentum and thread-count independence in a
 // fully periodic, wall-free granular gas with friction and rolling friction (DESIGN sec. 3).
 //
-// Every pair force is evaluated once and applied as +f / -f (contact_law.hpp), so the pair terms
+// Every pair force is evaluated once and applied as +f / -f (cakeflow/laws/contact.hpp), so the pair terms
 // cancel exactly; what is left is round-off from the order in which each particle's contributions
 // are summed and from the velocity updates.
 #include <gtest/gtest.h>
@@ -262,7 +262,7 @@ long differing_components(const RunResult& a, const RunResult& b)
 }  // namespace
 
 // The contact pass works in fixed blocks of particles; pairs that cross a block boundary go
-// through the halo records (kernels/contact.cpp). With 64-particle blocks most pairs of the gas
+// through the halo records (kernels/contact_pass.cpp). With 64-particle blocks most pairs of the gas
 // cross one: momentum is still conserved to round-off, 1 and 2 threads agree bitwise, and over
 // the first 300 steps the run agrees with the one-block run to round-off (only the order of a
 // particle's force sum can differ, where it has several contacts at once; the gas is chaotic, so

@@ -14,6 +14,7 @@
 #include <sstream>
 #include <sys/wait.h>
 
+#include "cakeflow/laws/settling.hpp"
 #include "cli_support.hpp"
 #include "materials.hpp"
 #include "run.hpp"

@@ -17,7 +17,7 @@
 #include <gtest/gtest.h>
 #include <omp.h>
 
-#include "cakeflow/dem.hpp"
+#include "dem.hpp"
 #include "cakeflow/params.hpp"
 #include "case.hpp"
 #include "materials.hpp"

@@ -13,8 +13,8 @@
 #include <string>
 #include <vector>
 
-#include "cakeflow/fluid.hpp"
-#include "../kernels/drag_law.hpp"
+#include "fluid.hpp"
+#include "cakeflow/laws/drag.hpp"
 
 using namespace cakeflow;
 

@@ -20,7 +20,7 @@
 #include <string>
 #include <vector>
 
-#include "../kernels/drag_law.hpp"
+#include "cakeflow/laws/drag.hpp"
 #include "output.hpp"
 #include "plot.hpp"
 #include "run.hpp"
@@ -63,7 +63,7 @@ double terminal_of(F force, double d, double rho_p, double rho_f)
   return 0.5 * (lo + hi);
 }
 
-// The closure alone at eps = 1 (k V_p v, kernels/drag_law.hpp) and the standard drag curve
+// The closure alone at eps = 1 (k V_p v, cakeflow/laws/drag.hpp) and the standard drag curve
 // (Turton-Levenspiel 1986: C_D = 24/Re (1 + 0.173 Re^0.657) + 0.413 / (1 + 16300 Re^-1.09)).
 void print_isolated(double d, double rho_p, double rho_f, double mu)
 {

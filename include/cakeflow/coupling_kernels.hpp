@@ -1,12 +1,13 @@
 // cakeflow/coupling_kernels.hpp -- kernel entry points of the particle-fluid coupling:
-// void-fraction and drag deposition by the divided 29-point method (kernels/voidfraction.cpp,
-// sec. 2.6, Eqs. 2.71-2.73) and the fluid forces on the particles (kernels/drag.cpp, Eqs. 2.8-2.16,
+// void-fraction and drag deposition by the divided 29-point method and the sampling of the fluid
+// at the particles (kernels/voidfraction.cpp, sec. 2.6, Eqs. 2.71-2.73) and the fluid forces on the particles (kernels/drag.cpp, Eqs. 2.8-2.16,
 // 2.31). Deposition is a scatter over coloured blocks of cells: each particle adds its 29 points'
 // weights to the cells they fall in; blocks of one colour cannot write the same cell, so a colour
 // runs in parallel with no atomics, and every cell sums in a fixed order (colour, block, cell,
 // particle in cell order, point) for any number of threads.
 #pragma once
 
+#include "cakeflow/fluid_kernels.hpp"
 #include "cakeflow/grid.hpp"
 #include "cakeflow/particles.hpp"
 
@@ -62,7 +63,7 @@ struct DragParams {
   double ergun_a = 150.0, ergun_b = 1.75;
   double eps_min = 0.1;  // floor of the void fraction seen by a drag law
   // Wall hindrance of a sphere settling in a bounded column (drag.column_diameter > 0): the drag
-  // coefficient is multiplied by drag::wall_factor (kernels/drag_law.hpp, Francis 1933).
+  // coefficient is multiplied by drag::wall_factor (cakeflow/laws/drag.hpp, Francis 1933).
   double column_diameter = 0.0;  // m; 0: unbounded
   double wall_exponent = 4.0;    // Francis (1933) Stokes-regime exponent
   // Voidage exponent chi of Di Felice's eps^-chi (drag.voidage_exponent > 0 replaces his
@@ -72,15 +73,16 @@ struct DragParams {
 
 namespace kernels {
 
-// Eq. 2.71-2.73: solid volume per cell (all species, and the biggest species alone), the particle
-// mass and mass / d per cell (for <d>, Eqs. 2.15-2.16). Points outside the grid in z are counted in
+// Eq. 2.71-2.73: solid volume per cell (all species; the volume of the biggest species alone,
+// Eq. 2.72, is not formed: nothing reads it), the particle mass and mass / d per cell (for <d>,
+// Eqs. 2.15-2.16). Points outside the grid in z are counted in
 // the boundary cell (volume is conserved exactly); x and y wrap periodically.
 // linear = false: each of the 29 points goes to the cell it lies in (the reference's method);
 // linear = true: each point is shared between the 8 nearest cell centres with trilinear weights, so
 // eps changes continuously as particles move (no jumps of V_p / 29 when a point crosses a face,
 // which would demand a spurious fluid displacement through d eps/dt).
-void deposit_volume(const ParticleView& p, const FluidGrid& g, CellParticles s, int big_species,
-                    bool linear, double* solid, double* solid_big, double* mass, double* mass_over_d);
+void deposit_volume(const ParticleView& p, const FluidGrid& g, CellParticles s, bool linear,
+                    double* solid, double* mass, double* mass_over_d);
 // Eq. 2.75 hooks: sum over points of beta_p / 29 and beta_p v_p / 29 per cell [kg/s, kg m/s^2].
 void deposit_drag(const ParticleView& p, const ParticleFluidView& pf, const FluidGrid& g,
                   CellParticles s, bool linear, double* beta, double* beta_vx, double* beta_vy,
@@ -92,6 +94,12 @@ void sample_fluid(const ParticleView& p, const FluidGrid& g, bool linear, const 
                   const double* cuy, const double* cuz, const double* eps, const double* dmean,
                   const double* gpx, const double* gpy, const double* gpz,
                   const ParticleFluidView& pf);
+// Cell-centred fields for the particle coupling (kernels/voidfraction.cpp, beside the sampling
+// they feed): velocity (mean of the two faces) and grad p - mu lap(u) (the pressure gradient minus
+// the viscous stress divergence, Eqs. 2.8-2.9), from face gradients: an outlet face sees p = 0 half
+// a cell away; a wall or inlet face takes the gradient of the adjacent interior face.
+void cell_fields(const FluidView& f, const FluidProps& pr, double* cux, double* cuy, double* cuz,
+                 double* gpx, double* gpy, double* gpz);
 
 // --- drag.cpp ---------------------------------------------------------------------------------
 // The drag coefficient of every particle against the frozen fluid at its current velocity

@@ -1,4 +1,5 @@
-// cakeflow/fluid_kernels.hpp -- kernel entry points of the fluid phase (kernels/fluid.cpp).
+// cakeflow/fluid_kernels.hpp -- kernel entry points of the fluid phase (kernels/fluid_predictor.cpp,
+// fluid_poisson.cpp, fluid_multigrid.cpp, pressure_cg.cpp).
 //
 // Model A (sec. 2.3.1, DESIGN sec. 4), volume-averaged and incompressible:
 //   d(eps u)/dt + div(eps u u) = -eps grad p / rho + div(eps nu grad u) + S_pf / rho + eps g
@@ -37,7 +38,7 @@ struct StencilView {
 
 namespace kernels {
 
-// --- predictor, Eq. 2.75 split ---------------------------------------------------------------
+// --- predictor, Eq. 2.75 split (kernels/fluid_predictor.cpp) ----------------------------------
 // u*, v*, w* on every face that carries a momentum equation (interior and periodic faces);
 // boundary z-faces are set by fluid_boundary_faces afterwards.
 void fluid_predict(const FluidView& f, const FluidProps& pr, double dt, double* us, double* vs,
@@ -45,7 +46,7 @@ void fluid_predict(const FluidView& f, const FluidProps& pr, double dt, double* 
 // Boundary z-faces of w*: wall 0, inlet +-U/eps (superficial U), outlet zero-gradient.
 void fluid_boundary_faces(const FluidView& f, const FluidProps& pr, double* ws);
 
-// --- pressure equation -----------------------------------------------------------------------
+// --- pressure equation (kernels/fluid_poisson.cpp) -------------------------------------------
 // K = eps_f^2 dt / (rho eps_f + dt beta_f) on every face (0 on walls and inlets).
 void poisson_face_coefficients(const FluidView& f, const FluidProps& pr, double dt, double* kx,
                                double* ky, double* kz);
@@ -60,16 +61,12 @@ void projection_rhs(const FluidView& f, const double* us, const double* vs, cons
 // u = u* - (K_f / eps_f) grad p  (face writes its own velocity); p = 0 at outlet faces.
 void projection_correct(FluidView& f, const double* kx, const double* ky, const double* kz,
                         const double* us, const double* vs, const double* ws);
-// Cell-centred fields for the particle coupling: velocity (mean of the two faces) and
-// grad p - mu lap(u) (the pressure gradient minus the viscous stress divergence, Eqs. 2.8-2.9), from
-// face gradients: an outlet face sees p = 0 half a cell away; a wall or inlet face takes the
-// gradient of the adjacent interior face.
-void cell_fields(const FluidView& f, const FluidProps& pr, double* cux, double* cuy, double* cuz,
-                 double* gpx, double* gpy, double* gpz);
+// (The cell-centred fields the particles sample, cell_fields, are with the coupling kernels,
+// cakeflow/coupling_kernels.hpp.)
 // Net volume source per cell, div(eps u) + (eps - eps_old)/dt (diagnostic; cell writes its own).
 void continuity_residual(const FluidView& f, double dt, double* out);
 
-// --- matrix-free operator and CG vector kernels (deterministic block reductions) -----------------
+// --- matrix-free operator and CG vector kernels (deterministic block reductions; fluid_poisson.cpp)
 void stencil_apply(const StencilView& a, const double* x, double* y);
 // p_new = z + beta p_old; q = A p_new; block partials of p_new . q. (One pass: CG direction update
 // fused with the operator; p_old and p_new are different arrays.)
@@ -80,8 +77,6 @@ void cg_update(Index n, double alpha, const double* p, const double* q, double* 
                double* block_rr);
 // Block partials of a . b.
 void dot_blocks(Index n, const double* a, const double* b, double* block);
-// y = a x  (element-wise scale).
-void scale(Index n, const double* a, const double* x, double* y);
 // r = b - A x.
 void stencil_residual(const StencilView& a, const double* x, const double* b, double* r);
 
@@ -110,7 +105,7 @@ void cg_wavefront_start(const CgWavefront& cw, const double* x, const double* b,
 void cg_wavefront_sweep(const CgWavefront& cw, double alpha, double beta, bool fold_y,
                         double alpha_prev, int parity);
 
-// --- geometric multigrid (matrix-free, cell-centred) -----------------------------------------
+// --- geometric multigrid (matrix-free, cell-centred; kernels/fluid_multigrid.cpp) -------------
 // One red-black Gauss-Seidel half sweep over the cells of parity `colour` ((i + j + k) % 2).
 // Needs even cell counts along periodic axes.
 void smooth_rb(const StencilView& a, const double* b, double* x, int colour);

@@ -6,15 +6,13 @@
 
 #include "cakeflow/params.hpp"
 #include "cakeflow/coupling_kernels.hpp"
+#include "cakeflow/laws/lubrication.hpp"
 #include "cakeflow/particles.hpp"
 
 namespace cakeflow {
 
-// Uniform bin grid over the box. Bins are grouped into blocks of 2 x 2 x 2 bins, and blocks into
-// 8 colours by the parity of their block coordinates. A block writes only to its own bins and
-// their direct neighbours (the 27-bin stencil); two blocks of one colour are one whole block apart,
-// so their write sets never meet. Along periodic axes the bin count is a multiple of 4 (an even
-// number of blocks, so the parity survives the wrap) or at most 3 (at most two blocks).
+// Uniform bin grid over the box, at least one interaction range per bin. Along periodic axes the
+// bin count is a multiple of 4 or at most 3 (host/dem.cpp).
 struct BinGrid {
   double lo[3] = {0, 0, 0};
   double h[3] = {1, 1, 1};
@@ -26,10 +24,6 @@ struct BinGrid {
   const int* __restrict rank = nullptr;
   Index ncell() const { return static_cast<Index>(n[0]) * n[1] * n[2]; }
   int bin(int i, int j, int k) const { return rank[(static_cast<Index>(k) * n[1] + j) * n[0] + i]; }
-  static constexpr int kColours = 8;
-  // Block of a bin along one axis, and the colour of a block: parity of each block coordinate.
-  static int block(int i) { return i / 2; }
-  static int colour(int bi, int bj, int bk) { return (bi % 2) + 2 * (bj % 2) + 4 * (bk % 2); }
 };
 
 // Half neighbour list in CSR form: the partners of i are j[offset[i] .. offset[i+1]), each pair
@@ -38,18 +32,6 @@ struct NeighborView {
   Index n = 0;
   const Index* __restrict offset = nullptr;
   const Index* __restrict j = nullptr;
-};
-
-// Non-empty blocks grouped by colour: the blocks of colour c are start[c] .. start[c+1]; block t
-// holds the bins cells[block_start[t] .. block_start[t+1]), and the particles of bin b are
-// cell_start[b] .. cell_start[b+1] (particles are sorted by bin). No two blocks of one colour
-// reach a common particle, so the scatter of one colour never has two writers for one particle.
-struct ColourView {
-  int n_colours = BinGrid::kColours;
-  const Index* __restrict start = nullptr;        // n_colours + 1
-  const Index* __restrict block_start = nullptr;  // blocks + 1
-  const Index* __restrict cells = nullptr;
-  const Index* __restrict cell_start = nullptr;
 };
 
 namespace kernels {
@@ -68,7 +50,7 @@ void neighbor_count(const ParticleView& p, const Box& box, const BinGrid& g,
 void neighbor_fill(const ParticleView& p, const Box& box, const BinGrid& g, const Index* cell_start,
                    double skin, const Index* offset, Index* j_out);
 
-// --- contact.cpp -----------------------------------------------------------------------------
+// --- contact_pass.cpp, contact_list.cpp --------------------------------------------------------
 // The half neighbour list with its per-entry state, and the contact blocks.
 //
 // Entry k (owner i, partner j[k]) carries the pair's tangential displacement s[k] (Eq. 2.48) and
@@ -147,7 +129,7 @@ struct WallHistoryView {
 // block size: bitwise identical results for any thread count.
 void contact_forces(const ParticleView& p, const PairView& pv, const WallHistoryView& wh,
                     const Box& box, const WallSet& walls, const ContactTable& tab, double dt,
-                    const LubricationSet& lub, SplitUse split = {});
+                    const LubricationParams& lub, SplitUse split = {});
 // from_hot: the hot records are ahead of the SoA arrays (after contact_halo_step); x, v, w are
 // copied from them first. fluid (pointers set: a coupled run): the fluid force at the half-step
 // velocity (fluid_force) joins the contact force before the kick.
@@ -164,7 +146,7 @@ void hot_unpack(const ParticleView& p, const double* hot);
 // particle), and kick_drift_blocks measures displacements from there. `live`: the near arrays
 // hold the current state (written back to the entries first).
 void contact_near_list(const ParticleView& p, const PairView& pv, const Box& box,
-                       const LubricationSet& lub, double margin, bool live, double* x_ref,
+                       const LubricationParams& lub, double margin, bool live, double* x_ref,
                        double* y_ref, double* z_ref, SplitUse split = {});
 // Returns the near arrays' history and flags to their entries (one writer per block).
 void contact_near_writeback(const ParticleView& p, const PairView& pv, SplitUse split = {});

@@ -29,6 +29,7 @@
 #include <omp.h>
 
 #include "cakeflow/config.hpp"
+#include "cakeflow/loop_split.hpp"
 
 namespace cakeflow {
 
@@ -51,6 +52,55 @@ inline Index reduction_blocks(Index n) { return (n + kReductionBlock - 1) / kRed
 #define CAKEFLOW_KERNEL_BEGIN
 #define CAKEFLOW_KERNEL_END
 #endif
+
+// CAKEFLOW_SIMD_CLONES before a function that holds a SIMD loop: on x86-64 host builds GCC also
+// emits AVX2 and AVX-512 versions of it, chosen at load time by the CPU (wider SIMD lanes; the
+// files that use it are compiled without contraction, so every version rounds alike). Empty
+// elsewhere.
+#if !CAKEFLOW_OFFLOAD && defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define CAKEFLOW_SIMD_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+#else
+#define CAKEFLOW_SIMD_CLONES
+#endif
+
+// Streaming (non-temporal) stores of whole cache lines (x86 SSE2 host builds): a line that another
+// thread reads next is written without an ownership fetch (kernels/contact_pass.cpp's halo
+// records). CAKEFLOW_STREAM_STORES says whether stream_line stores non-temporally; the values
+// stored are the same either way.
+#if !CAKEFLOW_OFFLOAD && defined(__SSE2__)
+#include <emmintrin.h>
+#define CAKEFLOW_STREAM_STORES 1
+#else
+#define CAKEFLOW_STREAM_STORES 0
+#endif
+
+namespace cakeflow {
+
+CAKEFLOW_KERNEL_BEGIN
+// Stores v0 .. v7 to the 64-byte aligned line r (streamed where CAKEFLOW_STREAM_STORES).
+inline void stream_line(double* r, double v0, double v1, double v2, double v3, double v4,
+                        double v5, double v6, double v7)
+{
+#if CAKEFLOW_STREAM_STORES
+  _mm_stream_pd(r, _mm_set_pd(v1, v0));
+  _mm_stream_pd(r + 2, _mm_set_pd(v3, v2));
+  _mm_stream_pd(r + 4, _mm_set_pd(v5, v4));
+  _mm_stream_pd(r + 6, _mm_set_pd(v7, v6));
+#else
+  r[0] = v0; r[1] = v1; r[2] = v2; r[3] = v3;
+  r[4] = v4; r[5] = v5; r[6] = v6; r[7] = v7;
+#endif
+}
+// Makes the streamed stores of this thread visible before what follows (a no-op without them).
+inline void stream_fence()
+{
+#if CAKEFLOW_STREAM_STORES
+  _mm_sfence();
+#endif
+}
+CAKEFLOW_KERNEL_END
+
+}  // namespace cakeflow
 
 namespace cakeflow::device {
 
@@ -164,167 +214,6 @@ inline T* device_ptr(T* p)
 
 namespace cakeflow {
 
-// A static schedule shared by the hot loops of a DEM step and balanced by their measured cost.
-// The loops run over the same blocks (the contact blocks), and thread t runs the contiguous
-// blocks [at[t], at[t+1]) in each of them, so a particle's data stays in one core's cache from
-// pass to pass. Each timed loop ("phase") records the time of every block; once per step the
-// boundaries move to where the smoothed times predict the shortest step.
-//
-// Why measured and not counted: the cost of a block is uneven (the owner of a pair does its work,
-// so early contact blocks write the halo records that later particles read, and a block whose
-// pairs reach another thread's particles pays for the cache lines that cross) and the cores need
-// not be equally fast (a hybrid laptop CPU, a VM core that shares its physical core). Which
-// thread runs a block never changes what the block computes, so results stay bitwise identical
-// for any thread count and any split.
-struct LoopSplit {
-  static constexpr int kMaxThreads = 64;
-  static constexpr int kMaxPhases = 4;
-  // The boundaries move only when that shortens the predicted step by more than this fraction:
-  // the measured times jitter by a few per cent, and a split that follows the jitter costs more
-  // than it gains.
-  static constexpr double kHysteresis = 0.02;
-  // Weight of the newest step in the smoothed costs (about ten steps remembered).
-  static constexpr double kWeight = 0.1;
-
-  // Sets the number of blocks and of timed phases (host, outside kernels: the only allocation);
-  // equal ranges to begin with.
-  void prepare(Index n_blocks, int n_phases)
-  {
-    if (n_blocks == n && n_phases == phases) return;
-    n = n_blocks;
-    phases = n_phases < kMaxPhases ? n_phases : kMaxPhases;
-    cost.assign(static_cast<std::size_t>(phases * n), 0.0);
-    last.assign(static_cast<std::size_t>(phases * n), 0.0);
-    prefix.assign(static_cast<std::size_t>(phases * (n + 1)), 0.0);
-    for (int q = 0; q < kMaxPhases; ++q) {
-      weight[q] = 0.0;
-      ran[q] = seen[q] = false;
-    }
-    threads = 0;
-  }
-  bool ready(Index n_iter) const { return n_iter == n && n > 0; }
-
-  // Equal ranges for a new thread count; the learned boundaries otherwise.
-  void fit(int nthreads)
-  {
-    if (nthreads == threads) return;
-    threads = nthreads;
-    for (int t = 0; t <= threads; ++t) at[t] = n * t / threads;
-  }
-
-  // Once per step (host): fold the phases' block times into the smoothed costs, then move the
-  // boundaries if the best split found predicts a step shorter by more than kHysteresis.
-  void rebalance()
-  {
-    if (threads < 2 || n <= 0) return;
-    bool any = false;
-    for (int q = 0; q < phases; ++q) {
-      // How often the phase runs per step (the last step of a batch has no fused pass).
-      weight[q] = seen[q] ? (1.0 - kWeight) * weight[q] + (ran[q] ? kWeight : 0.0) : (ran[q] ? 1.0 : 0.0);
-      if (!ran[q]) continue;
-      const double w = seen[q] ? kWeight : 1.0;
-      double* c = cost.data() + q * n;
-      double* l = last.data() + q * n;
-      for (Index i = 0; i < n; ++i) {
-        c[i] = (1.0 - w) * c[i] + w * l[i];
-        l[i] = 0.0;
-      }
-      seen[q] = true;
-      ran[q] = false;
-      any = true;
-    }
-    if (!any) return;
-    for (int q = 0; q < phases; ++q) {
-      double* pre = prefix.data() + q * (n + 1);
-      const double* c = cost.data() + q * n;
-      pre[0] = 0.0;
-      for (Index i = 0; i < n; ++i) pre[i + 1] = pre[i] + c[i];
-    }
-    Index best[kMaxThreads + 1];
-    balanced(best);
-    double f_best = predicted(best);
-    // Few threads: improve each boundary in turn by a scan between its neighbours (the phases
-    // need not be skewed the same way, which the summed-cost split above cannot see).
-    if (threads <= 8) {
-      Index cand[kMaxThreads + 1];
-      for (int t = 0; t <= threads; ++t) cand[t] = at[t];
-      for (int k = 1; k < threads; ++k) {
-        Index keep = cand[k];
-        double f_keep = predicted(cand);
-        for (Index b = cand[k - 1]; b <= cand[k + 1]; ++b) {
-          cand[k] = b;
-          const double f = predicted(cand);
-          if (f < f_keep) {
-            f_keep = f;
-            keep = b;
-          }
-        }
-        cand[k] = keep;
-      }
-      const double f_cand = predicted(cand);
-      if (f_cand < f_best) {
-        f_best = f_cand;
-        for (int t = 0; t <= threads; ++t) best[t] = cand[t];
-      }
-    }
-    if (f_best < (1.0 - kHysteresis) * predicted(at))
-      for (int t = 1; t < threads; ++t) at[t] = best[t];
-  }
-
-  // Predicted step time of a split: per phase, its longest range, weighted by how often it runs.
-  double predicted(const Index* b) const
-  {
-    double f = 0.0;
-    for (int q = 0; q < phases; ++q) {
-      const double* pre = prefix.data() + q * (n + 1);
-      double m = 0.0;
-      for (int t = 0; t < threads; ++t) {
-        const double r = pre[b[t + 1]] - pre[b[t]];
-        m = r > m ? r : m;
-      }
-      f += weight[q] * m;
-    }
-    return f;
-  }
-
-  // Boundary k where the weighted summed cost is nearest k / threads of its total.
-  void balanced(Index* b) const
-  {
-    b[0] = 0;
-    b[threads] = n;
-    auto sum = [&](Index i) {
-      double s = 0.0;
-      for (int q = 0; q < phases; ++q) s += weight[q] * prefix[q * (n + 1) + i];
-      return s;
-    };
-    const double total = sum(n);
-    Index i = 0;
-    for (int k = 1; k < threads; ++k) {
-      const double target = total * k / threads;
-      while (i < n && sum(i + 1) <= target) ++i;
-      // Blocks [0, i) lie below the target; block i crosses it: end before or after it.
-      b[k] = i + ((i < n && sum(i + 1) - target < target - sum(i)) ? 1 : 0);
-      if (b[k] < b[k - 1]) b[k] = b[k - 1];
-    }
-  }
-
-  Index n = -1;     // blocks
-  int phases = 0;   // timed loops per step
-  int threads = 0;  // threads the boundaries are for
-  Index at[kMaxThreads + 1] = {};
-  double weight[kMaxPhases] = {};
-  bool ran[kMaxPhases] = {}, seen[kMaxPhases] = {};
-  std::vector<double> cost;    // smoothed seconds per block, [phase * n + block]
-  std::vector<double> last;    // this step's seconds per block (written by the threads)
-  std::vector<double> prefix;  // prefix sums of cost, [phase * (n + 1) + block]
-};
-
-// Which split a loop follows, and as which timed phase (-1: follows the boundaries, untimed).
-struct SplitUse {
-  LoopSplit* split = nullptr;
-  int phase = -1;
-};
-
 // The one loop of every kernel (see the top of this file). `body(i)` must only write data that
 // index i owns. With a LoopSplit prepared for n blocks, the host threads run its ranges (and time
 // the blocks, for a phase >= 0); otherwise schedule(static).
@@ -380,7 +269,7 @@ inline void parallel_for(Index n, SplitUse use, Body body)
 // The blocks [lo, hi) that the calling host thread runs in a parallel_for with this split (call
 // inside the loop body); [0, n) when one thread or the device runs them all, or when the ranges
 // are not fixed per thread (no split, a smaller team). Lets a kernel tell the data that another
-// thread reads next (kernels/contact.cpp) from the data it keeps; never changes what is computed.
+// thread reads next (kernels/contact_pass.cpp) from the data it keeps; never changes what is computed.
 inline void own_blocks(SplitUse use, Index n, Index& lo, Index& hi)
 {
   lo = 0;

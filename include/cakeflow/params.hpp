@@ -24,7 +24,7 @@ struct PairLaw {
   double k_n = 0.0;      // 4/3 E*                           (Eq. 2.39: f = k_n sqrt(R*) delta^3/2)
   double k_t = 0.0;      // 8 G*                             (Eq. 2.46: k = k_t sqrt(R* delta))
   double c_n = 0.0;      // -2 sqrt(5/6) beta sqrt(2 E*)     (Eq. 2.43: gamma = c_n sqrt(m*) (R* delta)^1/4)
-  double c_t = 0.0;      // -2 sqrt(5/6) beta sqrt(8 G*)     (Eq. 2.49, with G*: see contact_law.hpp)
+  double c_t = 0.0;      // -2 sqrt(5/6) beta sqrt(8 G*)     (Eq. 2.49, with G*: see laws/contact.hpp)
   double f_adh = 0.0;    // 3/2 pi W_a                       (Eq. 2.54: F_JKR = f_adh R*)
 };
 
@@ -43,16 +43,8 @@ struct WallSet {
   int material[kMaxWalls];  // index into ContactTable (>= number of particle species)
 };
 
-// Lubrication between surfaces in a liquid (Eqs. 2.34-2.35, kernels/lubrication_law.hpp): active for
-// gaps below range x R_j, held constant below cutoff x R_j, ending at an overlap of roughness x R_j.
-struct LubricationSet {
-  int enabled = 0;
-  double mu = 0.0;          // fluid viscosity [Pa s]
-  double cutoff = 0.001;    // x R_j
-  double roughness = 0.01;  // x R_j
-  double range = 1.0;       // x R_j
-  int amplification = 1;    // Eq. 2.35 (1) or the classical R*/h (0)
-};
+// Lubrication between surfaces in a liquid (Eqs. 2.34-2.35): LubricationParams, with its law in
+// cakeflow/laws/lubrication.hpp.
 
 // Simulation box; periodic axes wrap positions and use the minimum image for pair distances.
 struct Box {

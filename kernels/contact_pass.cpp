@@ -1,4 +1,5 @@
-// kernels/contact.cpp -- particle-particle and particle-wall contact forces (sec. 2.4.2).
+// kernels/contact_pass.cpp -- the contact passes: particle-particle and particle-wall contact
+// forces (sec. 2.4.2) and Newton's third law for the cross-block pairs.
 //
 // Two passes over the half neighbour list (each pair listed once, under its lower-id owner):
 //   contact_forces  one writer per block of `pv.block` consecutive particles. The block checks the
@@ -12,31 +13,25 @@
 //   contact_halo    one writer per particle: j adds -f (and the torque) of the halo records where
 //                   it is the partner that carry this pass's stamp, and optionally the closing
 //                   half-kick.
-// contact_near_list (re)makes each block's near list: the entries within a margin of touching,
-// copied (owner, partner, history, flag, halo slot) into compact arrays that pass 1 streams in
-// order; contact_near_writeback returns the state to the entries before a rebuild or a pack.
+// The near list the first pass streams, and the list's state across rebuilds, are made in
+// kernels/contact_list.cpp.
 // No atomics, no colours, no barriers inside a pass; the order of every sum is fixed by the lists
 // and the block size, never by the thread count.
+//
+// Halo records that another host thread reads next are written with streaming stores
+// (stream_line, cakeflow/parallel.hpp): a full cache line each, so the writer needs no ownership
+// fetch of a line that the other core holds from the last step, and the reader's sequential pass
+// fetches it from memory. On the AMD EPYC VM of docs/performance.md that took about 40 us a step
+// off thread 0's contact pass at 12,000 spheres. The values, and so the results, are the same as
+// with plain stores.
 #include <cmath>
 #include <cstdint>
 
 #include "cakeflow/kernels.hpp"
-#include "contact_law.hpp"
-#include "geometry.hpp"
+#include "cakeflow/laws/contact.hpp"
+#include "cakeflow/laws/lubrication.hpp"
+#include "contact_pairs.hpp"
 #include "halo.hpp"
-#include "lubrication_law.hpp"
-
-// Halo records that another host thread reads next are written with streaming stores (x86 SSE2):
-// a full cache line each, so the writer needs no ownership fetch of a line that the other core
-// holds from the last step, and the reader's sequential pass fetches it from memory. On the AMD
-// EPYC VM of docs/performance.md that took about 40 us a step off thread 0's contact pass at
-// 12,000 spheres. The values, and so the results, are the same as with plain stores.
-#if !CAKEFLOW_OFFLOAD && defined(__SSE2__)
-#include <emmintrin.h>
-#define CAKEFLOW_STREAM_HALO 1
-#else
-#define CAKEFLOW_STREAM_HALO 0
-#endif
 
 namespace cakeflow::kernels {
 
@@ -44,39 +39,12 @@ CAKEFLOW_KERNEL_BEGIN
 namespace {
 
 // Pairs per run: long enough for SIMD lanes and to amortize the call, short enough that a run
-// (about 17 kB) stays in L1. Entries per distance-check segment likewise. A device thread keeps
-// much shorter ones on its stack.
+// (about 17 kB) stays in L1. A device thread keeps a much shorter one on its stack.
 #if CAKEFLOW_OFFLOAD
 constexpr int kRun = 8;
-constexpr int kSegment = 8;
 #else
 constexpr int kRun = 128;
-constexpr int kSegment = 256;
 #endif
-
-#if !CAKEFLOW_OFFLOAD && defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define CAKEFLOW_SIMD_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
-#else
-#define CAKEFLOW_SIMD_CLONES
-#endif
-
-// Minimum image along the three axes with the box constants in registers (geometry.hpp's rule:
-// one conditional shift, odd in d, so a pair's difference is exactly minus its reverse). A wall
-// axis gets an infinite half-length, so the same selects leave d unchanged there.
-struct Wrap {
-  double len[3], half[3];
-  explicit Wrap(const Box& box)
-  {
-    for (int a = 0; a < 3; ++a) {
-      len[a] = box.len[a];
-      half[a] = box.periodic[a] ? 0.5 * box.len[a] : __builtin_inf();
-    }
-  }
-  double operator()(double d, int a) const
-  {
-    return d > half[a] ? d - len[a] : (d < -half[a] ? d + len[a] : d);
-  }
-};
 
 // A run of interacting pairs of one block: their entries, and what the law made of them (owner,
 // partner, force on the owner, torques on owner and partner, new tangential history).
@@ -87,30 +55,6 @@ struct Chunk {
   double tbx[kRun], tby[kRun], tbz[kRun];
   double sx[kRun], sy[kRun], sz[kRun];
 };
-
-// The particle state a pair reads, as plain pointers in registers (copied from the views once
-// per loop, so the stores of a loop body cannot make the compiler reload them).
-struct State {
-  const double* hot;
-  const std::int32_t *owner, *partner;
-  Wrap wrap;
-  State(const ParticleView&, const PairView& pv, const Wrap& w)
-      : hot(pv.hot), owner(pv.owner), partner(pv.partner), wrap(w)
-  {
-  }
-  // Field f of particle i's hot record.
-  double at(int i, int f) const { return hot[kHotRecord * static_cast<Index>(i) + f]; }
-};
-
-// Minimum-image separation d = x_i - x_j of a pair and the radii.
-struct Separation {
-  double dx, dy, dz, ri, rj;
-};
-__attribute__((always_inline)) inline Separation separation(const State& st, int i, int j)
-{
-  return {st.wrap(st.at(i, kHotX) - st.at(j, kHotX), 0), st.wrap(st.at(i, kHotY) - st.at(j, kHotY), 1),
-          st.wrap(st.at(i, kHotZ) - st.at(j, kHotZ), 2), st.at(i, kHotR), st.at(j, kHotR)};
-}
 
 // Distance check (Eq. 2.36: delta > 0; in a liquid also the lubrication range of Eq. 2.34) of
 // the near pairs (is[s], js[s]), s in [0, len): t[s] = 1 when the pair interacts. One flat loop
@@ -130,22 +74,6 @@ CAKEFLOW_SIMD_CLONES void interacting(const ParticleView& p, const PairView& pv,
     int on = r2 < rsum * rsum;
     if (Lube) on |= std::sqrt(r2) - rsum < range * (d.ri < d.rj ? d.ri : d.rj);
     t[s] = on;
-  }
-}
-
-// The near test of the entries [e, e + len): t[s] = 1 when entry e + s is within `margin` of
-// interacting (gap < margin, plus the lubrication range in a liquid). Squared distances: a
-// conservative superset test needs no square root.
-template <bool Lube>
-CAKEFLOW_SIMD_CLONES void near(const ParticleView& p, const PairView& pv, const Wrap& wrap,
-                               double range, double margin, Index e, int len, int* __restrict t)
-{
-  const State st(p, pv, wrap);
-#pragma omp simd
-  for (int s = 0; s < len; ++s) {
-    const Separation d = separation(st, st.owner[e + s], st.partner[e + s]);
-    const double reach = d.ri + d.rj + margin + (Lube ? range * (d.ri < d.rj ? d.ri : d.rj) : 0.0);
-    t[s] = d.dx * d.dx + d.dy * d.dy + d.dz * d.dz < reach * reach;
   }
 }
 
@@ -239,7 +167,7 @@ CAKEFLOW_SIMD_CLONES void law_run(const ParticleView& p, const PairView& pv, con
 // no torque, no history). Scalar: liquid runs are dominated by the fluid, not by this loop.
 void law_run_lubricated(const ParticleView& p, const PairView& pv, const Wrap& wrap,
                         const ContactTable& tab, double dt,
-                        const lubrication::LubricationParams& lp, Chunk& c, int cnt)
+                        const LubricationParams& lp, Chunk& c, int cnt)
 {
   const State st(p, pv, wrap);
   for (int m = 0; m < cnt; ++m) {
@@ -265,11 +193,9 @@ void law_run_lubricated(const ParticleView& p, const PairView& pv, const Wrap& w
 // the partner is outside this thread's particles [own_lo, own_hi)).
 inline void flush_run(const ParticleView& p, const PairView& pv, const Wrap& wrap,
                       const ContactTable& tab, double dt, bool lube,
-                      const lubrication::LubricationParams& lp, Chunk& __restrict c, int cnt,
+                      const LubricationParams& lp, Chunk& __restrict c, int cnt,
                       Index own_lo, Index own_hi)
 {
-  (void)own_lo;
-  (void)own_hi;
   if (cnt == 0) return;
   if (lube) law_run_lubricated(p, pv, wrap, tab, dt, lp, c, cnt);
   else law_run(p, pv, wrap, tab, dt, c, cnt);
@@ -305,15 +231,11 @@ inline void flush_run(const ParticleView& p, const PairView& pv, const Wrap& wra
       tx[j] += c.tbx[m]; ty[j] += c.tby[m]; tz[j] += c.tbz[m];
     } else {
       double* __restrict r = halo_rec + static_cast<Index>(h) * kHaloRecord;
-#if CAKEFLOW_STREAM_HALO
-      if (j < own_lo || j >= own_hi) {  // another thread reads it: stream, no ownership fetch
-        _mm_stream_pd(r, _mm_set_pd(c.fy[m], c.fx[m]));
-        _mm_stream_pd(r + 2, _mm_set_pd(c.tbx[m], c.fz[m]));
-        _mm_stream_pd(r + 4, _mm_set_pd(c.tbz[m], c.tby[m]));
-        _mm_stream_pd(r + 6, _mm_set_pd(0.0, stamp));
+      if (CAKEFLOW_STREAM_STORES && (j < own_lo || j >= own_hi)) {
+        // another thread reads it: stream, no ownership fetch
+        stream_line(r, c.fx[m], c.fy[m], c.fz[m], c.tbx[m], c.tby[m], c.tbz[m], stamp, 0.0);
         continue;
       }
-#endif
       r[0] = c.fx[m]; r[1] = c.fy[m]; r[2] = c.fz[m];
       r[3] = c.tbx[m]; r[4] = c.tby[m]; r[5] = c.tbz[m];
       r[6] = stamp;
@@ -326,7 +248,7 @@ inline void flush_run(const ParticleView& p, const PairView& pv, const Wrap& wra
 // R* = R_i, m* = m_i; in a liquid Eq. 2.34 sphere-wall before and through the roughness overlap.
 inline void wall_forces(const ParticleView& p, const PairView& pv, const WallHistoryView& wh, const WallSet& walls,
                         const ContactTable& tab, double dt, bool lube,
-                        const lubrication::LubricationParams& lp, Index i)
+                        const LubricationParams& lp, Index i)
 {
   double fxi = 0, fyi = 0, fzi = 0, txi = 0, tyi = 0, tzi = 0;
   const double* __restrict hr = pv.hot + kHotRecord * i;
@@ -368,17 +290,12 @@ CAKEFLOW_KERNEL_END
 
 void contact_forces(const ParticleView& p, const PairView& pv, const WallHistoryView& wh,
                     const Box& box, const WallSet& walls, const ContactTable& tab, double dt,
-                    const LubricationSet& lub, SplitUse split)
+                    const LubricationParams& lub, SplitUse split)
 {
   const Index n = p.n;
   const Index bs = pv.block;
-  lubrication::LubricationParams lp;
-  lp.mu = lub.mu;
-  lp.cutoff = lub.cutoff;
-  lp.roughness = lub.roughness;
-  lp.range = lub.range;
-  lp.amplification = lub.amplification != 0;
-  const bool lube = lub.enabled != 0;
+  const LubricationParams lp = lub;
+  const bool lube = lub.enabled;
   const Wrap wrap(box);
   const Index nblocks = (n + bs - 1) / bs;
   parallel_for(nblocks, split, [=](Index b) {
@@ -416,91 +333,7 @@ void contact_forces(const ParticleView& p, const PairView& pv, const WallHistory
       }
     }
     flush_run(p, pv, wrap, tab, dt, lube, lp, c, cnt, own_lo, own_hi);
-#if CAKEFLOW_STREAM_HALO
-    _mm_sfence();  // the streamed records are visible before the pass ends
-#endif
-  });
-}
-
-void contact_near_list(const ParticleView& p, const PairView& pv, const Box& box,
-                       const LubricationSet& lub, double margin, bool live, double* x_ref,
-                       double* y_ref, double* z_ref, SplitUse split)
-{
-  const Index n = p.n;
-  const Index bs = pv.block;
-  const bool lube = lub.enabled != 0;
-  const double range = lub.range;
-  const Wrap wrap(box);
-  if (live) contact_near_writeback(p, pv, split);
-  parallel_for((n + bs - 1) / bs, split, [=](Index b) {
-    const Index i0 = b * bs, i1 = i0 + bs < n ? i0 + bs : n;
-    const Index base = pv.offset[i0];
-    std::int32_t* __restrict out = pv.near + base;
-    std::int32_t* __restrict out_i = pv.near_i + base;
-    std::int32_t* __restrict out_j = pv.near_j + base;
-    double* __restrict out_sx = pv.nsx + base;
-    double* __restrict out_sy = pv.nsy + base;
-    double* __restrict out_sz = pv.nsz + base;
-    std::uint8_t* __restrict out_touch = pv.ntouch + base;
-    std::int32_t* __restrict out_halo = pv.nhalo + base;
-    std::uint8_t* __restrict touch = pv.touch;
-    Index m = 0;
-    int t[kSegment];
-    for (Index e = base, e1 = pv.offset[i1]; e < e1; e += kSegment) {
-      const int len = e1 - e < kSegment ? static_cast<int>(e1 - e) : kSegment;
-      if (lube) near<true>(p, pv, wrap, range, margin, e, len, t);
-      else near<false>(p, pv, wrap, range, margin, e, len, t);
-      for (int s = 0; s < len; ++s) {
-        const Index k = e + s;
-        // Beyond the margin now: not interacting, and no history to keep.
-        if (!t[s] && touch[k]) {
-          touch[k] = 0;
-          pv.sx[k] = pv.sy[k] = pv.sz[k] = 0.0;
-        }
-        out[m] = static_cast<std::int32_t>(k);
-        out_i[m] = pv.owner[k];
-        out_j[m] = pv.partner[k];
-        out_sx[m] = pv.sx[k];
-        out_sy[m] = pv.sy[k];
-        out_sz[m] = pv.sz[k];
-        out_touch[m] = touch[k];
-        out_halo[m] = pv.halo_pos[k];
-        m += t[s];
-      }
-    }
-    pv.near_n[b] = static_cast<std::int32_t>(m);
-    // The positions the list was made at: displacements are measured from here.
-    for (Index i = i0; i < i1; ++i) {
-      x_ref[i] = pv.hot[kHotRecord * i + kHotX];
-      y_ref[i] = pv.hot[kHotRecord * i + kHotY];
-      z_ref[i] = pv.hot[kHotRecord * i + kHotZ];
-    }
-  });
-}
-
-void hot_unpack(const ParticleView& p, const double* hot)
-{
-  parallel_for(p.n, [=](Index i) {
-    const double* __restrict r = hot + kHotRecord * i;
-    p.x[i] = r[kHotX]; p.y[i] = r[kHotY]; p.z[i] = r[kHotZ];
-    p.vx[i] = r[kHotVx]; p.vy[i] = r[kHotVy]; p.vz[i] = r[kHotVz];
-    p.wx[i] = r[kHotWx]; p.wy[i] = r[kHotWy]; p.wz[i] = r[kHotWz];
-  });
-}
-
-void contact_near_writeback(const ParticleView& p, const PairView& pv, SplitUse split)
-{
-  const Index n = p.n;
-  const Index bs = pv.block;
-  parallel_for((n + bs - 1) / bs, split, [=](Index b) {
-    const Index base = pv.offset[b * bs];
-    for (Index q = base, q1 = base + pv.near_n[b]; q < q1; ++q) {
-      const Index k = pv.near[q];
-      pv.sx[k] = pv.nsx[q];
-      pv.sy[k] = pv.nsy[q];
-      pv.sz[k] = pv.nsz[q];
-      pv.touch[k] = pv.ntouch[q];
-    }
+    stream_fence();  // the streamed records are visible before the pass ends
   });
 }
 
@@ -536,116 +369,6 @@ void contact_halo(const ParticleView& p, const PairView& pv, double kick_dt, dou
       p.wy[i] += kick_dt * ty * ii;
       p.wz[i] += kick_dt * tz * ii;
     }
-  });
-}
-
-void hot_pack(const ParticleView& p, double* hot)
-{
-  parallel_for(p.n, [=](Index i) {
-    double* __restrict r = hot + kHotRecord * i;
-    r[kHotX] = p.x[i]; r[kHotY] = p.y[i]; r[kHotZ] = p.z[i]; r[kHotR] = p.radius[i];
-    r[kHotVx] = p.vx[i]; r[kHotVy] = p.vy[i]; r[kHotVz] = p.vz[i]; r[kHotM] = p.mass[i];
-    r[kHotWx] = p.wx[i]; r[kHotWy] = p.wy[i]; r[kHotWz] = p.wz[i]; r[11] = 0.0;
-  });
-}
-
-void history_pack(const ParticleView& p, const PairView& pv, const WallHistoryView& wh, int n_walls,
-                  const SlotView& slots)
-{
-  const Index n = p.n;
-  parallel_for(n, [=](Index i) {
-    int m = 0;
-    const Index base = i * slots.cap;
-    auto keep = [&](Id partner, double sx, double sy, double sz) {
-      if (sx == 0.0 && sy == 0.0 && sz == 0.0) return;  // no contact (or one without history yet)
-      if (m == slots.cap) {
-        slots.overflow[i] = 1;
-        return;
-      }
-      slots.id[base + m] = partner;
-      slots.sx[base + m] = sx;
-      slots.sy[base + m] = sy;
-      slots.sz[base + m] = sz;
-      ++m;
-    };
-    for (Index k = pv.offset[i]; k < pv.offset[i + 1]; ++k) keep(p.id[pv.j[k]], pv.sx[k], pv.sy[k], pv.sz[k]);
-    for (int w = 0; w < n_walls; ++w) {
-      const Index s = w * wh.stride + i;
-      keep(wall_partner_id(w), wh.sx[s], wh.sy[s], wh.sz[s]);
-    }
-    slots.n[i] = m;
-  });
-}
-
-void history_unpack(const ParticleView& p, const PairView& pv, const WallHistoryView& wh,
-                    int n_walls, const SlotView& slots)
-{
-  const Index n = p.n;
-  parallel_for(n, [=](Index i) {
-    const Index base = i * slots.cap;
-    const int m = slots.n[i];
-    auto find = [&](Id partner, double& sx, double& sy, double& sz) {
-      sx = sy = sz = 0.0;
-      for (int s = 0; s < m; ++s)
-        if (slots.id[base + s] == partner) {
-          sx = slots.sx[base + s];
-          sy = slots.sy[base + s];
-          sz = slots.sz[base + s];
-          return;
-        }
-    };
-    // Every entry starts as "touching", so the first force pass clears the history of the
-    // entries that are not (their partner ids can repeat a slot's only by a stale match).
-    for (Index k = pv.offset[i]; k < pv.offset[i + 1]; ++k) {
-      find(p.id[pv.j[k]], pv.sx[k], pv.sy[k], pv.sz[k]);
-      pv.touch[k] = 1;
-    }
-    for (int w = 0; w < kMaxWalls; ++w) {
-      const Index s = w * wh.stride + i;
-      if (w < n_walls) find(wall_partner_id(w), wh.sx[s], wh.sy[s], wh.sz[s]);
-      else wh.sx[s] = wh.sy[s] = wh.sz[s] = 0.0;
-    }
-  });
-}
-
-void contact_stats(const ParticleView& p, const PairView& pv, const Box& box, const WallSet& walls,
-                   int* coordination, double* max_overlap_ratio)
-{
-  const Index n = p.n;
-  parallel_for(n, [=](Index i) {
-    int c = 0;
-    double worst = 0.0;
-    const double ri = p.radius[i];
-    auto pair = [&](Index j) {
-      const double dx = min_image(p.x[i] - p.x[j], box, 0);
-      const double dy = min_image(p.y[i] - p.y[j], box, 1);
-      const double dz = min_image(p.z[i] - p.z[j], box, 2);
-      const double delta = ri + p.radius[j] - std::sqrt(dx * dx + dy * dy + dz * dz);
-      if (delta <= 0.0) return;
-      ++c;
-      const double ratio = delta / (2.0 * (ri < p.radius[j] ? ri : p.radius[j]));
-      worst = ratio > worst ? ratio : worst;
-    };
-    for (Index k = pv.offset[i]; k < pv.offset[i + 1]; ++k) pair(pv.j[k]);
-    for (Index m = pv.rev_offset[i]; m < pv.rev_offset[i + 1]; ++m) {
-      // The owner of entry k: the particle whose range of the list contains k.
-      const Index k = pv.rev_k[m];
-      Index lo = 0, hi = n;  // offset[lo] <= k < offset[hi]
-      while (hi - lo > 1) {
-        const Index mid = (lo + hi) / 2;
-        if (pv.offset[mid] <= k) lo = mid;
-        else hi = mid;
-      }
-      pair(lo);
-    }
-    for (int w = 0; w < walls.n; ++w) {
-      const double dist = (p.x[i] - walls.ox[w]) * walls.nx[w] + (p.y[i] - walls.oy[w]) * walls.ny[w] +
-                          (p.z[i] - walls.oz[w]) * walls.nz[w];
-      const double ratio = (ri - dist) / (2.0 * ri);
-      worst = ratio > worst ? ratio : worst;
-    }
-    coordination[i] = c;
-    max_overlap_ratio[i] = worst;
   });
 }
 

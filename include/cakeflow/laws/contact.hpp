@@ -1,4 +1,4 @@
-// kernels/contact_law.hpp -- the Hertz-Mindlin contact law of one pair, stateless (sec. 2.4.2).
+// cakeflow/laws/contact.hpp -- the Hertz-Mindlin contact law of one pair, stateless (sec. 2.4.2).
 //
 // Orientation: the pair is (a, b), `n` is the unit normal from b to a (Eq. 2.42, erratum: a
 // difference of positions), `delta` the overlap (Eq. 2.36), `vr` the velocity of a's surface

@@ -1,10 +1,10 @@
-// kernels/lubrication_law.hpp -- the hydrodynamic lubrication force of one pair (sec. 2.4.1) and the
+// cakeflow/laws/lubrication.hpp -- the hydrodynamic lubrication force of one pair (sec. 2.4.1) and the
 // Stokes-number restitution closure (sec. 3.2), stateless; callable from host and device code.
 //
 // Orientation and sign: h is the surface-to-surface gap (h = |x_a - x_b| - r_a - r_b for a pair,
 // distance of the centre to the plane minus r for a wall; h < 0 is the overlap delta = -h of
 // Eq. 2.36), v_n > 0 is the speed at which the surfaces APPROACH (v_n = -(v_a - v_b).n with n the
-// unit normal from b to a, as in contact_law.hpp). The functions return the scalar force along n
+// unit normal from b to a, as in laws/contact.hpp). The functions return the scalar force along n
 // acting on a: F > 0 (repulsive) while approaching, F < 0 (attractive) while separating. b
 // receives -F n. With v_rn = (v_a - v_b).n = -v_n this is Eq. 2.34, f = (-6 pi eta R* v_rn A_l) n.
 //
@@ -55,13 +55,13 @@
 
 #include <cmath>
 
+#include "cakeflow/laws/sphere.hpp"
 #include "cakeflow/parallel.hpp"
 
-namespace cakeflow::lubrication {
+namespace cakeflow {
+namespace lubrication {
 
 CAKEFLOW_KERNEL_BEGIN
-
-inline constexpr double kPi = 3.14159265358979323846;
 
 // Defaults of the reference: cut-off 0.001 R_j and average roughness 0.01 R_j (sec. 2.4.1,
 // sec. 4.3.2), search sphere 2 R_j, i.e. gap range 1 R_j (Fig. 2.5, sec. 2.8).
@@ -77,14 +77,25 @@ inline constexpr double kLegendreBeta = 35.0;
 inline constexpr double kStokesDryRestitution = 0.846;
 inline constexpr double kStokesBeta = 34.8;
 
-// Parameters of the lubrication law. Lengths are relative to the radius scale R_j (see header).
+CAKEFLOW_KERNEL_END
+
+}  // namespace lubrication
+
+// Parameters of the lubrication law (Eqs. 2.34-2.35). Lengths are relative to the radius scale R_j
+// (see header). The DEM's contact passes (DemSystem::lubrication) apply it between surfaces in a
+// liquid when `enabled`: off unless a liquid case enables it.
 struct LubricationParams {
-  double mu;                           // fluid dynamic viscosity eta_f [Pa s]
-  double cutoff = kDefaultCutoff;      // h_c / R_j, below which A is frozen
-  double roughness = kDefaultRoughness;  // average roughness / R_j: the overlap where F ends
-  bool amplification = true;           // Eq. 2.35 (true) or classical A = R*/h (false)
-  double range = kDefaultRange;        // largest gap / R_j with a force (2 R_j sphere)
+  double mu = 0.0;                                   // fluid dynamic viscosity eta_f [Pa s]
+  double cutoff = lubrication::kDefaultCutoff;       // h_c / R_j, below which A is frozen
+  double roughness = lubrication::kDefaultRoughness;  // average roughness / R_j: the overlap where F ends
+  bool amplification = true;                         // Eq. 2.35 (true) or classical A = R*/h (false)
+  double range = lubrication::kDefaultRange;         // largest gap / R_j with a force (2 R_j sphere)
+  bool enabled = false;                              // the contact passes apply the law
 };
+
+namespace lubrication {
+
+CAKEFLOW_KERNEL_BEGIN
 
 // Eq. 2.41: 1/R* = 1/R_j + 1/R_l. A wall is the limit R_l -> infinity, R* = R_j.
 inline double effective_radius(double r1, double r2) { return r1 * r2 / (r1 + r2); }
@@ -112,7 +123,7 @@ inline double resistance(double h, double r_eff, double r_ref, const Lubrication
   if (h > p.range * r_ref || h < -p.roughness * r_ref) return 0.0;
   const double h_c = p.cutoff * r_ref;
   const double h_eff = h < h_c ? h_c : h;
-  return 6.0 * kPi * p.mu * r_eff * gap_factor(h_eff, r_eff, p.amplification);
+  return 6.0 * pi * p.mu * r_eff * gap_factor(h_eff, r_eff, p.amplification);
 }
 
 // Eq. 2.34, F = 6 pi mu R* v_n A, on a along n (v_n > 0 approaching: F > 0, repulsive).
@@ -140,8 +151,8 @@ inline double sphere_wall(double r, double h, double v_n, const LubricationParam
 inline double stokes_number(double rho_p, double d, double v, double mu)
 {
   const double r = 0.5 * d;
-  const double m = rho_p * kPi * d * d * d / 6.0;
-  return m * std::fabs(v) / (6.0 * kPi * mu * r * r);
+  const double m = rho_p * pi * d * d * d / 6.0;
+  return m * std::fabs(v) / (6.0 * pi * mu * r * r);
 }
 
 // Eq. 3.2 (Legendre et al.): e_n = alpha exp(-beta / St); e_n -> 0 as St -> 0 (also for St <= 0,
@@ -162,4 +173,5 @@ inline double stokes_restitution(double e_dry, double st)
 
 CAKEFLOW_KERNEL_END
 
-}  // namespace cakeflow::lubrication
+}  // namespace lubrication
+}  // namespace cakeflow

@@ -1,6 +1,7 @@
-// cakeflow/fluid.hpp -- the host-side fluid solver: owns the MAC-grid fields and advances Model A
-// by one projection step (sec. 2.3, 2.7; DESIGN sec. 4). The pressure step is a matrix-free
-// preconditioned conjugate-gradient solve (host/projection.cpp).
+// host/projection.hpp -- the pressure step of the fluid solver: PressureSolver, a matrix-free
+// preconditioned conjugate-gradient solve of -div(K grad p) = b on the 7-point stencil with a
+// Jacobi or geometric-multigrid preconditioner (DESIGN sec. 4; issue 3), implemented in
+// host/projection.cpp.
 #pragma once
 
 #include <stdexcept>
@@ -75,42 +76,6 @@ class PressureSolver {
   std::vector<double> sx_, sy_, sz_, sqrt_d_;  // Jacobi-scaled operator
   std::vector<double> r_, z_, p0_, p1_, q_, blocks_;
   std::vector<double> pub_, scratch_, plane_sums_;  // one-pass CG (kernels/pressure_cg.cpp)
-};
-
-// Model A fluid on one MAC grid. Fields are public so the coupling (and tests) can fill eps, beta,
-// the mean particle velocity and explicit forces; step() advances u, v, w, p by dt.
-class FluidSolver {
- public:
-  FluidSolver(const FluidGrid& g, const FluidProps& props, const CgOptions& cg);
-
-  FluidGrid grid;
-  FluidProps props;
-  std::vector<double> u, v, w, p;                // face velocities, cell pressure
-  std::vector<double> eps, eps_old, beta;        // cell fields (eps_old: at the previous step)
-  std::vector<double> upx, upy, upz, fx, fy, fz;  // mean particle velocity, explicit forces
-
-  // One projection step of length dt: predictor (Eq. 2.75 split), pressure solve, correction.
-  // eps holds the void fraction at the end of the step, eps_old at its start. Throws
-  // CgNotConverged if the pressure solve fails.
-  const CgStats& step(double dt);
-  // Largest stable dt: advective CFL (Eq. 2.66) with Courant number `courant`, and the explicit
-  // viscous limit.
-  double stable_dt(double courant = 0.5) const;
-  // Divergence residual of the current velocity, ||div(eps u) + d eps/dt||_2, for dt.
-  double continuity_norm(double dt) const;
-  // Norm of the same quantity for the predicted velocity of the last step (before projection).
-  double last_predictor_divergence() const { return pre_div_; }
-  const CgStats& last_cg() const { return cg_stats_; }
-  double max_speed() const;
-  FluidView view();
-  PressureSolver& pressure() { return solver_; }
-
- private:
-  PressureSolver solver_;
-  CgOptions cg_opt_;
-  CgStats cg_stats_;
-  double pre_div_ = 0.0;
-  std::vector<double> us_, vs_, ws_, kx_, ky_, kz_, rhs_;
 };
 
 }  // namespace cakeflow

@@ -1,5 +1,5 @@
-// cakeflow/dem.hpp -- the host-side DEM system: owns particles, walls, the contact table, the bin
-// grid and the neighbour list, and advances them by velocity Verlet (sec. 2.4, 2.8).
+// host/dem.hpp -- the host-side DEM system (host/dem.cpp): owns particles, walls, the contact
+// table, the bin grid and the neighbour list, and advances them by velocity Verlet (sec. 2.4, 2.8).
 #pragma once
 
 #include <cstdint>
@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "cakeflow/kernels.hpp"
-#include "cakeflow/particles.hpp"
+#include "particles.hpp"
 
 namespace cakeflow {
 
@@ -51,8 +51,8 @@ class DemSystem {
   double dt = 1e-6;
   double gravity[3] = {0.0, 0.0, -9.81};
   double skin = 0.0;  // neighbour skin [m]; 0: 0.25 x the largest diameter
-  LubricationSet lubrication;  // off unless a liquid case enables it (the skin must cover its range)
-  // Particles per contact block (kernels/contact.cpp); 0: the default, 2048 on the host. Results
+  LubricationParams lubrication;  // off unless a liquid case enables it (the skin must cover its range)
+  // Particles per contact block (kernels/contact_pass.cpp); 0: the default, 2048 on the host. Results
   // depend on it only through the order of force sums (round-off), never on the thread count.
   Index contact_block = 0;
   // Margin of the near list that the contact pass scans (kernels::contact_near_list) [m]; 0: a
@@ -77,9 +77,8 @@ class DemSystem {
   StepStats energies();
   // Per-particle coordination (particle-particle contacts) and max overlap ratio.
   const BinGrid& grid() const { return grid_; }
-  // The current half neighbour list and bin colours (valid after a force pass).
+  // The current half neighbour list (valid after a force pass).
   NeighborView neighbors() const { return {particles.size(), nb_offset_.data(), nb_j_.data()}; }
-  ColourView colours() const;
   // Copies the live contact history into the particles' slots (before a checkpoint is written).
   void pack_history();
   // Makes the host copies of the particle arrays current (offload runs keep them on the device
@@ -127,7 +126,7 @@ class DemSystem {
 
   std::vector<Index> cell_start_, order_, nb_offset_, nb_j_, nb_count_, rev_offset_, rev_k_;
   // Per neighbour-list entry: tangential history and the interaction flag; the halo list of the
-  // cross-block entries by partner, with their records (kernels/contact.cpp).
+  // cross-block entries by partner, with their records (kernels/contact_pass.cpp).
   std::vector<double> hist_sx_, hist_sy_, hist_sz_;
   std::vector<std::uint8_t> touch_;
   std::vector<std::int32_t> owner_, partner_, halo_pos_, near_, near_i_, near_j_, near_n_, near_halo_;
@@ -154,7 +153,6 @@ class DemSystem {
   int uniform_species_ = -1;
   std::vector<double> wall_sx_, wall_sy_, wall_sz_;  // [w * n + i]
   bool have_list_ = false;
-  std::vector<Index> colour_start_, block_start_, colour_cells_;  // non-empty blocks by colour
   std::vector<double> x0_, y0_, z0_, blocks_a_, blocks_b_;  // energies, by kReductionBlock
   std::vector<double> blocks_m_;  // displacement maxima since the build, by contact block
   bool need_build_ = true;

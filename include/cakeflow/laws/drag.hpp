@@ -1,4 +1,4 @@
-// kernels/drag_law.hpp -- drag closures (sec. 2.3.4). Stateless; callable from host and device code.
+// cakeflow/laws/drag.hpp -- drag closures (sec. 2.3.4). Stateless; callable from host and device code.
 //
 // Each law returns k, the drag coefficient per unit PARTICLE volume [kg/(m^3 s)]: a particle of
 // volume V_p feels f_d = k V_p (u - V), and a cell of void fraction eps exchanges the momentum
@@ -10,6 +10,7 @@
 
 #include <cmath>
 
+#include "cakeflow/laws/sphere.hpp"
 #include "cakeflow/parallel.hpp"
 
 namespace cakeflow::drag {
@@ -105,7 +106,7 @@ inline double gidaspow(double eps, double d, double mu, double rho, double slip)
   const double cd_slip = re > 0.0 ? cd * slip : 24.0 * mu / (rho * eps * d);
   const double wen_yu = 0.75 * cd_slip * rho * eps / d * std::pow(eps, -2.65);
   const double erg = ergun(eps, d, mu, rho, slip, 150.0, 1.75);
-  const double phi = 0.5 + std::atan(262.5 * (eps - 0.8)) / 3.14159265358979323846;
+  const double phi = 0.5 + std::atan(262.5 * (eps - 0.8)) / pi;
   return (1.0 - phi) * erg + phi * wen_yu;
 }
 
