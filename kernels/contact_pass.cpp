@@ -30,6 +30,7 @@
 #include "cakeflow/kernels.hpp"
 #include "cakeflow/laws/contact.hpp"
 #include "cakeflow/laws/lubrication.hpp"
+#include "cakeflow/laws/verlet.hpp"
 #include "contact_pairs.hpp"
 #include "halo.hpp"
 
@@ -360,14 +361,11 @@ void contact_halo(const ParticleView& p, const PairView& pv, double kick_dt, dou
     p.fx[i] = fx; p.fy[i] = fy; p.fz[i] = fz;
     p.tx[i] = tx; p.ty[i] = ty; p.tz[i] = tz;
     if (kick_dt != 0.0) {  // closing half-kick of velocity Verlet (Eqs. 2.32, 2.33), as kick()
-      const double im = p.inv_mass[i];
-      p.vx[i] += kick_dt * (fx * im + gx);
-      p.vy[i] += kick_dt * (fy * im + gy);
-      p.vz[i] += kick_dt * (fz * im + gz);
-      const double ii = p.inv_inertia[i];
-      p.wx[i] += kick_dt * tx * ii;
-      p.wy[i] += kick_dt * ty * ii;
-      p.wz[i] += kick_dt * tz * ii;
+      double vx = p.vx[i], vy = p.vy[i], vz = p.vz[i], wx = p.wx[i], wy = p.wy[i], wz = p.wz[i];
+      verlet::kick(kick_dt, p.inv_mass[i], p.inv_inertia[i], fx, fy, fz, tx, ty, tz, gx, gy, gz, vx,
+                   vy, vz, wx, wy, wz);
+      p.vx[i] = vx; p.vy[i] = vy; p.vz[i] = vz;
+      p.wx[i] = wx; p.wy[i] = wy; p.wz[i] = wz;
     }
   });
 }

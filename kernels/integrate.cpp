@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "cakeflow/kernels.hpp"
+#include "cakeflow/laws/verlet.hpp"
 #include "geometry.hpp"
 #include "halo.hpp"
 
@@ -14,16 +15,12 @@ void kick(const ParticleView& p, double dt_k, double gx, double gy, double gz)
 {
   const Index n = p.n;
   parallel_for(n, [=](Index i) {
-    // Eq. 2.32: m dV/dt = f_g + sum of contact (and later fluid) forces.
-    const double im = p.inv_mass[i];
-    p.vx[i] += dt_k * (p.fx[i] * im + gx);
-    p.vy[i] += dt_k * (p.fy[i] * im + gy);
-    p.vz[i] += dt_k * (p.fz[i] * im + gz);
-    // Eq. 2.33: I dw/dt = sum of contact torques (sphere: I isotropic).
-    const double ii = p.inv_inertia[i];
-    p.wx[i] += dt_k * p.tx[i] * ii;
-    p.wy[i] += dt_k * p.ty[i] * ii;
-    p.wz[i] += dt_k * p.tz[i] * ii;
+    // Eqs. 2.32, 2.33 (laws/verlet.hpp).
+    double vx = p.vx[i], vy = p.vy[i], vz = p.vz[i], wx = p.wx[i], wy = p.wy[i], wz = p.wz[i];
+    verlet::kick(dt_k, p.inv_mass[i], p.inv_inertia[i], p.fx[i], p.fy[i], p.fz[i], p.tx[i], p.ty[i],
+                 p.tz[i], gx, gy, gz, vx, vy, vz, wx, wy, wz);
+    p.vx[i] = vx; p.vy[i] = vy; p.vz[i] = vz;
+    p.wx[i] = wx; p.wy[i] = wy; p.wz[i] = wz;
   });
 }
 
@@ -91,14 +88,9 @@ __attribute__((always_inline)) inline void open_step(const ParticleView& p, cons
                                                      double wx, double wy, double wz, double& m,
                                                      double& mr)
 {
-  const double im = p.inv_mass[i];
-  const double vxi = vx + dt_k * (fx * im + gx);
-  const double vyi = vy + dt_k * (fy * im + gy);
-  const double vzi = vz + dt_k * (fz * im + gz);
-  const double ii = p.inv_inertia[i];
-  const double wxi = wx + dt_k * tx * ii;
-  const double wyi = wy + dt_k * ty * ii;
-  const double wzi = wz + dt_k * tz * ii;
+  double vxi = vx, vyi = vy, vzi = vz, wxi = wx, wyi = wy, wzi = wz;
+  verlet::kick(dt_k, p.inv_mass[i], p.inv_inertia[i], fx, fy, fz, tx, ty, tz, gx, gy, gz, vxi, vyi,
+               vzi, wxi, wyi, wzi);
   // The drift; a centre inside the box moves far less than the box in a step, so one conditional
   // shift wraps it (as wrap_position does).
   double xi = x + dt * vxi, yi = y + dt * vyi, zi = z + dt * vzi;
@@ -165,18 +157,15 @@ void contact_halo_step(const ParticleView& p, const PairView& pv, const Box& box
     const HaloSum h = halo_sum(pv, i);
     double fx = p.fx[i] + h.fx, fy = p.fy[i] + h.fy, fz = p.fz[i] + h.fz;
     const double tx = p.tx[i] + h.tx, ty = p.ty[i] + h.ty, tz = p.tz[i] + h.tz;
-    const double im = p.inv_mass[i], ii = p.inv_inertia[i];
     const double* __restrict r = track.hot + kHotRecord * i;
     if (coupled) {  // as contact_halo: the fluid force at the half-step velocity
       const FluidForce ff = fluid_force(pf, p.id[i], r[kHotVx], r[kHotVy], r[kHotVz]);
       fx += ff.x; fy += ff.y; fz += ff.z;
     }
-    const double vx = r[kHotVx] + kick_dt * (fx * im + gx);
-    const double vy = r[kHotVy] + kick_dt * (fy * im + gy);
-    const double vz = r[kHotVz] + kick_dt * (fz * im + gz);
-    const double wx = r[kHotWx] + kick_dt * tx * ii;
-    const double wy = r[kHotWy] + kick_dt * ty * ii;
-    const double wz = r[kHotWz] + kick_dt * tz * ii;
+    double vx = r[kHotVx], vy = r[kHotVy], vz = r[kHotVz];
+    double wx = r[kHotWx], wy = r[kHotWy], wz = r[kHotWz];
+    verlet::kick(kick_dt, p.inv_mass[i], p.inv_inertia[i], fx, fy, fz, tx, ty, tz, gx, gy, gz, vx,
+                 vy, vz, wx, wy, wz);
     open_step<false>(p, bx, track, i, kick_dt, dt, gx, gy, gz, fx, fy, fz, tx, ty, tz, r[kHotX],
                      r[kHotY], r[kHotZ], vx, vy, vz, wx, wy, wz, m, mr);
   });
