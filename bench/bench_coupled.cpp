@@ -128,12 +128,12 @@ void BM_Deposition(benchmark::State& state)
   }
   kernels::counting_sort(cell_of.data(), n, nc, cell_start.data(), order.data());
   const CellParticles cp{cell_start.data(), order.data()};
-  std::vector<double> solid(nc), solid_big(nc), mass(nc), mod(nc), b(nc), bvx(nc), bvy(nc), bvz(nc);
+  std::vector<double> solid(nc), mass(nc), mod(nc), b(nc), bvx(nc), bvy(nc), bvz(nc);
   ParticleView pv = s.sim.dem.particles.view();
   const ParticleFluidView pf = s.sim.coupling->particle_view();
   const bool lin = s.sim.coupling->linear_weights;
   for (auto _ : state) {
-    kernels::deposit_volume(pv, g, cp, 0, lin, solid.data(), solid_big.data(), mass.data(), mod.data());
+    kernels::deposit_volume(pv, g, cp, lin, solid.data(), mass.data(), mod.data());
     kernels::deposit_drag(pv, pf, g, cp, lin, b.data(), bvx.data(), bvy.data(), bvz.data());
     benchmark::DoNotOptimize(solid.data());
     benchmark::DoNotOptimize(bvz.data());

@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "cakeflow/coupling_kernels.hpp"  // DragLaw
-#include "cakeflow/fluid.hpp"             // Preconditioner
+#include "projection.hpp"                 // Preconditioner
 
 namespace cakeflow {
 

@@ -12,7 +12,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "../kernels/lubrication_law.hpp"
+#include "cakeflow/laws/lubrication.hpp"
 #include "coupling.hpp"
 #include "output.hpp"
 #include "progress.hpp"

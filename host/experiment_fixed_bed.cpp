@@ -15,9 +15,9 @@
 #include <filesystem>
 #include <sstream>
 
-#include "cakeflow/fluid.hpp"
+#include "fluid.hpp"
 #include "coupling.hpp"
-#include "../kernels/drag_law.hpp"
+#include "cakeflow/laws/drag.hpp"
 #include "output.hpp"
 #include "packing_metrics.hpp"
 #include "progress.hpp"

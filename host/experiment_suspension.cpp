@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "cakeflow/laws/settling.hpp"
 #include "coupling.hpp"
 #include "insertion.hpp"
 #include "output.hpp"

@@ -4,8 +4,8 @@
 #include <vector>
 
 #include "cakeflow/params.hpp"
-#include "cakeflow/particles.hpp"
-#include "cakeflow/fluid.hpp"
+#include "fluid.hpp"
+#include "particles.hpp"
 
 namespace cakeflow {
 

@@ -5,7 +5,7 @@
 #include <string>
 
 #include "case.hpp"
-#include "cakeflow/fluid.hpp"
+#include "fluid.hpp"
 #include "json.hpp"
 
 namespace cakeflow {
@@ -30,8 +30,6 @@ struct ExperimentResult {
 // DIR/fluid.h5 + DIR/fluid.xdmf: pressure, void fraction, drag coefficient and the cell-centred
 // velocity of the fluid's current state.
 void write_fluid_output(const std::string& dir, double time, FluidSolver& fluid);
-// Eqs. 3.4-3.5 (Turton and Clark): terminal velocity of a sphere [m/s].
-double turton_clark_velocity(double d, double rho_p, double rho_f, double mu, double g);
 
 // Measures a bed written by another code (LIGGGHTS `dump custom ... id type x y z radius ...`)
 // with the same metrics as a packing run: the case gives the box and walls. Throws CaseError.

@@ -191,7 +191,7 @@ Simulation::Simulation(const Case& cs, const RunOptions& o) : c(cs), opt(o)
 FluidSolver& Simulation::add_fluid(ZBoundary bottom, ZBoundary top, bool hydrostatic)
 {
   fluid = std::make_unique<FluidSolver>(make_fluid(c, bottom, top, hydrostatic));
-  coupling = std::make_unique<Coupling>(dem, *fluid, drag_params(c), 0);
+  coupling = std::make_unique<Coupling>(dem, *fluid, drag_params(c));
   coupling->linear_weights = c.fluid.void_fraction == VoidFractionMethod::DividedLinear;
   return *fluid;
 }

@@ -16,9 +16,9 @@
 
 #include "case.hpp"
 #include "cakeflow/coupling_kernels.hpp"
-#include "cakeflow/dem.hpp"
-#include "cakeflow/fluid.hpp"
 #include "coupling.hpp"
+#include "dem.hpp"
+#include "fluid.hpp"
 #include "run.hpp"
 
 namespace cakeflow {
