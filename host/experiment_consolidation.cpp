@@ -25,6 +25,7 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "cakeflow/laws/sphere.hpp"
 #include "coupling.hpp"
 #include "output.hpp"
 #include "packing_metrics.hpp"
@@ -36,7 +37,6 @@ namespace cakeflow {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 // Inside the bed, away from the filter and the bed top: the least-squares slope of the layer-mean
 // modified pressure over the fluid layers whose centres lie in [lo, hi], and the mean void fraction
@@ -122,7 +122,7 @@ PouredBed load_poured_bed(const Case& c, const std::string& checkpoint, DemSyste
   for (Index i = 0; i < n; ++i) {
     b.mass += p.mass[i];
     m_over_d += p.mass[i] / (2.0 * p.radius[i]);
-    b.volume += 4.0 / 3.0 * kPi * std::pow(p.radius[i], 3);
+    b.volume += 4.0 / 3.0 * pi * std::pow(p.radius[i], 3);
   }
   b.d_mean = b.mass / m_over_d;
   return b;

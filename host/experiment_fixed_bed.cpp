@@ -16,6 +16,7 @@
 #include <sstream>
 
 #include "fluid.hpp"
+#include "cakeflow/laws/sphere.hpp"
 #include "coupling.hpp"
 #include "cakeflow/laws/drag.hpp"
 #include "output.hpp"
@@ -29,7 +30,7 @@ namespace cakeflow {
 namespace {
 
 // beta = (1 - eps) k [kg/(m^3 s)] of a cell with void fraction eps and interstitial slip
-// (particles at rest; k per unit particle volume, kernels/drag_law.hpp).
+// (particles at rest; k per unit particle volume, cakeflow/laws/drag.hpp).
 double cell_drag(const Case& c, double eps, double d, double slip)
 {
   if (eps >= 1.0) return 0.0;
@@ -246,7 +247,7 @@ ExperimentResult run_fixed_bed_packed(const Case& c, const RunOptions& opt)
   double ztop = 0.0, vsum = 0.0;
   for (Index i = 0; i < p.size(); ++i) {
     ztop = std::max(ztop, p.z[i]);
-    vsum += 4.0 / 3.0 * 3.14159265358979323846 * std::pow(p.radius[i], 3);
+    vsum += 4.0 / 3.0 * pi * std::pow(p.radius[i], 3);
   }
 
   FluidSolver& fs = sim.add_fluid(ZBoundary::Outlet, ZBoundary::Inlet, false);

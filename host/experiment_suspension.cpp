@@ -9,6 +9,7 @@
 #include <cstdio>
 
 #include "cakeflow/laws/settling.hpp"
+#include "cakeflow/laws/sphere.hpp"
 #include "coupling.hpp"
 #include "insertion.hpp"
 #include "output.hpp"
@@ -60,7 +61,7 @@ ExperimentResult run_suspension(const Case& c, const RunOptions& opt)
 
   const double box_volume = c.domain.size[0] * c.domain.size[1] * c.domain.size[2];
   double solid = 0.0;
-  for (Index i = 0; i < n; ++i) solid += 4.0 / 3.0 * 3.14159265358979323846 * std::pow(p.radius[i], 3);
+  for (Index i = 0; i < n; ++i) solid += 4.0 / 3.0 * pi * std::pow(p.radius[i], 3);
   const double eps_mean = 1.0 - solid / box_volume;
   const double rho_mix = eps_mean * c.fluid.density + (1.0 - eps_mean) * sp.density;
   double G[3];
@@ -78,7 +79,7 @@ ExperimentResult run_suspension(const Case& c, const RunOptions& opt)
   };
   sim.particle_source = [&] {  // -V_p G on the particles
     for (Index i = 0; i < n; ++i) {
-      const double vp = 4.0 / 3.0 * 3.14159265358979323846 * std::pow(p.radius[i], 3);
+      const double vp = 4.0 / 3.0 * pi * std::pow(p.radius[i], 3);
       const Id id = p.id[i];
       coupling.fx[id] -= vp * G[0];
       coupling.fy[id] -= vp * G[1];
@@ -102,7 +103,7 @@ ExperimentResult run_suspension(const Case& c, const RunOptions& opt)
     double vz = 0.0, solid_flux = 0.0;
     for (Index i = 0; i < n; ++i) {
       vz += p.vz[i];
-      solid_flux += 4.0 / 3.0 * 3.14159265358979323846 * std::pow(p.radius[i], 3) * p.vz[i];
+      solid_flux += 4.0 / 3.0 * pi * std::pow(p.radius[i], 3) * p.vz[i];
     }
     vz /= static_cast<double>(n);
     solid_flux /= box_volume;
