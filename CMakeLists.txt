@@ -22,6 +22,7 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(CLI11 REQUIRED)
 find_path(TOML11_INCLUDE_DIR toml.hpp REQUIRED)
 find_package(ZLIB REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
 if(CAKEFLOW_ENABLE_TESTS)
   find_package(GTest REQUIRED)
 endif()
@@ -81,7 +82,6 @@ add_library(cakeflow_host OBJECT
   host/case.cpp
   host/materials.cpp
   host/insertion.cpp
-  host/json.cpp
   host/output.cpp
   host/progress.cpp
   host/experiment_collision.cpp
@@ -102,7 +102,7 @@ add_library(cakeflow_host OBJECT
 target_include_directories(cakeflow_host PUBLIC ${CMAKE_SOURCE_DIR}/host ${TOML11_INCLUDE_DIR}
                                                 ${HDF5_INCLUDE_DIRS})
 target_link_libraries(cakeflow_host PUBLIC cakeflow_kernels Eigen3::Eigen ${HDF5_C_LIBRARIES}
-                                           ZLIB::ZLIB)
+                                           ZLIB::ZLIB nlohmann_json::nlohmann_json)
 target_compile_definitions(cakeflow_host PUBLIC ${HDF5_DEFINITIONS})
 target_compile_options(cakeflow_host PRIVATE ${CAKEFLOW_WARNINGS})
 # calibrate resolves a dataset's project case name (cases/NAME.toml) also from the source tree.

@@ -39,6 +39,7 @@ cakeflow_test(test_determinism unit test_determinism.cpp)
 cakeflow_test(test_loop_split unit test_loop_split.cpp)
 cakeflow_test(test_metrics unit test_metrics.cpp)
 cakeflow_test(test_insertion unit test_insertion.cpp)
+cakeflow_test(test_json unit test_json.cpp)
 cakeflow_test(test_plot unit test_plot.cpp)
 # bench/scaling.sh: its efficiency columns from a stand-in benchmark with known rates.
 add_test(NAME ScalingTable.EfficienciesFromKnownRates
