@@ -11,7 +11,7 @@
 
 #include <toml.hpp>
 
-#include "calibrate.hpp"
+#include "calibrate_types.hpp"
 #include "case.hpp"
 
 #ifndef CAKEFLOW_SOURCE_DIR
@@ -155,22 +155,9 @@ double template_value(const toml::value& root, const std::string& key)
   return NAN;
 }
 
-}  // namespace
-
-Dataset load_dataset(const std::string& csv, const std::string& meta_in)
+// The [dataset] and [columns] tables of the meta file; returns the observable's entry (its range).
+const Observable* read_meta(Dataset& d, const std::string& csv)
 {
-  Dataset d;
-  d.csv = csv;
-  d.meta = meta_in;
-  if (d.meta.empty()) {
-    fs::path p(csv);
-    d.meta = (p.parent_path() / (p.stem().string() + ".meta.toml")).string();
-  }
-  if (!fs::is_regular_file(csv)) throw CaseError(csv, "", "cannot read the data file (no such file)");
-  if (!fs::is_regular_file(d.meta))
-    throw CaseError(d.meta, "", "cannot read the meta file (no such file; give it with --meta)");
-
-  // ---- meta
   toml::value root;
   try {
     root = toml::parse(d.meta);
@@ -224,8 +211,12 @@ Dataset load_dataset(const std::string& csv, const std::string& meta_in)
       d.mapping.emplace_back(col, key.as_string());
     }
   }
+  return obs;
+}
 
-  // ---- csv
+// The CSV: a header row, then one number per cell (blank lines and # comments skipped).
+void read_csv(Dataset& d, const std::string& csv)
+{
   std::ifstream in(csv);
   if (!in) throw CaseError(csv, "", "cannot read the data file (permission denied?)");
   std::string line;
@@ -260,6 +251,11 @@ Dataset load_dataset(const std::string& csv, const std::string& meta_in)
     }
   }
   if (d.columns.empty() || d.values.front().empty()) throw CaseError(csv, "", "no data rows");
+}
+
+// The columns the meta file names exist; the observable, its uncertainty and the extra columns.
+void bind_columns(Dataset& d, const std::string& csv)
+{
   auto has_col = [&](const std::string& c) { return std::find(d.columns.begin(), d.columns.end(), c) != d.columns.end(); };
   auto all_cols = [&] {
     std::string s;
@@ -285,8 +281,11 @@ Dataset load_dataset(const std::string& csv, const std::string& meta_in)
     for (const auto& m : d.mapping) mapped = mapped || m.first == c;
     if (!mapped && c != d.observable_column && c != d.uncertainty_column) d.extra.push_back(c);
   }
+}
 
-  // ---- ranges (SI units) of the observable and of every mapped key
+// Ranges (SI units) of the observable and of every mapped key.
+void check_ranges(const Dataset& d, const std::string& csv, const Observable* obs)
+{
   for (std::size_t i = 0; i < d.rows(); ++i)
     if (d.y[i] < obs->lo || d.y[i] > obs->hi)
       throw CaseError(csv, "row " + std::to_string(i + 1) + ", column '" + d.observable_column + "'",
@@ -314,8 +313,11 @@ Dataset load_dataset(const std::string& csv, const std::string& meta_in)
                           fmt(v[i]) + " differs from the template case's " + fmt(t0) +
                               " by more than 3 orders of magnitude: units?");
   }
+}
 
-  // ---- the template and every row's overrides must make a valid case
+// The template and every row's overrides must make a valid case.
+void check_cases(const Dataset& d, const std::string& csv)
+{
   Case c0;
   try {
     c0 = load_case(d.case_file);
@@ -338,6 +340,28 @@ Dataset load_dataset(const std::string& csv, const std::string& meta_in)
       throw CaseError(csv, "row " + std::to_string(i + 1), std::string("makes an invalid case: ") + what);
     }
   }
+}
+
+}  // namespace
+
+Dataset load_dataset(const std::string& csv, const std::string& meta_in)
+{
+  Dataset d;
+  d.csv = csv;
+  d.meta = meta_in;
+  if (d.meta.empty()) {
+    fs::path p(csv);
+    d.meta = (p.parent_path() / (p.stem().string() + ".meta.toml")).string();
+  }
+  if (!fs::is_regular_file(csv)) throw CaseError(csv, "", "cannot read the data file (no such file)");
+  if (!fs::is_regular_file(d.meta))
+    throw CaseError(d.meta, "", "cannot read the meta file (no such file; give it with --meta)");
+
+  const Observable* obs = read_meta(d, csv);
+  read_csv(d, csv);
+  bind_columns(d, csv);
+  check_ranges(d, csv, obs);
+  check_cases(d, csv);
   return d;
 }
 

@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "calibrate.hpp"
+#include "calibrate_types.hpp"
 
 namespace cakeflow::calib {
 
