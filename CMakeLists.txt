@@ -95,6 +95,8 @@ add_library(cakeflow_host OBJECT
   host/peer_dump.cpp
   host/plot.cpp
   host/calibrate.cpp
+  host/calibrate_runner.cpp
+  host/calibrate_report.cpp
   host/calibrate_data.cpp
   host/calibrate_effects.cpp
   host/calibrate_stats.cpp

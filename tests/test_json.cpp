@@ -2,9 +2,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
 
+#include "calibrate_runner.hpp"
 #include "json.hpp"
 
 using cakeflow::JsonObject;
@@ -81,3 +84,28 @@ TEST(Json, DoublesRoundTripThroughTheText)
   for (std::size_t i = 0; i < v.size(); ++i) EXPECT_EQ(back.at("k" + std::to_string(i)).get<double>(), v[i]);
 }
 
+// calibrate reads its children's summary.json back: every number exactly as strtod reads its text
+// (-0 keeps its sign), booleans as 1/0, nested objects flattened, strings, null and lists skipped.
+TEST(Json, SummaryReadsBackExactly)
+{
+  JsonObject s;
+  s.set("case", "a \"quoted\": 1 path").set("restitution", 0.1).set("zero", -0.0).set("steps", 42L);
+  s.set("neg", -7L).set("settled", true).set("lubrication", false).set("missing", NAN);
+  s.set("slab", std::vector<double>{1.5, 2.5}).set("inner", JsonObject().set("deep", 1.0 / 3.0));
+  const std::string file = std::string(CAKEFLOW_TEST_OUT) + "/json_summary.json";
+  std::filesystem::create_directories(CAKEFLOW_TEST_OUT);
+  std::ofstream(file) << s.dump();
+  const auto m = cakeflow::calib::read_summary(file);
+  EXPECT_EQ(m.size(), 7u);
+  EXPECT_EQ(m.at("restitution"), 0.1);
+  EXPECT_EQ(m.at("zero"), 0.0);
+  EXPECT_TRUE(std::signbit(m.at("zero")));
+  EXPECT_EQ(m.at("steps"), 42.0);
+  EXPECT_EQ(m.at("neg"), -7.0);
+  EXPECT_EQ(m.at("settled"), 1.0);
+  EXPECT_EQ(m.at("lubrication"), 0.0);
+  EXPECT_EQ(m.at("deep"), 1.0 / 3.0);
+  EXPECT_FALSE(m.count("missing"));
+  EXPECT_FALSE(m.count("slab"));
+  EXPECT_TRUE(cakeflow::calib::read_summary(file + ".absent").empty());
+}
