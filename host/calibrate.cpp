@@ -302,7 +302,7 @@ FitResult fit_rows(const Dataset& d, const Surface& s, const std::vector<std::si
   return f;
 }
 
-
+// ---------------------------------------------------------------- the loop
 // The model being built, and what the loop has recorded so far.
 struct Model {
   std::vector<Added> added;
@@ -362,7 +362,7 @@ struct Loop {
     for (std::size_t j = 0; j < idx.size(); ++j) fold[idx[j]] = j % k_folds;
   }
 
-  // ---------------------------------------------------------------- fitting one candidate
+  // ---------------------------------------------------------------- runs of one candidate
   // Coarse grid of real runs, then a finer one around its best point: the per-row interpolants.
   // Rows that failed anywhere on the grid are left out of this candidate's fit (ok_rows: the others).
   Surface grid_surface(Candidate& c, const std::vector<Added>& added, const std::vector<std::size_t>& rows,
