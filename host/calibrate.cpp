@@ -74,10 +74,10 @@ std::vector<Variable> variables(const Dataset& d, const std::vector<Outcome>& ba
     const auto& s = base[i].summary;
     auto get = [&](const char* k) { const auto it = s.find(k); return it == s.end() ? NAN : it->second; };
     put("d", i, dp);
-    if (d.experiment == "collision") {
+    if (d.kind == ExperimentKind::Collision) {
       put("St", i, get("stokes_number"));                 // Eq. 3.1 at the measured impact speed
       put("impact_velocity", i, get("impact_velocity"));
-    } else if (d.experiment == "settling") {
+    } else if (d.kind == ExperimentKind::Settling) {
       const double u = get("terminal_velocity");
       if (c.fluid.enabled) {
         put("Re_p", i, rhof * u * dp / mu);
@@ -88,15 +88,15 @@ std::vector<Variable> variables(const Dataset& d, const std::vector<Outcome>& ba
         const double D = d.column(col)[i];
         if (D > 1.5 * dp && D < 10.0) put("d/" + col, i, dp / D);
       }
-    } else if (d.experiment == "packing" || d.experiment == "consolidation") {
+    } else if (d.kind == ExperimentKind::Packing || d.kind == ExperimentKind::Consolidation) {
       // Eq. 4.4 at W_a = 1 mJ/m^2: E* = E / (2 (1 - nu^2)), R* = R / 2 for two equal spheres.
       const double E = sp->youngs_modulus / (2.0 * (1.0 - sp->poisson_ratio * sp->poisson_ratio));
       const double R = 0.25 * dp, W = 1e-3;
       put("Cn_1mJ", i, 0.211 / ((rhop - rhof) * gmag) * std::cbrt(std::pow(W, 5) / (E * E * std::pow(R, 8))));
-    } else if (d.experiment == "fixed_bed") {
+    } else if (d.kind == ExperimentKind::FixedBed) {
       put("Re_p", i, rhof * std::fabs(c.fluid.inlet_velocity) * dp / mu);
       put("eps", i, get("void_fraction_bulk"));
-    } else if (d.experiment == "suspension") {
+    } else if (d.kind == ExperimentKind::Suspension) {
       put("eps", i, get("void_fraction"));
       put("Re_t", i, get("terminal_reynolds_number"));
     }
@@ -514,8 +514,8 @@ struct Loop {
     view.fluid = cur_case.fluid.enabled;
     view.lubrication = cur_case.lubrication.enabled;
     view.adhesion = cur_case.interaction.work_of_adhesion > 0;
-    view.drag_model = name_of(cur_case.drag.model);
-    view.restitution_model = name_of(cur_case.interaction.restitution_model);
+    view.drag_model = cur_case.drag.model;
+    view.restitution_model = cur_case.interaction.restitution_model;
     for (const auto& sp : cur_case.species) view.diameter = std::max(view.diameter, sp.diameter);
     std::vector<Candidate> cands;
     for (const Effect& e : effect_library(d, view, m.groups)) {
@@ -733,15 +733,17 @@ int calibrate(const CalibrateOptions& opt, CalibrationResult* result)
     m.a = analyse(d, m.pred, loop.use, loop.vars, m.k_model, static_cast<std::uint32_t>(opt.seed) + 104729u);
   }
 
-  // ---- report.json, the figures, report.md
+  // ---- report.json, report.md, the figures
   const Findings f{d,         loop.vars,       loop.use,         a_before,           m.a,
                    loop.sigma_scalar, heldout_before, m.heldout, pred_before,        m.pred,
                    m.added,   m.iterations,    m.effects_added,  m.failed_rows,      loop.k_folds,
                    runner.runs_done(), runner.seconds()};
   write_report_json(opt.out_dir, f);
   if (result) *result = result_of(f, m);
-  write_figures(opt.out_dir, f);
+  // report.md before the figures: a figure that cannot be drawn (no matplotlib) stops the run with
+  // its message, but the reports are already written.
   write_report_md(opt.out_dir, f);
+  write_figures(opt.out_dir, f);
   if (!opt.quiet) std::fprintf(stderr, "cakeflow calibrate: report in %s/ (report.json, report.md, *.png)\n", opt.out_dir.c_str());
   return 0;
 }

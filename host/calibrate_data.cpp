@@ -103,18 +103,18 @@ const Range* range_of(const std::string& key)
 
 // Summary keys an experiment reports that can be calibrated against, with their physical range.
 struct Observable {
-  const char* kind;
+  ExperimentKind kind;
   const char* key;
   double lo, hi;
 };
 constexpr Observable kObservables[] = {
-    {"collision", "restitution", 0.0, 1.5},          {"collision", "rebound_height", 0.0, 10.0},
-    {"collision", "rebound_velocity", 0.0, 100.0},   {"settling", "terminal_velocity", 0.0, 100.0},
-    {"packing", "void_fraction_top", 0.0, 1.0},      {"packing", "void_fraction_bulk", 0.0, 1.0},
-    {"packing", "coordination_mean", 0.0, 20.0},     {"fixed_bed", "pressure_drop_per_height", 0.0, 1e10},
-    {"fixed_bed", "void_fraction_bulk", 0.0, 1.0},   {"suspension", "suspension_velocity", -100.0, 100.0},
-    {"consolidation", "pressure_drop_per_height", 0.0, 1e10},
-    {"consolidation", "void_fraction_top", 0.0, 1.0}, {"consolidation", "void_fraction_bulk", 0.0, 1.0},
+    {ExperimentKind::Collision, "restitution", 0.0, 1.5},          {ExperimentKind::Collision, "rebound_height", 0.0, 10.0},
+    {ExperimentKind::Collision, "rebound_velocity", 0.0, 100.0},   {ExperimentKind::Settling, "terminal_velocity", 0.0, 100.0},
+    {ExperimentKind::Packing, "void_fraction_top", 0.0, 1.0},      {ExperimentKind::Packing, "void_fraction_bulk", 0.0, 1.0},
+    {ExperimentKind::Packing, "coordination_mean", 0.0, 20.0},     {ExperimentKind::FixedBed, "pressure_drop_per_height", 0.0, 1e10},
+    {ExperimentKind::FixedBed, "void_fraction_bulk", 0.0, 1.0},   {ExperimentKind::Suspension, "suspension_velocity", -100.0, 100.0},
+    {ExperimentKind::Consolidation, "pressure_drop_per_height", 0.0, 1e10},
+    {ExperimentKind::Consolidation, "void_fraction_top", 0.0, 1.0}, {ExperimentKind::Consolidation, "void_fraction_bulk", 0.0, 1.0},
 };
 
 std::string fmt(double v)
@@ -190,17 +190,18 @@ const Observable* read_meta(Dataset& d, const std::string& csv)
   d.observable = str("observable", true);
   d.observable_column = str("observable_column", true);
   d.uncertainty_column = str("uncertainty_column", false);
-  const std::set<std::string> kinds = {"collision", "settling", "packing", "fixed_bed", "suspension", "consolidation"};
-  if (!kinds.count(d.experiment))
+  const std::optional<ExperimentKind> kind = experiment_kind(d.experiment);
+  if (!kind)
     throw CaseError(d.meta, "dataset.experiment", "'" + d.experiment +
                                                       "' is not one of collision, settling, packing, fixed_bed, suspension, consolidation");
+  d.kind = *kind;
   const Observable* obs = nullptr;
   for (const Observable& o : kObservables)
-    if (d.experiment == o.kind && d.observable == o.key) obs = &o;
+    if (d.kind == o.kind && d.observable == o.key) obs = &o;
   if (!obs) {
     std::string list;
     for (const Observable& o : kObservables)
-      if (d.experiment == o.kind) list += (list.empty() ? "" : ", ") + std::string(o.key);
+      if (d.kind == o.kind) list += (list.empty() ? "" : ", ") + std::string(o.key);
     throw CaseError(d.meta, "dataset.observable",
                     "'" + d.observable + "' is not a summary key a " + d.experiment + " run reports (" + list + ")");
   }
@@ -324,7 +325,7 @@ void check_cases(const Dataset& d, const std::string& csv)
   } catch (const CaseError& e) {
     throw CaseError(d.meta, "dataset.case", std::string("the template case is invalid: ") + e.what());
   }
-  if (experiment_kind(d.experiment) != c0.kind)
+  if (d.kind != c0.kind)
     throw CaseError(d.meta, "dataset.experiment", "'" + d.experiment + "' but the case " + d.case_file +
                                                       " is of kind '" + name_of(c0.kind) + "'");
   // A mapped key the case does not know is the meta file's fault; any other refusal is the row's.

@@ -34,11 +34,11 @@ std::vector<std::string> length_columns(const Dataset& d, double dp)
 std::vector<Effect> effect_library(const Dataset& d, const CaseView& m, const std::vector<std::string>& added)
 {
   std::vector<Effect> lib;
-  const std::string& k = d.experiment;
+  const ExperimentKind k = d.kind;
 
   // Lubrication (Eqs. 2.34-2.35) for collisions in liquid: classical, or with the amplification
   // factor; the roughness (x R, sec. 2.4.1) is its free parameter. Acts through St (Eq. 3.1).
-  if (k == "collision" && m.fluid && !m.lubrication && m.restitution_model == "constant" &&
+  if (k == ExperimentKind::Collision && m.fluid && !m.lubrication && m.restitution_model == RestitutionModel::Constant &&
       !taken(added, "lubrication")) {
     for (bool amp : {false, true}) {
       Effect e;
@@ -66,7 +66,7 @@ std::vector<Effect> effect_library(const Dataset& d, const CaseView& m, const st
   }
   // JKR adhesion (Eqs. 2.53-2.56): work of adhesion W_a. Acts through the cohesion number (Eq. 4.4),
   // i.e. through the particle size.
-  if ((k == "packing" || k == "consolidation") && !m.adhesion && !taken(added, "adhesion")) {
+  if ((k == ExperimentKind::Packing || k == ExperimentKind::Consolidation) && !m.adhesion && !taken(added, "adhesion")) {
     Effect e;
     e.name = "jkr_adhesion";
     e.description = "JKR adhesion (Eqs. 2.53-2.56) between all contacts; work of adhesion fitted";
@@ -78,7 +78,7 @@ std::vector<Effect> effect_library(const Dataset& d, const CaseView& m, const st
     lib.push_back(e);
   }
   // Rolling friction (Eqs. 2.51-2.52): the coefficient mu_r; acts on every cake alike.
-  if ((k == "packing" || k == "consolidation") && !taken(added, "rolling_friction")) {
+  if ((k == ExperimentKind::Packing || k == ExperimentKind::Consolidation) && !taken(added, "rolling_friction")) {
     Effect e;
     e.name = "rolling_friction";
     e.description = "constant-torque rolling resistance (Eqs. 2.51-2.52); coefficient fitted";
@@ -89,23 +89,23 @@ std::vector<Effect> effect_library(const Dataset& d, const CaseView& m, const st
     lib.push_back(e);
   }
   // Drag-law choice (sec. 2.3.4) for the flow-driven experiments: alternatives, no free parameter.
-  if ((k == "settling" || k == "fixed_bed" || k == "suspension") && !taken(added, "drag_law") &&
+  if ((k == ExperimentKind::Settling || k == ExperimentKind::FixedBed || k == ExperimentKind::Suspension) && !taken(added, "drag_law") &&
       !taken(added, "voidage_exponent") && !taken(added, "inertial")) {
-    for (const char* law : {"beetstra", "di_felice", "gidaspow", "ergun_fand"}) {
+    for (DragLaw law : {DragLaw::Beetstra, DragLaw::DiFelice, DragLaw::Gidaspow, DragLaw::ErgunFand}) {
       if (m.drag_model == law) continue;
-      if (k == "settling" && std::string(law) == "ergun_fand") continue;  // a packed-bed law
+      if (k == ExperimentKind::Settling && law == DragLaw::ErgunFand) continue;  // a packed-bed law
       Effect e;
-      e.name = std::string("drag_") + law;
-      e.description = std::string("drag law ") + law + " instead of " + m.drag_model;
+      e.name = std::string("drag_") + name_of(law);
+      e.description = std::string("drag law ") + name_of(law) + " instead of " + name_of(m.drag_model);
       e.group = "drag_law";
-      e.sets = {std::string("drag.model=") + law};
+      e.sets = {std::string("drag.model=") + name_of(law)};
       e.acts_through = {"Re_p", "eps"};
       e.uniform = true;
       lib.push_back(e);
     }
   }
   // The high-Re (inertial) branch of the packed-bed drag: Ergun's B coefficient (Eq. 2.31).
-  if ((k == "fixed_bed" || k == "consolidation") && !taken(added, "drag_law") && !taken(added, "inertial")) {
+  if ((k == ExperimentKind::FixedBed || k == ExperimentKind::Consolidation) && !taken(added, "drag_law") && !taken(added, "inertial")) {
     Effect e;
     e.name = "ergun_inertial";
     e.description = "Ergun drag (Eq. 2.31) with its inertial (high-Re) coefficient B fitted";
@@ -117,7 +117,7 @@ std::vector<Effect> effect_library(const Dataset& d, const CaseView& m, const st
   }
   // Wall hindrance of a bounded column (drag::wall_factor, Francis 1933): needs an extra column that
   // can be the column diameter D; the exponent is fitted. Acts through d/D.
-  if (k == "settling" && !taken(added, "wall_hindrance")) {
+  if (k == ExperimentKind::Settling && !taken(added, "wall_hindrance")) {
     for (const auto& col : length_columns(d, m.diameter)) {
       Effect e;
       e.name = "wall_hindrance";
@@ -131,8 +131,8 @@ std::vector<Effect> effect_library(const Dataset& d, const CaseView& m, const st
     }
   }
   // Hindered-settling voidage exponent: Di Felice's eps^-chi with chi fitted (Richardson-Zaki-like).
-  if ((k == "suspension" || k == "fixed_bed") && !taken(added, "voidage_exponent") &&
-      !taken(added, "inertial") && (!taken(added, "drag_law") || m.drag_model == "di_felice")) {
+  if ((k == ExperimentKind::Suspension || k == ExperimentKind::FixedBed) && !taken(added, "voidage_exponent") &&
+      !taken(added, "inertial") && (!taken(added, "drag_law") || m.drag_model == DragLaw::DiFelice)) {
     Effect e;
     e.name = "voidage_exponent";
     e.description = "Di Felice drag with a fitted voidage exponent chi (eps^-chi) in place of his Re-dependent one";

@@ -4,6 +4,8 @@
 // (calibrate_effects.cpp) need only this header, not the loop's (calibrate.hpp).
 #pragma once
 
+#include "case.hpp"
+
 #include <cstddef>
 #include <string>
 #include <utility>
@@ -14,6 +16,7 @@ namespace cakeflow::calib {
 struct Dataset {
   std::string csv, meta;                 // paths as given / resolved
   std::string name, experiment, case_file, observable, observable_column, uncertainty_column;
+  ExperimentKind kind = ExperimentKind::Collision;  // `experiment`, parsed by case.cpp's table
   std::vector<std::string> columns;      // CSV header, in order
   std::vector<std::vector<double>> values;  // values[column][row]
   std::vector<std::pair<std::string, std::string>> mapping;  // column -> case key (meta order)
@@ -56,7 +59,8 @@ struct Effect {
 // (its switches decide which effects are still missing) and the groups already added.
 struct CaseView {
   bool fluid = false, lubrication = false, adhesion = false;
-  std::string drag_model, restitution_model;
+  DragLaw drag_model = DragLaw::Beetstra;
+  RestitutionModel restitution_model = RestitutionModel::Constant;
   double diameter = 0;  // largest particle diameter [m]
 };
 std::vector<Effect> effect_library(const Dataset& data, const CaseView& model,
