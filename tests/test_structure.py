@@ -112,9 +112,9 @@ LONG_FUNCTION_EXCEPTIONS = {
 
 
 def no_long_functions():
-    """No function body in include/, kernels/, host/ or bench/ is longer than about 120 lines."""
+    """No function body in include/, kernels/, host/, bench/ or tests/ is longer than about 120 lines."""
     bad = []
-    for f in sources("include", "kernels", "host", "bench"):
+    for f in sources("include", "kernels", "host", "bench", "tests"):
         text = lines(f)
         i = 0
         while i < len(text):

@@ -83,19 +83,16 @@ void make_dataset(const Scenario& s, const std::string& dir, const std::string& 
 
 }  // namespace
 
-int main(int argc, char** argv)
+// What a scenario's calibration must find.
+struct Expectation {
+  std::string effect, key, unexplained;  // the effect added first, its key, a variable left unexplained
+  double value = 0;                      // the true value of key
+  bool none = false;                     // no effect may be added
+};
+
+// The synthetic data of scenario `which` and what calibrating it must find; false if unknown.
+bool build_scenario(const std::string& which, const std::string& src, Scenario& s, Expectation& w)
 {
-  if (argc < 4) {
-    std::fprintf(stderr, "usage: validate_calibrate SCENARIO OUT_DIR CAKEFLOW_EXE\n");
-    return 2;
-  }
-  const std::string which = argv[1], out = std::string(argv[2]) + "/calibrate_" + which, exe = argv[3];
-  const std::string src = CAKEFLOW_SOURCE_DIR;
-  std::filesystem::remove_all(out);
-  Scenario s;
-  std::string want_effect, want_key, want_unexplained;
-  double want_value = 0;
-  bool want_none = false;
   const std::vector<double> speeds = {0.3, 0.4, 0.55, 0.7, 0.9, 1.1, 1.4, 1.8};
   if (which == "lubrication" || which == "noise" || which == "extra_variable") {
     // Restitution in ethanol of a 500 um ZrO2 sphere launched at the wall (St 90-600), template
@@ -112,17 +109,17 @@ int main(int argc, char** argv)
     for (double t : temps) s.extra.push_back({t});
     if (which == "lubrication") {
       s.effect_sets = {"lubrication.enabled=true", "lubrication.amplification=true", "lubrication.roughness=0.01"};
-      want_effect = "lubrication_amplified";
-      want_key = "lubrication.roughness";
-      want_value = 0.01;
+      w.effect = "lubrication_amplified";
+      w.key = "lubrication.roughness";
+      w.value = 0.01;
     } else if (which == "noise") {
-      want_none = true;
+      w.none = true;
     } else {
       // The residual follows temperature (e.g. a viscosity the template holds fixed): 0.006 per K,
       // +-0.1 over the range, 5 sigma; no candidate acts through a temperature.
       s.extra_effect = [](const std::vector<double>& x) { return 0.006 * (x[0] - 29.0); };
-      want_none = true;
-      want_unexplained = "temperature";
+      w.none = true;
+      w.unexplained = "temperature";
     }
   } else if (which == "wall_hindrance") {
     // Settling of ZrO2 spheres in ethanol in bounded columns of diameter D (an extra column the
@@ -141,9 +138,9 @@ int main(int argc, char** argv)
     s.per_row_truth = {"drag.column_diameter"};
     s.effect_sets = {"drag.wall_exponent=4"};
     s.sigma = 1e-3;  // 1 mm/s: a camera's resolution of a few-cm/s settling speed
-    want_effect = "wall_hindrance";
-    want_key = "drag.wall_exponent";
-    want_value = 4.0;
+    w.effect = "wall_hindrance";
+    w.key = "drag.wall_exponent";
+    w.value = 4.0;
   } else if (which == "ergun_inertial") {
     // Flow through a prescribed bed (eps 0.403, 250 um, ethanol) at U = 1e-3 .. 0.1 m/s (Re_p
     // 0.2-18); the truth is Ergun with a rough bed's inertial coefficient B = 3.0 (Eq. 2.31), the
@@ -156,9 +153,9 @@ int main(int argc, char** argv)
     s.effect_sets = {"drag.model=ergun", "drag.inertial_coefficient=3.0"};
     s.sigma = 0.02;
     s.relative = true;
-    want_effect = "ergun_inertial";
-    want_key = "drag.inertial_coefficient";
-    want_value = 3.0;
+    w.effect = "ergun_inertial";
+    w.key = "drag.inertial_coefficient";
+    w.value = 3.0;
   } else if (which == "adhesion") {
     // Cakes of 1000 glass spheres of 40-160 um (the template of cases/calibrate/adhesion/, box in
     // diameters, dt scaled with d) made with W_a = 3 mJ/m^2; adhesion raises the fine cakes most.
@@ -170,10 +167,67 @@ int main(int argc, char** argv)
     for (double d : {40e-6, 60e-6, 80e-6, 120e-6, 160e-6}) s.rows.push_back({d, 2e-7 * d / 40e-6});
     s.effect_sets = {"interaction.work_of_adhesion=0.003"};
     s.sigma = 0.01;
-    want_effect = "jkr_adhesion";
-    want_key = "interaction.work_of_adhesion";
-    want_value = 0.003;
+    w.effect = "jkr_adhesion";
+    w.key = "interaction.work_of_adhesion";
+    w.value = 0.003;
   } else {
+    return false;
+  }
+  return true;
+}
+
+// 1 if the calibration missed what the scenario expects (the reasons printed), else 0.
+int check(const std::string& which, const Scenario& s, const Expectation& w, const calib::CalibrationResult& r)
+{
+  int fail = 0;
+  if (w.none && !r.effects.empty()) {
+    std::printf("FAIL: an effect was added to data that holds none the library covers\n");
+    fail = 1;
+  }
+  if (!w.effect.empty()) {
+    if (r.effects.empty() || r.effects.front().name != w.effect) {
+      std::printf("FAIL: expected %s to be added first\n", w.effect.c_str());
+      fail = 1;
+    } else {
+      const auto& e = r.effects.front();
+      if (!(w.value >= e.lo95 && w.value <= e.hi95)) {
+        std::printf("FAIL: the true %s = %g is outside the reported 95 %% interval\n", w.key.c_str(), w.value);
+        fail = 1;
+      }
+    }
+    const double sig = s.relative ? s.sigma * r.rms_measured : s.sigma;  // rms of the rows' sigma
+    if (!(r.heldout_after <= 1.5 * sig)) {
+      std::printf("FAIL: held-out RMSE %.4g above 1.5 sigma = %.4g\n", r.heldout_after, 1.5 * sig);
+      fail = 1;
+    }
+  }
+  if (!w.unexplained.empty()) {
+    bool named = false;
+    for (const auto& u : r.unexplained) named = named || u == w.unexplained;
+    if (!named) {
+      std::printf("FAIL: '%s' is not named under unexplained\n", w.unexplained.c_str());
+      fail = 1;
+    }
+  }
+  if (which == "noise" && !r.consistent_with_noise) {
+    std::printf("FAIL: the pure-noise residual is not reported consistent with the noise\n");
+    fail = 1;
+  }
+  return fail;
+}
+
+int main(int argc, char** argv)
+{
+  if (argc < 4) {
+    std::fprintf(stderr, "usage: validate_calibrate SCENARIO OUT_DIR CAKEFLOW_EXE\n");
+    return 2;
+  }
+  const std::string which = argv[1], out = std::string(argv[2]) + "/calibrate_" + which, exe = argv[3];
+  const std::string src = CAKEFLOW_SOURCE_DIR;
+  std::filesystem::remove_all(out);
+  Scenario s;
+  Expectation w;
+  if (!build_scenario(which, src, s, w)) {
     std::fprintf(stderr, "validate_calibrate: unknown scenario '%s'\n", which.c_str());
     return 2;
   }
@@ -192,40 +246,7 @@ int main(int argc, char** argv)
     std::printf("  added %s: %s = %.4g +- %.3g (95 %%: %.4g .. %.4g)\n", e.name.c_str(), e.key.c_str(), e.value,
                 e.sigma, e.lo95, e.hi95);
   for (const auto& u : r.unexplained) std::printf("  unexplained: %s\n", u.c_str());
-  int fail = rc != 0;
-  if (want_none && !r.effects.empty()) {
-    std::printf("FAIL: an effect was added to data that holds none the library covers\n");
-    fail = 1;
-  }
-  if (!want_effect.empty()) {
-    if (r.effects.empty() || r.effects.front().name != want_effect) {
-      std::printf("FAIL: expected %s to be added first\n", want_effect.c_str());
-      fail = 1;
-    } else {
-      const auto& e = r.effects.front();
-      if (!(want_value >= e.lo95 && want_value <= e.hi95)) {
-        std::printf("FAIL: the true %s = %g is outside the reported 95 %% interval\n", want_key.c_str(), want_value);
-        fail = 1;
-      }
-    }
-    const double sig = s.relative ? s.sigma * r.rms_measured : s.sigma;  // rms of the rows' sigma
-    if (!(r.heldout_after <= 1.5 * sig)) {
-      std::printf("FAIL: held-out RMSE %.4g above 1.5 sigma = %.4g\n", r.heldout_after, 1.5 * sig);
-      fail = 1;
-    }
-  }
-  if (!want_unexplained.empty()) {
-    bool named = false;
-    for (const auto& u : r.unexplained) named = named || u == want_unexplained;
-    if (!named) {
-      std::printf("FAIL: '%s' is not named under unexplained\n", want_unexplained.c_str());
-      fail = 1;
-    }
-  }
-  if (which == "noise" && !r.consistent_with_noise) {
-    std::printf("FAIL: the pure-noise residual is not reported consistent with the noise\n");
-    fail = 1;
-  }
+  const int fail = rc != 0 || check(which, s, w, r);
   std::printf("%s\n", fail ? "FAILED" : "passed");
   return fail;
 }
