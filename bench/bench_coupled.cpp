@@ -76,7 +76,8 @@ struct Coupled {
   }
   static double now()
   {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
+        .count();
   }
   // One coupling interval: the fluid step, then N_c DEM steps.
   void interval()
@@ -103,12 +104,19 @@ void BM_CoupledSedimentation(benchmark::State& state)
   state.counters["particles"] = n;
   state.counters["fluid_cells"] = cells;
   state.counters["N_c"] = static_cast<double>(n_c);
-  state.counters["cell_updates_per_s"] = benchmark::Counter(it * cells, benchmark::Counter::kIsRate);
-  state.counters["fluid_time_s"] = benchmark::Counter(fluid_time, benchmark::Counter::kAvgIterations);
+  state.counters["cell_updates_per_s"] =
+      benchmark::Counter(it * cells, benchmark::Counter::kIsRate);
+  state.counters["fluid_time_s"] =
+      benchmark::Counter(fluid_time, benchmark::Counter::kAvgIterations);
   state.counters["sim_time"] = dem.time();
   state.counters["threads"] = omp_get_max_threads();
 }
-BENCHMARK(BM_CoupledSedimentation)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
+BENCHMARK(BM_CoupledSedimentation)
+    ->Arg(10000)
+    ->Arg(100000)
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0)
+    ->UseRealTime();
 
 void BM_Deposition(benchmark::State& state)
 {
@@ -121,9 +129,12 @@ void BM_Deposition(benchmark::State& state)
   std::vector<int> cell_of(n);
   std::vector<Index> cell_start(nc + 1), order(n);
   for (Index i = 0; i < n; ++i) {
-    const int ci = std::clamp(static_cast<int>(std::floor((p.x[i] - g.lo[0]) / g.h[0])), 0, g.nx - 1);
-    const int cj = std::clamp(static_cast<int>(std::floor((p.y[i] - g.lo[1]) / g.h[1])), 0, g.ny - 1);
-    const int ck = std::clamp(static_cast<int>(std::floor((p.z[i] - g.lo[2]) / g.h[2])), 0, g.nz - 1);
+    const int ci =
+        std::clamp(static_cast<int>(std::floor((p.x[i] - g.lo[0]) / g.h[0])), 0, g.nx - 1);
+    const int cj =
+        std::clamp(static_cast<int>(std::floor((p.y[i] - g.lo[1]) / g.h[1])), 0, g.ny - 1);
+    const int ck =
+        std::clamp(static_cast<int>(std::floor((p.z[i] - g.lo[2]) / g.h[2])), 0, g.nz - 1);
     cell_of[i] = static_cast<int>(g.cell(ci, cj, ck));
   }
   kernels::counting_sort(cell_of.data(), n, nc, cell_start.data(), order.data());
@@ -145,7 +156,12 @@ void BM_Deposition(benchmark::State& state)
   state.counters["linear_weights"] = lin ? 1 : 0;
   state.counters["threads"] = omp_get_max_threads();
 }
-BENCHMARK(BM_Deposition)->Arg(10000)->Arg(100000)->Unit(benchmark::kMicrosecond)->MinTime(1.0)->UseRealTime();
+BENCHMARK(BM_Deposition)
+    ->Arg(10000)
+    ->Arg(100000)
+    ->Unit(benchmark::kMicrosecond)
+    ->MinTime(1.0)
+    ->UseRealTime();
 
 // The inserted positions (same seed and case as the benchmark) as an OpenFOAM vectorField.
 int export_positions(long n, const std::string& file)
@@ -158,14 +174,16 @@ int export_positions(long n, const std::string& file)
   std::ofstream out(file);
   out << "FoamFile\n{\n    version 2.0;\n    format ascii;\n    class vectorField;\n"
       << "    object kinematicCloudPositions;\n}\n// cakeflow bench_coupled: cases/packing_liquid.toml, "
-      << p.size() << " spheres in " << c.domain.size[0] << " x " << c.domain.size[1] << " x " << c.domain.size[2] << " m\n\n"
+      << p.size() << " spheres in " << c.domain.size[0] << " x " << c.domain.size[1] << " x "
+      << c.domain.size[2] << " m\n\n"
       << p.size() << "\n(\n";
   out.precision(17);
-  for (Index i = 0; i < p.size(); ++i) out << "(" << p.x[i] << " " << p.y[i] << " " << p.z[i] << ")\n";
+  for (Index i = 0; i < p.size(); ++i)
+    out << "(" << p.x[i] << " " << p.y[i] << " " << p.z[i] << ")\n";
   out << ")\n";
   std::fprintf(stderr, "%ld positions, box %g x %g x %g m, fluid cells %d x %d x %d\n",
-               static_cast<long>(p.size()), c.domain.size[0], c.domain.size[1], c.domain.size[2], c.fluid.cells[0],
-               c.fluid.cells[1], c.fluid.cells[2]);
+               static_cast<long>(p.size()), c.domain.size[0], c.domain.size[1], c.domain.size[2],
+               c.fluid.cells[0], c.fluid.cells[1], c.fluid.cells[2]);
   return out ? 0 : 1;
 }
 

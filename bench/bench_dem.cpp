@@ -72,8 +72,9 @@ void replicate(const Case& c, const ParticleSoA& bed, int R, DemSystem& dem)
   for (int a = 0; a < R; ++a)
     for (int b = 0; b < R; ++b)
       for (Index i = 0; i < bed.size(); ++i)
-        dem.particles.add(id++, bed.species[i], bed.x[i] + a * c.domain.size[0], bed.y[i] + b * c.domain.size[1],
-                          bed.z[i], bed.radius[i], c.species[0].density);
+        dem.particles.add(id++, bed.species[i], bed.x[i] + a * c.domain.size[0],
+                          bed.y[i] + b * c.domain.size[1], bed.z[i], bed.radius[i],
+                          c.species[0].density);
   dem.finalize();
 }
 
@@ -119,7 +120,8 @@ void BM_DemStepSettledBed(benchmark::State& state)
   const double n = static_cast<double>(dem.particles.size());
   state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * n));
   state.counters["particles"] = n;
-  state.counters["contacts_per_s"] = benchmark::Counter(contacts * state.iterations(), benchmark::Counter::kIsRate);
+  state.counters["contacts_per_s"] =
+      benchmark::Counter(contacts * state.iterations(), benchmark::Counter::kIsRate);
   state.counters["threads"] = omp_get_max_threads();
 }
 BENCHMARK(BM_DemStepSettledBed)->Arg(2)->Arg(6)->Unit(benchmark::kMillisecond)->MinTime(3.0);
@@ -228,9 +230,10 @@ void BM_ThreadsPaired(benchmark::State& state)
     if (r1 > 0) eff.push_back(rt / (nt * r1));
   }
   std::sort(eff.begin(), eff.end());
-  const double med = eff.empty() ? 0.0
-                                 : (eff.size() % 2 ? eff[eff.size() / 2]
-                                                   : 0.5 * (eff[eff.size() / 2 - 1] + eff[eff.size() / 2]));
+  const double med = eff.empty()
+                         ? 0.0
+                         : (eff.size() % 2 ? eff[eff.size() / 2]
+                                           : 0.5 * (eff[eff.size() / 2 - 1] + eff[eff.size() / 2]));
   state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * n));
   state.counters["particles"] = n;
   state.counters["threads"] = nt;
@@ -252,15 +255,16 @@ int export_liggghts(int R, const std::string& file)
   const long n = static_cast<long>(bed.size()) * R * R;
   out << "cakeflow settled bed (cases/packing.toml) replicated " << R << "x" << R << "\n\n"
       << n << " atoms\n1 atom types\n\n"
-      << "0 " << R * c.domain.size[0] << " xlo xhi\n0 " << R * c.domain.size[1] << " ylo yhi\n0 " << c.domain.size[2]
-      << " zlo zhi\n\nAtoms\n\n";
+      << "0 " << R * c.domain.size[0] << " xlo xhi\n0 " << R * c.domain.size[1] << " ylo yhi\n0 "
+      << c.domain.size[2] << " zlo zhi\n\nAtoms\n\n";
   out.precision(17);
   long id = 1;
   for (int a = 0; a < R; ++a)
     for (int b = 0; b < R; ++b)
       for (Index i = 0; i < bed.size(); ++i)
         out << id++ << " 1 " << 2 * bed.radius[i] << " " << c.species[0].density << " "
-            << bed.x[i] + a * c.domain.size[0] << " " << bed.y[i] + b * c.domain.size[1] << " " << bed.z[i] << "\n";
+            << bed.x[i] + a * c.domain.size[0] << " " << bed.y[i] + b * c.domain.size[1] << " "
+            << bed.z[i] << "\n";
   return out ? 0 : 1;
 }
 
@@ -268,7 +272,8 @@ int export_liggghts(int R, const std::string& file)
 
 int main(int argc, char** argv)
 {
-  if (argc == 4 && std::string(argv[1]) == "export-liggghts") return export_liggghts(std::atoi(argv[2]), argv[3]);
+  if (argc == 4 && std::string(argv[1]) == "export-liggghts")
+    return export_liggghts(std::atoi(argv[2]), argv[3]);
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();

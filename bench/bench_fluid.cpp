@@ -67,12 +67,15 @@ const Problem& problem(int n)
         const Index c = g.cell(i, j, k);
         const bool bed = (k + 0.5) / n < 0.4;
         fs.eps[c] = bed ? 0.40 + noise(rng) : 1.0;
-        fs.beta[c] = bed ? (1.0 - fs.eps[c]) * drag::beetstra_mono(fs.eps[c], 250e-6, P->props.mu, P->props.rho, 2.5e-3) : 0.0;
+        fs.beta[c] = bed ? (1.0 - fs.eps[c]) * drag::beetstra_mono(fs.eps[c], 250e-6, P->props.mu,
+                                                                   P->props.rho, 2.5e-3)
+                         : 0.0;
       }
   P->kx.assign(g.ncell(), 0.0);
   P->ky.assign(g.ncell(), 0.0);
   P->kz.assign(g.nzface(), 0.0);
-  kernels::poisson_face_coefficients(fs.view(), P->props, kDt, P->kx.data(), P->ky.data(), P->kz.data());
+  kernels::poisson_face_coefficients(fs.view(), P->props, kDt, P->kx.data(), P->ky.data(),
+                                     P->kz.data());
   P->eps = fs.eps;
   P->beta = fs.beta;
   std::uniform_real_distribution<double> u(-1.0, 1.0);
@@ -92,10 +95,7 @@ const Problem& problem(int n)
 // (A p and A r) read their neighbours from cache; the boundary planes a slab publishes for its
 // neighbours (8 planes per slab and pass), the per-solve set-up passes and write-allocate traffic
 // are not counted (STREAM does not count the latter either).
-double matrix_free_jacobi_bytes(const FluidGrid& g)
-{
-  return 56.0 * g.ncell() + 8.0 * g.nzface();
-}
+double matrix_free_jacobi_bytes(const FluidGrid& g) { return 56.0 * g.ncell() + 8.0 * g.nzface(); }
 
 // Streamed bytes per iteration of Eigen's conjugate_gradient (Eigen 3.4,
 // IterativeLinearSolvers/ConjugateGradient.h), CSR RowMajor, int indices, Lower|Upper:
@@ -117,7 +117,8 @@ void report(benchmark::State& state, double ncell, double bytes_per_iter, long i
 {
   state.SetItemsProcessed(static_cast<int64_t>(ncell * iterations));
   state.SetBytesProcessed(static_cast<int64_t>(bytes_per_iter * iterations));
-  state.counters["cg_iterations"] = benchmark::Counter(static_cast<double>(iterations) / state.iterations());
+  state.counters["cg_iterations"] =
+      benchmark::Counter(static_cast<double>(iterations) / state.iterations());
   state.counters["ms_per_iteration"] = benchmark::Counter(1e3 * seconds / iterations);
   state.counters["bytes_per_cell_iter"] = benchmark::Counter(bytes_per_iter / ncell);
   state.counters["threads"] = omp_get_max_threads();
@@ -163,7 +164,12 @@ void BM_CgMatrixFreeJacobi(benchmark::State& state)
   matrix_free_fixed(state, Preconditioner::Jacobi, kFixedIterations, true);
 }
 // 256^3 (6 arrays of 134 MB) does not fit this machine's caches: the row that measures DRAM efficiency.
-BENCHMARK(BM_CgMatrixFreeJacobi)->Arg(64)->Arg(128)->Arg(256)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_CgMatrixFreeJacobi)
+    ->Arg(64)
+    ->Arg(128)
+    ->Arg(256)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 void BM_CgEigenJacobi(benchmark::State& state)
 {
@@ -189,7 +195,12 @@ void BM_CgEigenJacobi(benchmark::State& state)
   report(state, static_cast<double>(A.rows()), eigen_cg_bytes(A), total, seconds);
   state.counters["nnz_per_row"] = static_cast<double>(A.nonZeros()) / A.rows();
 }
-BENCHMARK(BM_CgEigenJacobi)->Arg(64)->Arg(128)->Arg(256)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_CgEigenJacobi)
+    ->Arg(64)
+    ->Arg(128)
+    ->Arg(256)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 // Eigen's default configuration, what `Eigen::ConjugateGradient<Eigen::SparseMatrix<double>>` gives
 // a user: column-major storage, Lower (a self-adjoint view: the product is single-threaded).
@@ -222,7 +233,11 @@ void BM_CgMatrixFreeMultigrid(benchmark::State& state)
 {
   matrix_free_fixed(state, Preconditioner::Multigrid, kFixedIterationsMg, false);
 }
-BENCHMARK(BM_CgMatrixFreeMultigrid)->Arg(64)->Arg(128)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_CgMatrixFreeMultigrid)
+    ->Arg(64)
+    ->Arg(128)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 // MG-PCG as a whole solve to a relative residual of 1e-8 (the time is the benchmark's time).
 void BM_CgMatrixFreeMultigridSolve(benchmark::State& state)
@@ -248,7 +263,11 @@ void BM_CgMatrixFreeMultigridSolve(benchmark::State& state)
   }
   report(state, static_cast<double>(P.g.ncell()), 0.0, total, seconds);
 }
-BENCHMARK(BM_CgMatrixFreeMultigridSolve)->Arg(64)->Arg(128)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_CgMatrixFreeMultigridSolve)
+    ->Arg(64)
+    ->Arg(128)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 // STREAM triad a = b + s c over three arrays of range(0) MiB each; bytes = 3 x 8 per element
 // (2 reads + 1 write, write-allocate not counted, as STREAM counts). First touch in the same

@@ -34,13 +34,15 @@ std::string num(double v)
 }
 
 // Overrides of row i for the model `added` plus, optionally, a candidate at parameter value theta.
-std::vector<std::string> model_sets(const Dataset& d, std::size_t i, const std::vector<Added>& added,
-                                    const Effect* cand = nullptr, double theta = NAN)
+std::vector<std::string> model_sets(const Dataset& d, std::size_t i,
+                                    const std::vector<Added>& added, const Effect* cand = nullptr,
+                                    double theta = NAN)
 {
   std::vector<std::string> s = d.row_sets(i);
   auto apply = [&](const Effect& e, double v) {
     for (const auto& x : e.sets) s.push_back(x);
-    if (!e.length_column.empty()) s.push_back("drag.column_diameter=" + num(d.column(e.length_column)[i]));
+    if (!e.length_column.empty())
+      s.push_back("drag.column_diameter=" + num(d.column(e.length_column)[i]));
     if (!e.params.empty()) s.push_back(e.params[0].key + "=" + num(v));
   };
   for (const auto& a : added) apply(a.effect, a.value);
@@ -49,10 +51,12 @@ std::vector<std::string> model_sets(const Dataset& d, std::size_t i, const std::
 }
 
 // ---------------------------------------------------------------- variables the residual may follow
-std::vector<Variable> variables(const Dataset& d, const std::vector<Outcome>& base, const std::vector<bool>& use)
+std::vector<Variable> variables(const Dataset& d, const std::vector<Outcome>& base,
+                                const std::vector<bool>& use)
 {
   std::vector<Variable> vars;
-  for (const auto& [col, key] : d.mapping) vars.push_back({col, "input (" + key + ")", d.column(col)});
+  for (const auto& [col, key] : d.mapping)
+    vars.push_back({col, "input (" + key + ")", d.column(col)});
   for (const auto& col : d.extra) vars.push_back({col, "extra variable", d.column(col)});
   // Dimensionless groups the engine can form for the experiment, per row.
   const std::size_t n = d.rows();
@@ -70,12 +74,17 @@ std::vector<Variable> variables(const Dataset& d, const std::vector<Outcome>& ba
       if (s.diameter > sp->diameter) sp = &s;
     const double dp = sp->diameter, rhop = sp->density;
     const double rhof = c.fluid.enabled ? c.fluid.density : 0.0, mu = c.fluid.viscosity;
-    const double gmag = std::sqrt(c.domain.gravity[0] * c.domain.gravity[0] + c.domain.gravity[1] * c.domain.gravity[1] + c.domain.gravity[2] * c.domain.gravity[2]);
+    const double gmag = std::sqrt(c.domain.gravity[0] * c.domain.gravity[0] +
+                                  c.domain.gravity[1] * c.domain.gravity[1] +
+                                  c.domain.gravity[2] * c.domain.gravity[2]);
     const auto& s = base[i].summary;
-    auto get = [&](const char* k) { const auto it = s.find(k); return it == s.end() ? NAN : it->second; };
+    auto get = [&](const char* k) {
+      const auto it = s.find(k);
+      return it == s.end() ? NAN : it->second;
+    };
     put("d", i, dp);
     if (d.kind == ExperimentKind::Collision) {
-      put("St", i, get("stokes_number"));                 // Eq. 3.1 at the measured impact speed
+      put("St", i, get("stokes_number"));  // Eq. 3.1 at the measured impact speed
       put("impact_velocity", i, get("impact_velocity"));
     } else if (d.kind == ExperimentKind::Settling) {
       const double u = get("terminal_velocity");
@@ -92,7 +101,8 @@ std::vector<Variable> variables(const Dataset& d, const std::vector<Outcome>& ba
       // Eq. 4.4 at W_a = 1 mJ/m^2: E* = E / (2 (1 - nu^2)), R* = R / 2 for two equal spheres.
       const double E = sp->youngs_modulus / (2.0 * (1.0 - sp->poisson_ratio * sp->poisson_ratio));
       const double R = 0.25 * dp, W = 1e-3;
-      put("Cn_1mJ", i, 0.211 / ((rhop - rhof) * gmag) * std::cbrt(std::pow(W, 5) / (E * E * std::pow(R, 8))));
+      put("Cn_1mJ", i,
+          0.211 / ((rhop - rhof) * gmag) * std::cbrt(std::pow(W, 5) / (E * E * std::pow(R, 8))));
     } else if (d.kind == ExperimentKind::FixedBed) {
       put("Re_p", i, rhof * std::fabs(c.fluid.inlet_velocity) * dp / mu);
       put("eps", i, get("void_fraction_bulk"));
@@ -192,9 +202,11 @@ Analysis analyse(const Dataset& d, const std::vector<double>& pred, const std::v
   a.bias_z = sw > 0 ? (swr / sw) * std::sqrt(sw) : 0.0;
   a.bias_p = normal_two_sided(a.bias_z);
   std::uint32_t s = seed;
-  for (const auto& v : vars) a.st.push_back(structure_test(v.name, pick(v.v, idx), r, w, kPermutations, ++s));
+  for (const auto& v : vars)
+    a.st.push_back(structure_test(v.name, pick(v.v, idx), r, w, kPermutations, ++s));
   std::stable_sort(a.st.begin(), a.st.end(), [](const Structure& x, const Structure& y) {
-    return x.p_value < y.p_value || (x.p_value == y.p_value && x.explained_fraction > y.explained_fraction);
+    return x.p_value < y.p_value ||
+           (x.p_value == y.p_value && x.explained_fraction > y.explained_fraction);
   });
   const double m = static_cast<double>(vars.size() + 1);  // Bonferroni over variables + offset
   bool any = a.bias_p * m < kAlpha;
@@ -204,7 +216,8 @@ Analysis analyse(const Dataset& d, const std::vector<double>& pred, const std::v
 }
 
 // BIC of a model with k free parameters: chi2 + k ln n with a known sigma, else n ln(RSS/n) + k ln n.
-double bic(const Dataset& d, const std::vector<double>& pred, const std::vector<bool>& use, int k, double sigma_scalar)
+double bic(const Dataset& d, const std::vector<double>& pred, const std::vector<bool>& use, int k,
+           double sigma_scalar)
 {
   double chi2 = 0, rss = 0;
   long n = 0;
@@ -218,14 +231,15 @@ double bic(const Dataset& d, const std::vector<double>& pred, const std::vector<
   }
   if (n == 0) return INFINITY;
   const bool known = !d.sigma.empty() || std::isfinite(sigma_scalar);
-  return (known ? chi2 : n * std::log(std::max(rss, 1e-300) / n)) + k * std::log(static_cast<double>(n));
+  return (known ? chi2 : n * std::log(std::max(rss, 1e-300) / n)) +
+         k * std::log(static_cast<double>(n));
 }
 
 // ---------------------------------------------------------------- fitting one candidate
 struct Candidate {
   Effect effect;
-  double score = 0;           // how much of the residual structure its variables explain
-  std::string because;        // which variable
+  double score = 0;     // how much of the residual structure its variables explain
+  std::string because;  // which variable
   bool evaluated = false, accepted = false;
   std::string verdict;
   double theta = NAN, sigma_theta = NAN, lo95 = NAN, hi95 = NAN;
@@ -252,7 +266,8 @@ struct FitResult {
   std::vector<double> grid_u, grid_chi2;
 };
 
-FitResult fit_rows(const Dataset& d, const Surface& s, const std::vector<std::size_t>& rows, double w_scalar)
+FitResult fit_rows(const Dataset& d, const Surface& s, const std::vector<std::size_t>& rows,
+                   double w_scalar)
 {
   FitResult f;
   const double lo = s.u.front(), hi = s.u.back();
@@ -310,7 +325,7 @@ struct Model {
   std::vector<std::array<double, 3>> fitted_uncertainty;  // sigma, lo95, hi95 of each added effect
   int k_model = 0;                                        // free parameters
   std::vector<double> pred;
-  Analysis a;                                             // of the current residual
+  Analysis a;  // of the current residual
   double heldout = NAN, bic = NAN;
   std::vector<JsonObject> iterations, effects_added, failed_rows;
 };
@@ -323,7 +338,7 @@ struct Loop {
   std::vector<Variable> vars;
   std::vector<std::size_t> fold;  // fold of each row
   int k_folds = 0;
-  double sigma_scalar = NAN;      // the noise level used for fitting and BIC when none is declared
+  double sigma_scalar = NAN;  // the noise level used for fitting and BIC when none is declared
 
   std::vector<std::size_t> used_rows() const
   {
@@ -333,7 +348,8 @@ struct Loop {
     return r;
   }
 
-  std::vector<std::vector<std::string>> sets_all(const std::vector<Added>& added, const Effect* e, double theta) const
+  std::vector<std::vector<std::string>> sets_all(const std::vector<Added>& added, const Effect* e,
+                                                 double theta) const
   {
     std::vector<std::vector<std::string>> s;
     for (std::size_t i = 0; i < d.rows(); ++i) s.push_back(model_sets(d, i, added, e, theta));
@@ -341,8 +357,9 @@ struct Loop {
   }
 
   // Runs only the used rows (others get an empty outcome).
-  std::vector<Outcome> run_rows(const std::vector<std::vector<std::string>>& sets, const std::vector<std::size_t>& rows,
-                                const std::string& label, const std::string& tag)
+  std::vector<Outcome> run_rows(const std::vector<std::vector<std::string>>& sets,
+                                const std::vector<std::size_t>& rows, const std::string& label,
+                                const std::string& tag)
   {
     std::vector<std::vector<std::string>> sub;
     for (auto i : rows) sub.push_back(sets[i]);
@@ -365,8 +382,9 @@ struct Loop {
   // ---------------------------------------------------------------- runs of one candidate
   // Coarse grid of real runs, then a finer one around its best point: the per-row interpolants.
   // Rows that failed anywhere on the grid are left out of this candidate's fit (ok_rows: the others).
-  Surface grid_surface(Candidate& c, const std::vector<Added>& added, const std::vector<std::size_t>& rows,
-                       double w_scalar, std::vector<std::size_t>& ok_rows)
+  Surface grid_surface(Candidate& c, const std::vector<Added>& added,
+                       const std::vector<std::size_t>& rows, double w_scalar,
+                       std::vector<std::size_t>& ok_rows)
   {
     const EffectParam& p = c.effect.params[0];
     const double ulo = to_u(p, p.lo), uhi = to_u(p, p.hi);
@@ -374,7 +392,8 @@ struct Loop {
     auto run_at = [&](double u, const std::string& what) {
       if (grid.count(u)) return;
       grid[u] = run_rows(sets_all(added, &c.effect, to_theta(p, u)), rows,
-                         c.effect.name + " " + p.key + "=" + fmt(to_theta(p, u), "%.3g") + what, "grid_" + c.effect.name);
+                         c.effect.name + " " + p.key + "=" + fmt(to_theta(p, u), "%.3g") + what,
+                         "grid_" + c.effect.name);
     };
     const int G = 5;
     for (int g = 0; g < G; ++g) run_at(ulo + (uhi - ulo) * g / (G - 1), "");
@@ -420,8 +439,9 @@ struct Loop {
   {
     const EffectParam& p = c.effect.params[0];
     const double dof = std::max(1.0, static_cast<double>(n_ok) - (k_model + 1));
-    const double scale = d.sigma.empty() && !std::isfinite(sigma_scalar) ? full.chi2 / dof
-                                                                             : std::max(1.0, full.chi2 / dof);
+    const double scale = d.sigma.empty() && !std::isfinite(sigma_scalar)
+                             ? full.chi2 / dof
+                             : std::max(1.0, full.chi2 / dof);
     auto crossing = [&](double delta, int dir) {
       const auto& gu = full.grid_u;
       const auto& gc = full.grid_chi2;
@@ -441,7 +461,8 @@ struct Loop {
 
   // k-fold cross-validation: fit on the other folds, run the held-out rows at that value.
   void cross_validate(Candidate& c, const Surface& s, const std::vector<std::size_t>& ok_rows,
-                      const std::vector<std::size_t>& rows, const std::vector<Added>& added, double w_scalar)
+                      const std::vector<std::size_t>& rows, const std::vector<Added>& added,
+                      double w_scalar)
   {
     const EffectParam& p = c.effect.params[0];
     std::vector<double> theta_of(d.rows(), NAN);
@@ -455,13 +476,14 @@ struct Loop {
     }
     std::vector<std::vector<std::string>> hs(d.rows());
     for (auto i : rows) hs[i] = model_sets(d, i, added, &c.effect, theta_of[i]);
-    c.heldout_pred = observable(run_rows(hs, rows, c.effect.name + " held-out folds", "cv_" + c.effect.name), d.observable);
+    c.heldout_pred = observable(
+        run_rows(hs, rows, c.effect.name + " held-out folds", "cv_" + c.effect.name), d.observable);
   }
 
   // Fits the candidate's parameter on the grid's interpolants, runs the rows at the fit and the
   // held-out folds. False (with the verdict) when fewer than 2 rows simulate with it.
-  bool fit_parameter(Candidate& c, const std::vector<Added>& added, int k_model, const std::vector<std::size_t>& rows,
-                     double w_scalar)
+  bool fit_parameter(Candidate& c, const std::vector<Added>& added, int k_model,
+                     const std::vector<std::size_t>& rows, double w_scalar)
   {
     const EffectParam& p = c.effect.params[0];
     std::vector<std::size_t> ok_rows;
@@ -474,7 +496,8 @@ struct Loop {
     c.theta = to_theta(p, full.u);
     interval(c, full, ok_rows.size(), k_model);
     // Real runs at the fitted value.
-    c.runs = run_rows(sets_all(added, &c.effect, c.theta), rows, c.effect.name + " at the fit", "fit_" + c.effect.name);
+    c.runs = run_rows(sets_all(added, &c.effect, c.theta), rows, c.effect.name + " at the fit",
+                      "fit_" + c.effect.name);
     c.pred = observable(c.runs, d.observable);
     cross_validate(c, s, ok_rows, rows, added, w_scalar);
     return true;
@@ -486,7 +509,8 @@ struct Loop {
     const std::vector<std::size_t> rows = used_rows();
     const double w_scalar = std::isfinite(sigma_scalar) && sigma_scalar > 0 ? sigma_scalar : 1.0;
     if (c.effect.params.empty()) {
-      c.runs = run_rows(sets_all(added, &c.effect, NAN), rows, c.effect.name, "cand_" + c.effect.name);
+      c.runs =
+          run_rows(sets_all(added, &c.effect, NAN), rows, c.effect.name, "cand_" + c.effect.name);
       c.pred = observable(c.runs, d.observable);
       c.heldout_pred = c.pred;  // nothing is fitted: the held-out prediction is the prediction
     } else if (!fit_parameter(c, added, k_model, rows, w_scalar)) {
@@ -499,7 +523,8 @@ struct Loop {
     c.heldout_rmse = metrics(pick(d.y, ok), pick(c.heldout_pred, ok)).rmse;
     c.bic = bic(d, c.pred, use, k_model + static_cast<int>(c.effect.params.size()), sigma_scalar);
     for (auto i : rows)
-      if (!std::isfinite(c.pred[i]) && std::find(c.failed.begin(), c.failed.end(), i) == c.failed.end())
+      if (!std::isfinite(c.pred[i]) &&
+          std::find(c.failed.begin(), c.failed.end(), i) == c.failed.end())
         c.failed.push_back(i);
   }
 
@@ -533,26 +558,36 @@ struct Loop {
       }
       cands.push_back(c);
     }
-    std::stable_sort(cands.begin(), cands.end(), [](const Candidate& x, const Candidate& y) { return x.score > y.score; });
+    std::stable_sort(cands.begin(), cands.end(),
+                     [](const Candidate& x, const Candidate& y) { return x.score > y.score; });
     return cands;
   }
 
   // The verdict on every evaluated candidate (only `best` can be added), as report.json lists them.
-  static std::vector<JsonObject> judge(std::vector<Candidate>& cands, const Candidate* best, const Model& m)
+  static std::vector<JsonObject> judge(std::vector<Candidate>& cands, const Candidate* best,
+                                       const Model& m)
   {
     std::vector<JsonObject> cj;
     for (auto& c : cands) {
       JsonObject o;
-      o.set("name", c.effect.name).set("score", c.score).set("because", c.because).set("evaluated", c.evaluated);
+      o.set("name", c.effect.name)
+          .set("score", c.score)
+          .set("because", c.because)
+          .set("evaluated", c.evaluated);
       if (c.evaluated) {
         if (!c.effect.params.empty()) o.set(c.effect.params[0].key, c.theta);
-        o.set("rmse", c.m.rmse).set("heldout_rmse", c.heldout_rmse).set("bic_change", c.bic - m.bic);
+        o.set("rmse", c.m.rmse)
+            .set("heldout_rmse", c.heldout_rmse)
+            .set("bic_change", c.bic - m.bic);
         if (c.verdict.empty()) {
           const bool better_heldout = c.heldout_rmse < m.heldout;
           const bool better_bic = c.bic < m.bic - 2.0;
           if (&c == best && better_heldout && better_bic) c.verdict = "added";
-          else if (!better_heldout) c.verdict = "rejected: held-out error " + fmt(c.heldout_rmse) + " not below " + fmt(m.heldout);
-          else if (!better_bic) c.verdict = "rejected: BIC does not improve by 2 (" + fmt(c.bic - m.bic) + ")";
+          else if (!better_heldout)
+            c.verdict =
+                "rejected: held-out error " + fmt(c.heldout_rmse) + " not below " + fmt(m.heldout);
+          else if (!better_bic)
+            c.verdict = "rejected: BIC does not improve by 2 (" + fmt(c.bic - m.bic) + ")";
           else c.verdict = "rejected: another candidate has the lower held-out error";
         }
         o.set("verdict", c.verdict);
@@ -575,7 +610,9 @@ struct Loop {
     for (auto i : best.failed) {
       use[i] = false;
       JsonObject f;
-      f.set("row", static_cast<long>(i + 1)).set("stage", "with " + best.effect.name).set("error", "did not simulate");
+      f.set("row", static_cast<long>(i + 1))
+          .set("stage", "with " + best.effect.name)
+          .set("error", "did not simulate");
       m.failed_rows.push_back(f);
     }
     JsonObject e;
@@ -586,13 +623,17 @@ struct Loop {
       params.set(p.key, best.theta);
       unc.set(p.key, best.sigma_theta);
       iv.set(p.key, std::vector<double>{best.lo95, best.hi95});
-      e.set("parameters", params).set("uncertainty", unc).set("interval_95", iv).set("unit", p.unit);
+      e.set("parameters", params)
+          .set("uncertainty", unc)
+          .set("interval_95", iv)
+          .set("unit", p.unit);
       e.set("interval_within_range", best.bounded);
     } else {
       e.set("parameters", params);
     }
     e.set("switches", best.effect.sets);
-    if (!best.effect.length_column.empty()) e.set("column_diameter_from", best.effect.length_column);
+    if (!best.effect.length_column.empty())
+      e.set("column_diameter_from", best.effect.length_column);
     e.set("acts_through", best.effect.acts_through).set("because", best.because);
     e.set("heldout_rmse", best.heldout_rmse).set("rmse", best.m.rmse);
     m.effects_added.push_back(e);
@@ -603,8 +644,13 @@ struct Loop {
   bool iterate(Model& m, int it)
   {
     JsonObject iter;
-    iter.set("iteration", static_cast<long>(it + 1)).set("rmse", m.a.m.rmse).set("heldout_rmse", m.heldout);
-    iter.set("chi2", m.a.chi2).set("chi2_p_value", m.a.chi2_p).set("offset_z", m.a.bias_z).set("offset_p_value", m.a.bias_p);
+    iter.set("iteration", static_cast<long>(it + 1))
+        .set("rmse", m.a.m.rmse)
+        .set("heldout_rmse", m.heldout);
+    iter.set("chi2", m.a.chi2)
+        .set("chi2_p_value", m.a.chi2_p)
+        .set("offset_z", m.a.bias_z)
+        .set("offset_p_value", m.a.bias_p);
     if (m.a.noise_consistent) {
       iter.set("decision", "residual consistent with noise: stop");
       m.iterations.push_back(iter);
@@ -621,34 +667,44 @@ struct Loop {
     }
     Candidate* best = nullptr;
     for (auto& c : cands)
-      if (c.evaluated && std::isfinite(c.heldout_rmse) && (!best || c.heldout_rmse < best->heldout_rmse)) best = &c;
+      if (c.evaluated && std::isfinite(c.heldout_rmse) &&
+          (!best || c.heldout_rmse < best->heldout_rmse))
+        best = &c;
     iter.set("candidates", judge(cands, best, m));
     if (!best || best->verdict != "added") {
-      iter.set("decision", tried == 0 ? "no candidate effect acts through the structured variables: stop"
-                                      : "no candidate improves the held-out error and BIC: stop");
+      iter.set("decision", tried == 0
+                               ? "no candidate effect acts through the structured variables: stop"
+                               : "no candidate improves the held-out error and BIC: stop");
       m.iterations.push_back(iter);
       return false;
     }
     add(m, *best);
     iter.set("decision", "added " + best->effect.name);
     m.iterations.push_back(iter);
-    if (!opt.quiet) std::fprintf(stderr, "cakeflow calibrate: added %s (held-out RMSE %s)\n", best->effect.name.c_str(), fmt(m.heldout).c_str());
-    m.a = analyse(d, m.pred, use, vars, m.k_model, static_cast<std::uint32_t>(opt.seed) + 7919u * (it + 1));
+    if (!opt.quiet)
+      std::fprintf(stderr, "cakeflow calibrate: added %s (held-out RMSE %s)\n",
+                   best->effect.name.c_str(), fmt(m.heldout).c_str());
+    m.a = analyse(d, m.pred, use, vars, m.k_model,
+                  static_cast<std::uint32_t>(opt.seed) + 7919u * (it + 1));
     return true;
   }
 };
 
 // Which rows of the starting model simulate; the others go to failed_rows.
-std::vector<bool> starting_rows(const std::vector<Outcome>& base, std::vector<JsonObject>& failed_rows)
+std::vector<bool> starting_rows(const std::vector<Outcome>& base,
+                                std::vector<JsonObject>& failed_rows)
 {
   std::vector<bool> use(base.size());
   for (std::size_t i = 0; i < base.size(); ++i) {
     use[i] = base[i].ok;
     if (!base[i].ok) {
       JsonObject f;
-      f.set("row", static_cast<long>(i + 1)).set("stage", "starting model").set("error", base[i].error);
+      f.set("row", static_cast<long>(i + 1))
+          .set("stage", "starting model")
+          .set("error", base[i].error);
       failed_rows.push_back(f);
-      std::fprintf(stderr, "cakeflow calibrate: row %zu failed to simulate: %s\n", i + 1, base[i].error.c_str());
+      std::fprintf(stderr, "cakeflow calibrate: row %zu failed to simulate: %s\n", i + 1,
+                   base[i].error.c_str());
     }
   }
   return use;
@@ -694,8 +750,9 @@ int calibrate(const CalibrateOptions& opt, CalibrationResult* result)
   Runner runner(opt, d.case_file, d.observable);
   const std::size_t n = d.rows();
   if (!opt.quiet)
-    std::fprintf(stderr, "cakeflow calibrate: %s, %zu rows of %s (%s), template %s\n", d.name.c_str(), n,
-                 d.observable.c_str(), d.experiment.c_str(), d.case_file.c_str());
+    std::fprintf(stderr, "cakeflow calibrate: %s, %zu rows of %s (%s), template %s\n",
+                 d.name.c_str(), n, d.observable.c_str(), d.experiment.c_str(),
+                 d.case_file.c_str());
 
   // ---- the starting model: the template with each row's overrides
   Model m;
@@ -705,7 +762,9 @@ int calibrate(const CalibrateOptions& opt, CalibrationResult* result)
   Loop loop{opt, d, runner, starting_rows(base, m.failed_rows), {}, std::vector<std::size_t>(n, 0)};
   const long n_used = std::count(loop.use.begin(), loop.use.end(), true);
   if (n_used < 2) {
-    std::fprintf(stderr, "cakeflow calibrate: only %ld of %zu rows simulate; nothing to calibrate\n", n_used, n);
+    std::fprintf(stderr,
+                 "cakeflow calibrate: only %ld of %zu rows simulate; nothing to calibrate\n",
+                 n_used, n);
     return 1;
   }
   loop.vars = variables(d, base, loop.use);
@@ -730,21 +789,37 @@ int calibrate(const CalibrateOptions& opt, CalibrationResult* result)
     for (std::size_t i = 0; i < n; ++i) sf.push_back(model_sets(d, i, m.added));
     const auto fin = loop.run_rows(sf, loop.used_rows(), "final model", "after");
     m.pred = observable(fin, d.observable);
-    m.a = analyse(d, m.pred, loop.use, loop.vars, m.k_model, static_cast<std::uint32_t>(opt.seed) + 104729u);
+    m.a = analyse(d, m.pred, loop.use, loop.vars, m.k_model,
+                  static_cast<std::uint32_t>(opt.seed) + 104729u);
   }
 
   // ---- report.json, report.md, the figures
-  const Findings f{d,         loop.vars,       loop.use,         a_before,           m.a,
-                   loop.sigma_scalar, heldout_before, m.heldout, pred_before,        m.pred,
-                   m.added,   m.iterations,    m.effects_added,  m.failed_rows,      loop.k_folds,
-                   runner.runs_done(), runner.seconds()};
+  const Findings f{d,
+                   loop.vars,
+                   loop.use,
+                   a_before,
+                   m.a,
+                   loop.sigma_scalar,
+                   heldout_before,
+                   m.heldout,
+                   pred_before,
+                   m.pred,
+                   m.added,
+                   m.iterations,
+                   m.effects_added,
+                   m.failed_rows,
+                   loop.k_folds,
+                   runner.runs_done(),
+                   runner.seconds()};
   write_report_json(opt.out_dir, f);
   if (result) *result = result_of(f, m);
   // report.md before the figures: a figure that cannot be drawn (no matplotlib) stops the run with
   // its message, but the reports are already written.
   write_report_md(opt.out_dir, f);
   write_figures(opt.out_dir, f);
-  if (!opt.quiet) std::fprintf(stderr, "cakeflow calibrate: report in %s/ (report.json, report.md, *.png)\n", opt.out_dir.c_str());
+  if (!opt.quiet)
+    std::fprintf(stderr, "cakeflow calibrate: report in %s/ (report.json, report.md, *.png)\n",
+                 opt.out_dir.c_str());
   return 0;
 }
 

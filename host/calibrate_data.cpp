@@ -77,19 +77,32 @@ struct Range {
   const char* unit;
 };
 constexpr Range kRanges[] = {
-    {"diameter", 1e-7, 0.1, "m"},          {"column_diameter", 1e-5, 10.0, "m"},
-    {"density", 0.1, 3e4, "kg/m^3"},       {"viscosity", 1e-6, 100.0, "Pa s"},
-    {"youngs_modulus", 1e3, 1e13, "Pa"},   {"poisson_ratio", 0.0, 0.5, "-"},
-    {"restitution", 0.0, 1.0, "-"},        {"sliding_friction", 0.0, 5.0, "-"},
-    {"rolling_friction", 0.0, 5.0, "-"},   {"work_of_adhesion", 0.0, 10.0, "J/m^2"},
-    {"impact_velocity", 0.0, 100.0, "m/s"}, {"inlet_velocity", -100.0, 100.0, "m/s"},
-    {"release_height", 0.0, 10.0, "m"},    {"cell_size", 1e-7, 10.0, "m"},
-    {"initial_gap", 0.0, 10.0, "m"},       {"height", 0.0, 100.0, "m"},
-    {"void_fraction", 0.0, 1.0, "-"},      {"mass_fraction", 0.0, 1.0, "-"},
-    {"roughness", 0.0, 1.0, "x R"},        {"cutoff", 0.0, 1.0, "x R"},
-    {"count", 1.0, 1e9, "-"},              {"mass", 0.0, 1e4, "kg"},
-    {"dt", 0.0, 1e3, "s"},                 {"end", 0.0, 1e6, "s"},
-    {"fluid_dt", 0.0, 1e3, "s"},           {"wall_exponent", 0.0, 20.0, "-"},
+    {"diameter", 1e-7, 0.1, "m"},
+    {"column_diameter", 1e-5, 10.0, "m"},
+    {"density", 0.1, 3e4, "kg/m^3"},
+    {"viscosity", 1e-6, 100.0, "Pa s"},
+    {"youngs_modulus", 1e3, 1e13, "Pa"},
+    {"poisson_ratio", 0.0, 0.5, "-"},
+    {"restitution", 0.0, 1.0, "-"},
+    {"sliding_friction", 0.0, 5.0, "-"},
+    {"rolling_friction", 0.0, 5.0, "-"},
+    {"work_of_adhesion", 0.0, 10.0, "J/m^2"},
+    {"impact_velocity", 0.0, 100.0, "m/s"},
+    {"inlet_velocity", -100.0, 100.0, "m/s"},
+    {"release_height", 0.0, 10.0, "m"},
+    {"cell_size", 1e-7, 10.0, "m"},
+    {"initial_gap", 0.0, 10.0, "m"},
+    {"height", 0.0, 100.0, "m"},
+    {"void_fraction", 0.0, 1.0, "-"},
+    {"mass_fraction", 0.0, 1.0, "-"},
+    {"roughness", 0.0, 1.0, "x R"},
+    {"cutoff", 0.0, 1.0, "x R"},
+    {"count", 1.0, 1e9, "-"},
+    {"mass", 0.0, 1e4, "kg"},
+    {"dt", 0.0, 1e3, "s"},
+    {"end", 0.0, 1e6, "s"},
+    {"fluid_dt", 0.0, 1e3, "s"},
+    {"wall_exponent", 0.0, 20.0, "-"},
     {"voidage_exponent", 0.0, 20.0, "-"},
 };
 
@@ -108,13 +121,19 @@ struct Observable {
   double lo, hi;
 };
 constexpr Observable kObservables[] = {
-    {ExperimentKind::Collision, "restitution", 0.0, 1.5},          {ExperimentKind::Collision, "rebound_height", 0.0, 10.0},
-    {ExperimentKind::Collision, "rebound_velocity", 0.0, 100.0},   {ExperimentKind::Settling, "terminal_velocity", 0.0, 100.0},
-    {ExperimentKind::Packing, "void_fraction_top", 0.0, 1.0},      {ExperimentKind::Packing, "void_fraction_bulk", 0.0, 1.0},
-    {ExperimentKind::Packing, "coordination_mean", 0.0, 20.0},     {ExperimentKind::FixedBed, "pressure_drop_per_height", 0.0, 1e10},
-    {ExperimentKind::FixedBed, "void_fraction_bulk", 0.0, 1.0},   {ExperimentKind::Suspension, "suspension_velocity", -100.0, 100.0},
+    {ExperimentKind::Collision, "restitution", 0.0, 1.5},
+    {ExperimentKind::Collision, "rebound_height", 0.0, 10.0},
+    {ExperimentKind::Collision, "rebound_velocity", 0.0, 100.0},
+    {ExperimentKind::Settling, "terminal_velocity", 0.0, 100.0},
+    {ExperimentKind::Packing, "void_fraction_top", 0.0, 1.0},
+    {ExperimentKind::Packing, "void_fraction_bulk", 0.0, 1.0},
+    {ExperimentKind::Packing, "coordination_mean", 0.0, 20.0},
+    {ExperimentKind::FixedBed, "pressure_drop_per_height", 0.0, 1e10},
+    {ExperimentKind::FixedBed, "void_fraction_bulk", 0.0, 1.0},
+    {ExperimentKind::Suspension, "suspension_velocity", -100.0, 100.0},
     {ExperimentKind::Consolidation, "pressure_drop_per_height", 0.0, 1e10},
-    {ExperimentKind::Consolidation, "void_fraction_top", 0.0, 1.0}, {ExperimentKind::Consolidation, "void_fraction_bulk", 0.0, 1.0},
+    {ExperimentKind::Consolidation, "void_fraction_top", 0.0, 1.0},
+    {ExperimentKind::Consolidation, "void_fraction_bulk", 0.0, 1.0},
 };
 
 std::string fmt(double v)
@@ -135,9 +154,10 @@ std::string resolve_case(const std::string& meta, const std::string& name)
   }
   for (const auto& p : tries)
     if (fs::is_regular_file(p)) return p.lexically_normal().string();
-  throw CaseError(meta, "dataset.case", "'" + name + "' is neither a file (relative to " +
-                                           (base.empty() ? std::string(".") : base.string()) +
-                                           ") nor a project case in cases/");
+  throw CaseError(meta, "dataset.case",
+                  "'" + name + "' is neither a file (relative to " +
+                      (base.empty() ? std::string(".") : base.string()) +
+                      ") nor a project case in cases/");
 }
 
 // The template's own numeric value of a dotted key, NaN if it does not set it.
@@ -169,10 +189,11 @@ const Observable* read_meta(Dataset& d, const std::string& csv)
   if (!root.is_table() || !root.as_table().count("dataset") || !root.at("dataset").is_table())
     throw CaseError(d.meta, "dataset", "missing table [dataset]");
   for (const auto& [k, v] : root.as_table())
-    if (k != "dataset" && k != "columns") throw CaseError(d.meta, k, "unknown table (expected [dataset] and [columns])");
+    if (k != "dataset" && k != "columns")
+      throw CaseError(d.meta, k, "unknown table (expected [dataset] and [columns])");
   const auto& ds = root.at("dataset").as_table();
-  const std::set<std::string> known = {"name", "experiment", "case", "observable", "observable_column",
-                                       "uncertainty_column"};
+  const std::set<std::string> known = {"name",       "experiment",        "case",
+                                       "observable", "observable_column", "uncertainty_column"};
   for (const auto& [k, v] : ds)
     if (!known.count(k)) throw CaseError(d.meta, "dataset." + k, "unknown key");
   auto str = [&](const std::string& k, bool required) -> std::string {
@@ -192,8 +213,10 @@ const Observable* read_meta(Dataset& d, const std::string& csv)
   d.uncertainty_column = str("uncertainty_column", false);
   const std::optional<ExperimentKind> kind = experiment_kind(d.experiment);
   if (!kind)
-    throw CaseError(d.meta, "dataset.experiment", "'" + d.experiment +
-                                                      "' is not one of collision, settling, packing, fixed_bed, suspension, consolidation");
+    throw CaseError(
+        d.meta, "dataset.experiment",
+        "'" + d.experiment +
+            "' is not one of collision, settling, packing, fixed_bed, suspension, consolidation");
   d.kind = *kind;
   const Observable* obs = nullptr;
   for (const Observable& o : kObservables)
@@ -203,10 +226,12 @@ const Observable* read_meta(Dataset& d, const std::string& csv)
     for (const Observable& o : kObservables)
       if (d.kind == o.kind) list += (list.empty() ? "" : ", ") + std::string(o.key);
     throw CaseError(d.meta, "dataset.observable",
-                    "'" + d.observable + "' is not a summary key a " + d.experiment + " run reports (" + list + ")");
+                    "'" + d.observable + "' is not a summary key a " + d.experiment +
+                        " run reports (" + list + ")");
   }
   if (root.as_table().count("columns")) {
-    if (!root.at("columns").is_table()) throw CaseError(d.meta, "columns", "expected a table column = \"case.key\"");
+    if (!root.at("columns").is_table())
+      throw CaseError(d.meta, "columns", "expected a table column = \"case.key\"");
     for (const auto& [col, key] : root.at("columns").as_table()) {
       if (!key.is_string()) throw CaseError(d.meta, "columns." + col, "expected a case key string");
       d.mapping.emplace_back(col, key.as_string());
@@ -231,8 +256,10 @@ void read_csv(Dataset& d, const std::string& csv)
       d.columns = split_csv(t);
       std::set<std::string> seen;
       for (const auto& c : d.columns) {
-        if (c.empty()) throw CaseError(csv, "line " + std::to_string(lineno), "empty column name in the header");
-        if (!seen.insert(c).second) throw CaseError(csv, "column '" + c + "'", "appears twice in the header");
+        if (c.empty())
+          throw CaseError(csv, "line " + std::to_string(lineno), "empty column name in the header");
+        if (!seen.insert(c).second)
+          throw CaseError(csv, "column '" + c + "'", "appears twice in the header");
       }
       d.values.assign(d.columns.size(), {});
       continue;
@@ -240,7 +267,8 @@ void read_csv(Dataset& d, const std::string& csv)
     const auto row = split_csv(t);
     if (row.size() != d.columns.size())
       throw CaseError(csv, "line " + std::to_string(lineno),
-                      "has " + std::to_string(row.size()) + " cells, the header has " + std::to_string(d.columns.size()));
+                      "has " + std::to_string(row.size()) + " cells, the header has " +
+                          std::to_string(d.columns.size()));
     for (std::size_t k = 0; k < row.size(); ++k) {
       const std::string& cell = row[k];
       char* end = nullptr;
@@ -257,24 +285,33 @@ void read_csv(Dataset& d, const std::string& csv)
 // The columns the meta file names exist; the observable, its uncertainty and the extra columns.
 void bind_columns(Dataset& d, const std::string& csv)
 {
-  auto has_col = [&](const std::string& c) { return std::find(d.columns.begin(), d.columns.end(), c) != d.columns.end(); };
+  auto has_col = [&](const std::string& c) {
+    return std::find(d.columns.begin(), d.columns.end(), c) != d.columns.end();
+  };
   auto all_cols = [&] {
     std::string s;
     for (const auto& c : d.columns) s += (s.empty() ? "" : ", ") + c;
     return s;
   };
   if (!has_col(d.observable_column))
-    throw CaseError(d.meta, "dataset.observable_column", "no column '" + d.observable_column + "' in " + csv + " (columns: " + all_cols() + ")");
+    throw CaseError(
+        d.meta, "dataset.observable_column",
+        "no column '" + d.observable_column + "' in " + csv + " (columns: " + all_cols() + ")");
   if (!d.uncertainty_column.empty() && !has_col(d.uncertainty_column))
-    throw CaseError(d.meta, "dataset.uncertainty_column", "no column '" + d.uncertainty_column + "' in " + csv + " (columns: " + all_cols() + ")");
+    throw CaseError(
+        d.meta, "dataset.uncertainty_column",
+        "no column '" + d.uncertainty_column + "' in " + csv + " (columns: " + all_cols() + ")");
   for (const auto& [col, key] : d.mapping)
-    if (!has_col(col)) throw CaseError(d.meta, "columns." + col, "no column '" + col + "' in " + csv + " (columns: " + all_cols() + ")");
+    if (!has_col(col))
+      throw CaseError(d.meta, "columns." + col,
+                      "no column '" + col + "' in " + csv + " (columns: " + all_cols() + ")");
   d.y = d.column(d.observable_column);
   if (!d.uncertainty_column.empty()) {
     d.sigma = d.column(d.uncertainty_column);
     for (std::size_t i = 0; i < d.sigma.size(); ++i)
       if (!(d.sigma[i] > 0.0))
-        throw CaseError(csv, "row " + std::to_string(i + 1) + ", column '" + d.uncertainty_column + "'",
+        throw CaseError(csv,
+                        "row " + std::to_string(i + 1) + ", column '" + d.uncertainty_column + "'",
                         "an uncertainty must be > 0 (got " + fmt(d.sigma[i]) + ")");
   }
   for (const auto& c : d.columns) {
@@ -289,9 +326,10 @@ void check_ranges(const Dataset& d, const std::string& csv, const Observable* ob
 {
   for (std::size_t i = 0; i < d.rows(); ++i)
     if (d.y[i] < obs->lo || d.y[i] > obs->hi)
-      throw CaseError(csv, "row " + std::to_string(i + 1) + ", column '" + d.observable_column + "'",
-                      fmt(d.y[i]) + " is outside the physical range " + fmt(obs->lo) + " .. " + fmt(obs->hi) +
-                          " of " + d.observable + " (SI units expected)");
+      throw CaseError(csv,
+                      "row " + std::to_string(i + 1) + ", column '" + d.observable_column + "'",
+                      fmt(d.y[i]) + " is outside the physical range " + fmt(obs->lo) + " .. " +
+                          fmt(obs->hi) + " of " + d.observable + " (SI units expected)");
   toml::value tmpl;
   try {
     tmpl = toml::parse(d.case_file);
@@ -303,14 +341,16 @@ void check_ranges(const Dataset& d, const std::string& csv, const Observable* ob
     if (const Range* r = range_of(key))
       for (std::size_t i = 0; i < v.size(); ++i)
         if (v[i] < r->lo || v[i] > r->hi)
-          throw CaseError(csv, "row " + std::to_string(i + 1) + ", column '" + col + "' (" + key + ")",
-                          fmt(v[i]) + " is outside the physical range " + fmt(r->lo) + " .. " + fmt(r->hi) + " " +
-                              r->unit + ": SI units expected");
+          throw CaseError(csv,
+                          "row " + std::to_string(i + 1) + ", column '" + col + "' (" + key + ")",
+                          fmt(v[i]) + " is outside the physical range " + fmt(r->lo) + " .. " +
+                              fmt(r->hi) + " " + r->unit + ": SI units expected");
     const double t0 = template_value(tmpl, key);
     if (std::isfinite(t0) && t0 > 0.0)
       for (std::size_t i = 0; i < v.size(); ++i)
         if (v[i] > 0.0 && std::fabs(std::log10(v[i] / t0)) > 3.0)
-          throw CaseError(csv, "row " + std::to_string(i + 1) + ", column '" + col + "' (" + key + ")",
+          throw CaseError(csv,
+                          "row " + std::to_string(i + 1) + ", column '" + col + "' (" + key + ")",
                           fmt(v[i]) + " differs from the template case's " + fmt(t0) +
                               " by more than 3 orders of magnitude: units?");
   }
@@ -323,11 +363,13 @@ void check_cases(const Dataset& d, const std::string& csv)
   try {
     c0 = load_case(d.case_file);
   } catch (const CaseError& e) {
-    throw CaseError(d.meta, "dataset.case", std::string("the template case is invalid: ") + e.what());
+    throw CaseError(d.meta, "dataset.case",
+                    std::string("the template case is invalid: ") + e.what());
   }
   if (d.kind != c0.kind)
-    throw CaseError(d.meta, "dataset.experiment", "'" + d.experiment + "' but the case " + d.case_file +
-                                                      " is of kind '" + name_of(c0.kind) + "'");
+    throw CaseError(d.meta, "dataset.experiment",
+                    "'" + d.experiment + "' but the case " + d.case_file + " is of kind '" +
+                        name_of(c0.kind) + "'");
   // A mapped key the case does not know is the meta file's fault; any other refusal is the row's.
   for (std::size_t i = 0; i < d.rows(); ++i) {
     try {
@@ -337,8 +379,10 @@ void check_cases(const Dataset& d, const std::string& csv)
       if (what.find("unknown key") != std::string::npos)
         for (const auto& [col, key] : d.mapping)
           if (what.find("--set " + key + ":") != std::string::npos)
-            throw CaseError(d.meta, "columns." + col, "'" + key + "' names no key of the case " + d.case_file);
-      throw CaseError(csv, "row " + std::to_string(i + 1), std::string("makes an invalid case: ") + what);
+            throw CaseError(d.meta, "columns." + col,
+                            "'" + key + "' names no key of the case " + d.case_file);
+      throw CaseError(csv, "row " + std::to_string(i + 1),
+                      std::string("makes an invalid case: ") + what);
     }
   }
 }
@@ -354,7 +398,8 @@ Dataset load_dataset(const std::string& csv, const std::string& meta_in)
     fs::path p(csv);
     d.meta = (p.parent_path() / (p.stem().string() + ".meta.toml")).string();
   }
-  if (!fs::is_regular_file(csv)) throw CaseError(csv, "", "cannot read the data file (no such file)");
+  if (!fs::is_regular_file(csv))
+    throw CaseError(csv, "", "cannot read the data file (no such file)");
   if (!fs::is_regular_file(d.meta))
     throw CaseError(d.meta, "", "cannot read the meta file (no such file; give it with --meta)");
 

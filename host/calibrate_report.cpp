@@ -17,7 +17,11 @@ namespace {
 JsonObject metrics_json(const Metrics& m, double heldout)
 {
   JsonObject o;
-  o.set("rmse", m.rmse).set("mape", m.mape).set("bias", m.bias).set("max_abs", m.max_abs).set("heldout_rmse", heldout);
+  o.set("rmse", m.rmse)
+      .set("mape", m.mape)
+      .set("bias", m.bias)
+      .set("max_abs", m.max_abs)
+      .set("heldout_rmse", heldout);
   o.set("n", m.n);
   return o;
 }
@@ -53,7 +57,10 @@ std::vector<JsonObject> unexplained_json(const Findings& f)
     long cnt = 0;
     double mean = 0;
     for (std::size_t i = 0; i < n; ++i)
-      if (std::isfinite(a.r[i])) { mean += a.r[i]; ++cnt; }
+      if (std::isfinite(a.r[i])) {
+        mean += a.r[i];
+        ++cnt;
+      }
     mean /= std::max(1L, cnt);
     for (std::size_t i = 0; i < n; ++i)
       if (std::isfinite(a.r[i])) var += (a.r[i] - mean) * (a.r[i] - mean);
@@ -78,8 +85,9 @@ const Variable* find_var(const std::vector<Variable>& vars, const std::string& n
   return nullptr;
 }
 
-void residual_plot(const std::string& path, const std::string& title, const Variable* x, const Dataset& d,
-                   const std::vector<double>& r, const std::vector<double>& sigma, bool logx)
+void residual_plot(const std::string& path, const std::string& title, const Variable* x,
+                   const Dataset& d, const std::vector<double>& r, const std::vector<double>& sigma,
+                   bool logx)
 {
   plot::Figure f;
   f.title = title;
@@ -109,21 +117,33 @@ void write_report_json(const std::string& out_dir, const Findings& f)
   const Analysis& a = f.after;
   const std::size_t n = d.rows(), nv = f.vars.size();
   JsonObject rep;
-  rep.set("dataset", d.name).set("data_file", d.csv).set("meta_file", d.meta).set("case", d.case_file);
-  rep.set("experiment", d.experiment).set("n_points", static_cast<long>(n)).set("n_used", static_cast<long>(std::count(f.use.begin(), f.use.end(), true)));
+  rep.set("dataset", d.name)
+      .set("data_file", d.csv)
+      .set("meta_file", d.meta)
+      .set("case", d.case_file);
+  rep.set("experiment", d.experiment)
+      .set("n_points", static_cast<long>(n))
+      .set("n_used", static_cast<long>(std::count(f.use.begin(), f.use.end(), true)));
   rep.set("observable", d.observable).set("residual_definition", "model - measured");
-  rep.set("noise", JsonObject().set("source", a_before.sigma_source).set("sigma", d.sigma.empty() ? f.sigma_scalar : NAN));
-  rep.set("before", metrics_json(a_before.m, f.heldout_before).set("chi2", a_before.chi2).set("chi2_p_value", a_before.chi2_p));
+  rep.set("noise", JsonObject()
+                       .set("source", a_before.sigma_source)
+                       .set("sigma", d.sigma.empty() ? f.sigma_scalar : NAN));
+  rep.set("before", metrics_json(a_before.m, f.heldout_before)
+                        .set("chi2", a_before.chi2)
+                        .set("chi2_p_value", a_before.chi2_p));
   std::vector<JsonObject> st = structures_json(a_before, f.vars);
   {
     JsonObject o;
-    o.set("variable", "(mean offset)").set("statistic", a_before.bias_z).set("p_value", a_before.bias_p);
+    o.set("variable", "(mean offset)")
+        .set("statistic", a_before.bias_z)
+        .set("p_value", a_before.bias_p);
     o.set("explained_fraction", 0.0).set("significant", a_before.bias_p * (nv + 1) < kAlpha);
     st.push_back(o);
   }
   rep.set("residual_structure", st);
   rep.set("effects_added", f.effects_added);
-  rep.set("after", metrics_json(a.m, f.heldout_after).set("chi2", a.chi2).set("chi2_p_value", a.chi2_p));
+  rep.set("after",
+          metrics_json(a.m, f.heldout_after).set("chi2", a.chi2).set("chi2_p_value", a.chi2_p));
   rep.set("residual_structure_after", structures_json(a, f.vars));
   rep.set("unexplained", unexplained_json(f));
   std::vector<JsonObject> rows_json;
@@ -137,7 +157,9 @@ void write_report_json(const std::string& out_dir, const Findings& f)
   rep.set("consistent_with_noise", a.noise_consistent);
   rep.set("iterations", f.iterations);
   rep.set("failed_rows", f.failed_rows);
-  rep.set("folds", static_cast<long>(f.k_folds)).set("significance", kAlpha).set("permutations", static_cast<long>(kPermutations));
+  rep.set("folds", static_cast<long>(f.k_folds))
+      .set("significance", kAlpha)
+      .set("permutations", static_cast<long>(kPermutations));
   rep.set("simulations", f.simulations).set("simulation_wall_time", f.simulation_seconds);
   io::write_text_atomic((fs::path(out_dir) / "report.json").string(), rep.dump());
 }
@@ -150,20 +172,23 @@ void write_figures(const std::string& out_dir, const Findings& f)
   // Residual vs the variable it followed most, before and after; parity.
   const std::string title = d.name.size() > 44 ? d.name.substr(0, 41) + "..." : d.name;
   // (With no structure at all, the experiment's main group or the diameter.)
-  const Variable* xv = a_before.st.empty() ? nullptr : find_var(f.vars, a_before.st.front().variable);
+  const Variable* xv =
+      a_before.st.empty() ? nullptr : find_var(f.vars, a_before.st.front().variable);
   bool logx = !a_before.st.empty() && a_before.st.front().log_axis;
   if (!a_before.st.empty() && a_before.st.front().p_value >= 0.2)
     for (const char* name : {"St", "Re_p", "eps", "d"})
       if (const Variable* v = find_var(f.vars, name)) {
         xv = v;
-        const double lo = *std::min_element(v->v.begin(), v->v.end()), hi = *std::max_element(v->v.begin(), v->v.end());
+        const double lo = *std::min_element(v->v.begin(), v->v.end()),
+                     hi = *std::max_element(v->v.begin(), v->v.end());
         logx = lo > 0 && hi / lo > 10.0;
         break;
       }
-  residual_plot((fs::path(out_dir) / "residuals_before.png").string(), title + ": starting model", xv, d,
-                a_before.r, d.sigma, logx);
+  residual_plot((fs::path(out_dir) / "residuals_before.png").string(), title + ": starting model",
+                xv, d, a_before.r, d.sigma, logx);
   residual_plot((fs::path(out_dir) / "residuals_after.png").string(),
-                title + (f.added.empty() ? ": no effect added" : ": final model"), xv, d, f.after.r, d.sigma, logx);
+                title + (f.added.empty() ? ": no effect added" : ": final model"), xv, d, f.after.r,
+                d.sigma, logx);
   plot::Figure fig;
   fig.title = title + ": model vs measured";
   fig.xlabel = "measured " + d.observable;
@@ -175,8 +200,14 @@ void write_figures(const std::string& out_dir, const Findings& f)
   af.label = f.added.empty() ? "final model (= starting)" : "final model";
   af.rgb = 0x1f77b4;
   for (std::size_t i = 0; i < n; ++i) {
-    if (std::isfinite(f.pred_before[i])) { b.x.push_back(d.y[i]); b.y.push_back(f.pred_before[i]); }
-    if (f.use[i] && std::isfinite(f.pred_after[i])) { af.x.push_back(d.y[i]); af.y.push_back(f.pred_after[i]); }
+    if (std::isfinite(f.pred_before[i])) {
+      b.x.push_back(d.y[i]);
+      b.y.push_back(f.pred_before[i]);
+    }
+    if (f.use[i] && std::isfinite(f.pred_after[i])) {
+      af.x.push_back(d.y[i]);
+      af.y.push_back(f.pred_after[i]);
+    }
   }
   fig.series = {b, af};
   plot::write_png(fig, (fs::path(out_dir) / "parity.png").string());
@@ -191,42 +222,53 @@ void write_report_md(const std::string& out_dir, const Findings& f)
   const auto& added = f.added;
   std::ostringstream md;
   md << "# Calibration report: " << d.name << "\n\n";
-  md << "- Data: `" << d.csv << "` (" << n << " rows), observable `" << d.observable << "` of a `" << d.experiment
-     << "` experiment; template case `" << d.case_file << "`.\n";
+  md << "- Data: `" << d.csv << "` (" << n << " rows), observable `" << d.observable << "` of a `"
+     << d.experiment << "` experiment; template case `" << d.case_file << "`.\n";
   md << "- Noise: " << a_before.sigma_source;
   if (d.sigma.empty() && std::isfinite(f.sigma_scalar)) md << ", sigma = " << fmt(f.sigma_scalar);
-  md << ".\n- " << f.simulations << " simulations, " << fmt(f.simulation_seconds, "%.0f") << " s.\n\n";
+  md << ".\n- " << f.simulations << " simulations, " << fmt(f.simulation_seconds, "%.0f")
+     << " s.\n\n";
   md << "| | RMSE | MAPE % | bias | max abs | held-out RMSE |\n|---|---|---|---|---|---|\n";
-  md << "| before | " << fmt(a_before.m.rmse) << " | " << fmt(a_before.m.mape, "%.3g") << " | " << fmt(a_before.m.bias)
-     << " | " << fmt(a_before.m.max_abs) << " | " << fmt(f.heldout_before) << " |\n";
-  md << "| after | " << fmt(a.m.rmse) << " | " << fmt(a.m.mape, "%.3g") << " | " << fmt(a.m.bias) << " | "
-     << fmt(a.m.max_abs) << " | " << fmt(f.heldout_after) << " |\n\n";
+  md << "| before | " << fmt(a_before.m.rmse) << " | " << fmt(a_before.m.mape, "%.3g") << " | "
+     << fmt(a_before.m.bias) << " | " << fmt(a_before.m.max_abs) << " | " << fmt(f.heldout_before)
+     << " |\n";
+  md << "| after | " << fmt(a.m.rmse) << " | " << fmt(a.m.mape, "%.3g") << " | " << fmt(a.m.bias)
+     << " | " << fmt(a.m.max_abs) << " | " << fmt(f.heldout_after) << " |\n\n";
   md << "## Structure of the starting residual\n\n";
   int shown = 0;
   for (const auto& s : a_before.st) {
     if (shown++ >= 5) break;
-    md << "- `" << s.variable << "`: Spearman " << fmt(s.statistic, "%.3f") << ", p = " << fmt(s.p_value, "%.3g")
-       << ", smooth fit explains " << fmt(100 * s.explained_fraction, "%.0f") << " %"
+    md << "- `" << s.variable << "`: Spearman " << fmt(s.statistic, "%.3f")
+       << ", p = " << fmt(s.p_value, "%.3g") << ", smooth fit explains "
+       << fmt(100 * s.explained_fraction, "%.0f") << " %"
        << (s.p_value * (nv + 1) < kAlpha ? " (significant)" : "") << "\n";
   }
-  md << "- mean offset: z = " << fmt(a_before.bias_z, "%.2f") << ", p = " << fmt(a_before.bias_p, "%.3g") << "\n\n";
+  md << "- mean offset: z = " << fmt(a_before.bias_z, "%.2f")
+     << ", p = " << fmt(a_before.bias_p, "%.3g") << "\n\n";
   md << "## Effects added\n\n";
-  if (f.effects_added.empty()) md << "None: " << (a_before.noise_consistent ? "the starting residual is consistent with the noise." : "no candidate improved the held-out error and BIC.") << "\n";
+  if (f.effects_added.empty())
+    md << "None: "
+       << (a_before.noise_consistent ? "the starting residual is consistent with the noise."
+                                     : "no candidate improved the held-out error and BIC.")
+       << "\n";
   for (std::size_t k = 0; k < added.size(); ++k) {
     md << "- **" << added[k].effect.name << "**: " << added[k].effect.description;
-    if (!added[k].effect.params.empty()) md << "; `" << added[k].effect.params[0].key << "` = " << fmt(added[k].value);
+    if (!added[k].effect.params.empty())
+      md << "; `" << added[k].effect.params[0].key << "` = " << fmt(added[k].value);
     md << "\n";
   }
   md << "\n## Unexplained\n\n";
-  if (unexplained_json(f).empty()) md << "Nothing: the final residual shows no significant structure.\n";
+  if (unexplained_json(f).empty())
+    md << "Nothing: the final residual shows no significant structure.\n";
   for (const auto& s : a.st)
     if (significant(s, nv))
-      md << "- the residual still follows `" << s.variable << "` (Spearman " << fmt(s.statistic, "%.3f") << ", p = "
-         << fmt(s.p_value, "%.3g") << ", " << fmt(100 * s.explained_fraction, "%.0f")
+      md << "- the residual still follows `" << s.variable << "` (Spearman "
+         << fmt(s.statistic, "%.3f") << ", p = " << fmt(s.p_value, "%.3g") << ", "
+         << fmt(100 * s.explained_fraction, "%.0f")
          << " % of its variance); no candidate effect acts through it.\n";
   if (a.bias_p * (nv + 1) < kAlpha)
-    md << "- a mean offset of " << fmt(a.m.bias) << " (z = " << fmt(a.bias_z, "%.2f") << ", p = " << fmt(a.bias_p, "%.3g")
-       << ") that no remaining candidate removes.\n";
+    md << "- a mean offset of " << fmt(a.m.bias) << " (z = " << fmt(a.bias_z, "%.2f")
+       << ", p = " << fmt(a.bias_p, "%.3g") << ") that no remaining candidate removes.\n";
   md << "\nPlots: `residuals_before.png`, `residuals_after.png`, `parity.png`. Details: `report.json`.\n";
   io::write_text_atomic((fs::path(out_dir) / "report.md").string(), md.str());
 }

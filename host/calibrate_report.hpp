@@ -16,7 +16,8 @@
 
 namespace cakeflow::calib {
 
-constexpr double kAlpha = 0.05;  // significance level of every test (Bonferroni-corrected over variables)
+constexpr double kAlpha =
+    0.05;  // significance level of every test (Bonferroni-corrected over variables)
 constexpr int kPermutations = 2000;
 
 inline std::string fmt(double v, const char* f = "%.6g")
@@ -35,17 +36,20 @@ struct Variable {
 // The analysis of a residual.
 struct Analysis {
   Metrics m;
-  std::vector<double> r;        // model - measured (NaN where the row is not used)
-  double sigma_scalar = NAN;    // the noise level used when none is declared
+  std::vector<double> r;      // model - measured (NaN where the row is not used)
+  double sigma_scalar = NAN;  // the noise level used when none is declared
   std::string sigma_source;
   double chi2 = NAN, chi2_p = NAN;
   double bias_z = 0, bias_p = 1;
-  std::vector<Structure> st;    // sorted by p_value
+  std::vector<Structure> st;  // sorted by p_value
   bool noise_consistent = false;
 };
 
 // Structure `s` is significant (Bonferroni over the n_vars variables and the mean offset).
-inline bool significant(const Structure& s, std::size_t n_vars) { return s.p_value * (n_vars + 1) < kAlpha; }
+inline bool significant(const Structure& s, std::size_t n_vars)
+{
+  return s.p_value * (n_vars + 1) < kAlpha;
+}
 
 // An effect of the model being built.
 struct Added {
@@ -57,10 +61,10 @@ struct Added {
 struct Findings {
   const Dataset& d;
   const std::vector<Variable>& vars;
-  const std::vector<bool>& use;             // rows the final model is scored on
-  const Analysis& before;                   // the starting model
-  const Analysis& after;                    // the final model
-  double sigma_scalar;                      // the noise level fitted with when none is declared
+  const std::vector<bool>& use;  // rows the final model is scored on
+  const Analysis& before;        // the starting model
+  const Analysis& after;         // the final model
+  double sigma_scalar;           // the noise level fitted with when none is declared
   double heldout_before, heldout_after;
   const std::vector<double>& pred_before;
   const std::vector<double>& pred_after;

@@ -95,7 +95,8 @@ std::string Runner::key(const std::vector<std::string>& s)
 
 bool Runner::spawn(const std::vector<std::string>& sets, const std::string& dir, pid_t* pid) const
 {
-  std::vector<std::string> args = {opt_.exe, "run", case_, "--out", dir, "--quiet", "--threads", "1"};
+  std::vector<std::string> args = {opt_.exe, "run",     case_,       "--out",
+                                   dir,      "--quiet", "--threads", "1"};
   for (const auto& s : sets) {
     args.push_back("--set");
     args.push_back(s);
@@ -129,24 +130,24 @@ Outcome Runner::collect(int status, const std::string& dir) const
   return o;
 }
 
-std::vector<Outcome> Runner::run(const std::vector<std::vector<std::string>>& sets, const std::string& label,
-                                 const std::string& tag)
+std::vector<Outcome> Runner::run(const std::vector<std::vector<std::string>>& sets,
+                                 const std::string& label, const std::string& tag)
 {
   std::vector<Outcome> out(sets.size());
   std::vector<std::size_t> todo;
   for (std::size_t i = 0; i < sets.size(); ++i) {
     const auto it = memo_.find(key(sets[i]));
-    if (it != memo_.end() && tag != "before")
-      out[i] = it->second;
-    else
-      todo.push_back(i);
+    if (it != memo_.end() && tag != "before") out[i] = it->second;
+    else todo.push_back(i);
   }
   const bool keep = opt_.keep_runs || tag == "before" || tag == "after";
   Progress bar("calibrate: " + label, static_cast<double>(todo.size()), !opt_.quiet);
   const auto t0 = std::chrono::steady_clock::now();
   std::map<pid_t, std::size_t> running;
   std::size_t next = 0, done = 0;
-  auto dir_of = [&](std::size_t i) { return (fs::path(runs_) / tag / ("row_" + std::to_string(i + 1))).string(); };
+  auto dir_of = [&](std::size_t i) {
+    return (fs::path(runs_) / tag / ("row_" + std::to_string(i + 1))).string();
+  };
   while (next < todo.size() || !running.empty()) {
     while (next < todo.size() && static_cast<int>(running.size()) < jobs_) {
       const std::size_t i = todo[next++];

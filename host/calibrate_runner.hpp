@@ -35,8 +35,8 @@ class Runner {
   // Runs the template with each entry's overrides (memoised by the override list). `tag` names the
   // folder DIR/runs/TAG/row_N; only the tags "before" and "after" are kept unless --keep-runs (the
   // final model's rows are usually memoised from its fit, and then not run again).
-  std::vector<Outcome> run(const std::vector<std::vector<std::string>>& sets, const std::string& label,
-                           const std::string& tag);
+  std::vector<Outcome> run(const std::vector<std::vector<std::string>>& sets,
+                           const std::string& label, const std::string& tag);
 
  private:
   static std::string key(const std::vector<std::string>& s);

@@ -41,7 +41,8 @@ std::vector<double> ranks(const std::vector<double>& x)
   const std::size_t n = x.size();
   std::vector<std::size_t> idx(n);
   std::iota(idx.begin(), idx.end(), 0);
-  std::stable_sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) { return x[a] < x[b]; });
+  std::stable_sort(idx.begin(), idx.end(),
+                   [&](std::size_t a, std::size_t b) { return x[a] < x[b]; });
   std::vector<double> r(n);
   for (std::size_t i = 0; i < n;) {
     std::size_t j = i;
@@ -92,7 +93,8 @@ bool log_candidate(const std::vector<double>& x)
 }
 
 // Weighted quadratic fit of r on the prepared abscissa t: explained fraction about the mean.
-double quad_ef(const std::vector<double>& t, const std::vector<double>& r, const std::vector<double>& w)
+double quad_ef(const std::vector<double>& t, const std::vector<double>& r,
+               const std::vector<double>& w)
 {
   const int n = static_cast<int>(t.size());
   // With fewer than 5 points a quadratic interpolates noise: fall back to a straight line.
@@ -122,8 +124,8 @@ double quad_ef(const std::vector<double>& t, const std::vector<double>& r, const
 
 // The better of the linear-axis and (where it applies) log-axis fits; the permutation test applies
 // the same choice to every shuffle, so its p-value accounts for it.
-double best_ef(const std::vector<double>& tl, const std::vector<double>* tg, const std::vector<double>& r,
-               const std::vector<double>& w, bool* used_log)
+double best_ef(const std::vector<double>& tl, const std::vector<double>* tg,
+               const std::vector<double>& r, const std::vector<double>& w, bool* used_log)
 {
   const double a = quad_ef(tl, r, w);
   const double b = tg ? quad_ef(*tg, r, w) : -1.0;
@@ -229,7 +231,8 @@ double successive_difference_sigma(const std::vector<double>& r, const std::vect
   if (n < 2) return std::numeric_limits<double>::quiet_NaN();
   std::vector<std::size_t> idx(n);
   std::iota(idx.begin(), idx.end(), 0);
-  std::stable_sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) { return order[a] < order[b]; });
+  std::stable_sort(idx.begin(), idx.end(),
+                   [&](std::size_t a, std::size_t b) { return order[a] < order[b]; });
   double s = 0;
   for (std::size_t i = 0; i + 1 < n; ++i) {
     const double d = r[idx[i + 1]] - r[idx[i]];

@@ -14,15 +14,15 @@
 namespace cakeflow::calib {
 
 struct Dataset {
-  std::string csv, meta;                 // paths as given / resolved
+  std::string csv, meta;  // paths as given / resolved
   std::string name, experiment, case_file, observable, observable_column, uncertainty_column;
   ExperimentKind kind = ExperimentKind::Collision;  // `experiment`, parsed by case.cpp's table
-  std::vector<std::string> columns;      // CSV header, in order
-  std::vector<std::vector<double>> values;  // values[column][row]
+  std::vector<std::string> columns;                 // CSV header, in order
+  std::vector<std::vector<double>> values;          // values[column][row]
   std::vector<std::pair<std::string, std::string>> mapping;  // column -> case key (meta order)
-  std::vector<std::string> extra;        // columns neither mapped nor observable nor uncertainty
-  std::vector<double> y;                 // the observable
-  std::vector<double> sigma;             // declared 1-sigma per row (empty: not declared)
+  std::vector<std::string> extra;  // columns neither mapped nor observable nor uncertainty
+  std::vector<double> y;           // the observable
+  std::vector<double> sigma;       // declared 1-sigma per row (empty: not declared)
 
   std::size_t rows() const { return y.size(); }
   const std::vector<double>& column(const std::string& name) const;
@@ -48,11 +48,11 @@ struct EffectParam {
 // are no longer candidates.
 struct Effect {
   std::string name, description, group;
-  std::vector<std::string> sets;        // key=value switches
-  std::vector<EffectParam> params;      // 0 or 1
+  std::vector<std::string> sets;    // key=value switches
+  std::vector<EffectParam> params;  // 0 or 1
   std::vector<std::string> acts_through;
-  bool uniform = false;                 // shifts every row alike (acts through the mean residual)
-  std::string length_column;            // wall hindrance: the extra column giving D
+  bool uniform = false;       // shifts every row alike (acts through the mean residual)
+  std::string length_column;  // wall hindrance: the extra column giving D
 };
 
 // The effect library for the dataset's experiment, given the case the current model runs with
@@ -68,8 +68,8 @@ std::vector<Effect> effect_library(const Dataset& data, const CaseView& model,
 
 struct CalibrateOptions {
   std::string data, meta, out_dir;
-  std::string exe;      // the cakeflow binary to run rows with
-  int jobs = 0;         // rows run at once (0: OpenMP's thread count)
+  std::string exe;  // the cakeflow binary to run rows with
+  int jobs = 0;     // rows run at once (0: OpenMP's thread count)
   int folds = 5;
   int max_effects = 3;
   long seed = 1;
@@ -85,7 +85,7 @@ struct CalibrationResult {
   };
   std::vector<Added> effects;
   double rmse_before = 0, rmse_after = 0, heldout_before = 0, heldout_after = 0;
-  double rms_measured = 0;  // rms of the measured values (scale of relative errors)
+  double rms_measured = 0;               // rms of the measured values (scale of relative errors)
   std::vector<std::string> unexplained;  // variables the final residual still follows
   bool consistent_with_noise = false;
   long failed_rows = 0;

@@ -20,23 +20,29 @@ struct Named {
   E value;
   const char* name;
 };
-constexpr Named<ExperimentKind> kKinds[] = {
-    {ExperimentKind::Collision, "collision"},         {ExperimentKind::Settling, "settling"},
-    {ExperimentKind::Packing, "packing"},             {ExperimentKind::FixedBed, "fixed_bed"},
-    {ExperimentKind::Consolidation, "consolidation"}, {ExperimentKind::Suspension, "suspension"}};
+constexpr Named<ExperimentKind> kKinds[] = {{ExperimentKind::Collision, "collision"},
+                                            {ExperimentKind::Settling, "settling"},
+                                            {ExperimentKind::Packing, "packing"},
+                                            {ExperimentKind::FixedBed, "fixed_bed"},
+                                            {ExperimentKind::Consolidation, "consolidation"},
+                                            {ExperimentKind::Suspension, "suspension"}};
 constexpr Named<RestitutionModel> kRestitutionModels[] = {{RestitutionModel::Constant, "constant"},
                                                           {RestitutionModel::Stokes, "stokes"}};
-constexpr Named<FluidBoundary> kFluidBoundaries[] = {{FluidBoundary::Sedimentation, "sedimentation"},
-                                                     {FluidBoundary::Consolidation, "consolidation"},
-                                                     {FluidBoundary::Periodic, "periodic"}};
+constexpr Named<FluidBoundary> kFluidBoundaries[] = {
+    {FluidBoundary::Sedimentation, "sedimentation"},
+    {FluidBoundary::Consolidation, "consolidation"},
+    {FluidBoundary::Periodic, "periodic"}};
 constexpr Named<VoidFractionMethod> kVoidFractionMethods[] = {
-    {VoidFractionMethod::Divided, "divided"}, {VoidFractionMethod::DividedLinear, "divided_linear"}};
+    {VoidFractionMethod::Divided, "divided"},
+    {VoidFractionMethod::DividedLinear, "divided_linear"}};
 constexpr Named<CollisionTarget> kTargets[] = {{CollisionTarget::Wall, "wall"},
                                                {CollisionTarget::Particle, "particle"}};
 constexpr Named<BedSource> kBedSources[] = {{BedSource::Prescribed, "prescribed"},
                                             {BedSource::Packing, "packing"}};
-constexpr Named<DragLaw> kDragLaws[] = {{DragLaw::Beetstra, "beetstra"},    {DragLaw::Ergun, "ergun"},
-                                        {DragLaw::ErgunFand, "ergun_fand"}, {DragLaw::DiFelice, "di_felice"},
+constexpr Named<DragLaw> kDragLaws[] = {{DragLaw::Beetstra, "beetstra"},
+                                        {DragLaw::Ergun, "ergun"},
+                                        {DragLaw::ErgunFand, "ergun_fand"},
+                                        {DragLaw::DiFelice, "di_felice"},
                                         {DragLaw::Gidaspow, "gidaspow"}};
 constexpr Named<Preconditioner> kPreconditioners[] = {{Preconditioner::Multigrid, "multigrid"},
                                                       {Preconditioner::Jacobi, "jacobi"}};
@@ -126,7 +132,8 @@ class Reader {
   double positive(const std::string& path, double def)
   {
     const double x = number(path, def);
-    if (!(x > 0.0) || !std::isfinite(x)) fail(path, "must be a positive number (got " + fmt(x) + ")");
+    if (!(x > 0.0) || !std::isfinite(x))
+      fail(path, "must be a positive number (got " + fmt(x) + ")");
     return x;
   }
   double nonnegative(const std::string& path, double def)
@@ -230,7 +237,8 @@ class Reader {
     std::vector<std::string> unused;
     collect(root_, "", unused);
     std::sort(unused.begin(), unused.end());
-    if (!unused.empty()) fail(unused.front(), "unknown key (check the spelling; see docs/cases.md)");
+    if (!unused.empty())
+      fail(unused.front(), "unknown key (check the spelling; see docs/cases.md)");
   }
 
  private:
@@ -292,13 +300,16 @@ InteractionSpec read_interaction(Reader& r, const std::string& prefix, const Int
   s.sliding_friction = r.nonnegative(prefix + ".sliding_friction", def.sliding_friction);
   s.rolling_friction = r.nonnegative(prefix + ".rolling_friction", def.rolling_friction);
   s.work_of_adhesion = r.nonnegative(prefix + ".work_of_adhesion", def.work_of_adhesion);
-  s.restitution_model = r.choice(prefix + ".restitution_model", def.restitution_model, kRestitutionModels);
+  s.restitution_model =
+      r.choice(prefix + ".restitution_model", def.restitution_model, kRestitutionModels);
   // The impact speed of Eq. 3.1 for the constant equivalent restitution of Eq. 3.7 (sec. 4.3.3.3);
   // 0: the particle's terminal velocity in the case's liquid (Turton-Clark, Eq. 3.4).
-  s.stokes_impact_velocity = r.nonnegative(prefix + ".stokes_impact_velocity", def.stokes_impact_velocity);
+  s.stokes_impact_velocity =
+      r.nonnegative(prefix + ".stokes_impact_velocity", def.stokes_impact_velocity);
   if (r.has(prefix + ".stokes_impact_velocity") && s.restitution_model != RestitutionModel::Stokes)
     r.fail(prefix + ".stokes_impact_velocity",
-           "only used by restitution_model = \"stokes\" (model is \"" + std::string(name_of(s.restitution_model)) + "\")");
+           "only used by restitution_model = \"stokes\" (model is \"" +
+               std::string(name_of(s.restitution_model)) + "\")");
   return s;
 }
 
@@ -335,19 +346,22 @@ void check_fluid(Case& c, const std::string& file)
                     "the fluid phase needs periodic x and y (Table 4.1, vertical sides)");
   const bool suspension = c.kind == ExperimentKind::Suspension;
   if (c.domain.periodic[2] != suspension)
-    throw CaseError(file, "domain.periodic",
-                    suspension
-                        ? "a suspension is periodic in x, y and z: set [true, true, true]"
-                        : "z must not be periodic with the fluid phase (Table 4.1: top and bottom boundaries)");
+    throw CaseError(
+        file, "domain.periodic",
+        suspension
+            ? "a suspension is periodic in x, y and z: set [true, true, true]"
+            : "z must not be periodic with the fluid phase (Table 4.1: top and bottom boundaries)");
   if (suspension) {
     c.fluid.boundary = FluidBoundary::Periodic;
     if (c.fluid.inlet_velocity != 0.0)
-      throw CaseError(file, "fluid.inlet_velocity", "a periodic suspension has no inlet; set it to 0");
+      throw CaseError(file, "fluid.inlet_velocity",
+                      "a periodic suspension has no inlet; set it to 0");
   }
   if (c.fluid.boundary == FluidBoundary::Sedimentation && c.fluid.inlet_velocity != 0.0)
     throw CaseError(file, "fluid.inlet_velocity",
-                    "is " + fmt(c.fluid.inlet_velocity) + " m/s but fluid.boundary = \"sedimentation\" has "
-                    "no inlet (top outlet, bottom wall); use \"consolidation\" or set it to 0");
+                    "is " + fmt(c.fluid.inlet_velocity) +
+                        " m/s but fluid.boundary = \"sedimentation\" has "
+                        "no inlet (top outlet, bottom wall); use \"consolidation\" or set it to 0");
   if (c.fluid.boundary == FluidBoundary::Consolidation && !(c.fluid.inlet_velocity > 0.0))
     throw CaseError(file, "fluid.inlet_velocity",
                     "must be > 0 with fluid.boundary = \"consolidation\" (the superficial velocity "
@@ -355,7 +369,8 @@ void check_fluid(Case& c, const std::string& file)
   if ((c.kind == ExperimentKind::FixedBed || c.kind == ExperimentKind::Consolidation) &&
       c.fluid.boundary != FluidBoundary::Consolidation)
     throw CaseError(file, "fluid.boundary",
-                    "a " + std::string(name_of(c.kind)) + " case pushes fluid through the bed: it needs \"consolidation\"");
+                    "a " + std::string(name_of(c.kind)) +
+                        " case pushes fluid through the bed: it needs \"consolidation\"");
   // Grid: domain.cell_size must divide every extent; default about 3 d_p (sec. 4.3.1).
   double dmax = 0.0;
   for (const auto& s : c.species) dmax = std::max(dmax, s.diameter);
@@ -366,8 +381,9 @@ void check_fluid(Case& c, const std::string& file)
       n = static_cast<int>(std::lround(ratio));
       if (n < 1 || std::fabs(ratio - n) > 1e-6 * ratio)
         throw CaseError(file, "domain.cell_size",
-                        fmt(c.domain.cell_size) + " m does not divide domain.size[" + std::to_string(d) +
-                        "] = " + fmt(c.domain.size[d]) + " m (ratio " + fmt(ratio) + ")");
+                        fmt(c.domain.cell_size) + " m does not divide domain.size[" +
+                            std::to_string(d) + "] = " + fmt(c.domain.size[d]) + " m (ratio " +
+                            fmt(ratio) + ")");
     } else {
       n = std::max(1, static_cast<int>(std::lround(c.domain.size[d] / (3.0 * dmax))));
     }
@@ -378,7 +394,8 @@ void check_fluid(Case& c, const std::string& file)
     throw CaseError(file, "domain.cell_size", "the fluid grid needs at least 2 cells along z");
   const long long cells = 1LL * c.fluid.cells[0] * c.fluid.cells[1] * c.fluid.cells[2];
   if (cells > 400000000LL)
-    throw CaseError(file, "domain.cell_size", "gives " + std::to_string(cells) + " fluid cells (limit 4e8)");
+    throw CaseError(file, "domain.cell_size",
+                    "gives " + std::to_string(cells) + " fluid cells (limit 4e8)");
 }
 
 namespace {
@@ -423,9 +440,11 @@ void read_time_and_fluid(Reader& r, Case& c)
   const bool fixed_bed = c.kind == ExperimentKind::FixedBed;
   const bool through_flow = fixed_bed || c.kind == ExperimentKind::Consolidation;
   // "periodic" is not a choice: a suspension gets it (check_fluid).
-  c.fluid.boundary = r.choice("fluid.boundary", through_flow ? FluidBoundary::Consolidation : FluidBoundary::Sedimentation,
-                              kFluidBoundaries, 2);
-  c.fluid.preconditioner = r.choice("fluid.preconditioner", c.fluid.preconditioner, kPreconditioners);
+  c.fluid.boundary = r.choice(
+      "fluid.boundary", through_flow ? FluidBoundary::Consolidation : FluidBoundary::Sedimentation,
+      kFluidBoundaries, 2);
+  c.fluid.preconditioner =
+      r.choice("fluid.preconditioner", c.fluid.preconditioner, kPreconditioners);
   c.fluid.cg_tolerance = r.in_range("fluid.cg_tolerance", c.fluid.cg_tolerance, 0.0, 1.0, true);
   c.fluid.cg_max_iterations = r.integer("fluid.cg_max_iterations", c.fluid.cg_max_iterations);
   if (c.fluid.cg_max_iterations < 1) r.fail("fluid.cg_max_iterations", "must be >= 1");
@@ -433,10 +452,10 @@ void read_time_and_fluid(Reader& r, Case& c)
   c.fluid.courant = r.in_range("fluid.courant", c.fluid.courant, 0.0, 1.0, true);
   // A frozen bed keeps the reference's nearest-cell points (more accurate bed averages, Table 4.3);
   // moving particles need the linear points (no d eps/dt jumps; docs/physics.md).
-  c.fluid.void_fraction = r.choice("fluid.void_fraction",
-                             fixed_bed ? VoidFractionMethod::Divided : VoidFractionMethod::DividedLinear,
-                             kVoidFractionMethods);
-
+  c.fluid.void_fraction =
+      r.choice("fluid.void_fraction",
+               fixed_bed ? VoidFractionMethod::Divided : VoidFractionMethod::DividedLinear,
+               kVoidFractionMethods);
 }
 
 // [species.NAME] (and [particles]); scales the domain when lengths are in diameters.
@@ -474,9 +493,11 @@ void read_species(Reader& r, Case& c, bool in_diameters)
     c.domain.cell_size *= dmax;
   }
   // Bigger particles first (sec. 4.2.2: big ones are inserted first).
-  std::stable_sort(c.species.begin(), c.species.end(),
-                   [](const SpeciesSpec& a, const SpeciesSpec& b) { return a.diameter > b.diameter; });
-  if (static_cast<int>(c.species.size()) + 1 > 8) r.fail("species", "at most 7 species are supported");
+  std::stable_sort(
+      c.species.begin(), c.species.end(),
+      [](const SpeciesSpec& a, const SpeciesSpec& b) { return a.diameter > b.diameter; });
+  if (static_cast<int>(c.species.size()) + 1 > 8)
+    r.fail("species", "at most 7 species are supported");
   c.particles.total_mass = r.number("particles.total_mass", -1.0);
   if (r.has("particles.total_mass") && !(c.particles.total_mass > 0.0))
     r.fail("particles.total_mass", "must be a positive number");
@@ -495,7 +516,6 @@ void read_species(Reader& r, Case& c, bool in_diameters)
   if (c.particles.contact_capacity < 1 || c.particles.contact_capacity > 256)
     r.fail("particles.contact_capacity", "must lie in [1, 256]");
   c.particles.skin = r.positive("particles.skin", c.particles.skin);
-
 }
 
 // [wall] material, [interaction] defaults and [interaction.A-B] overrides. Returns the table each
@@ -504,7 +524,8 @@ std::map<std::pair<int, int>, std::string> read_interactions(Reader& r, Case& c)
 {
   // [wall] material
   c.wall.youngs_modulus = r.positive("wall.youngs_modulus", c.species.front().youngs_modulus);
-  c.wall.poisson_ratio = r.in_range("wall.poisson_ratio", c.species.front().poisson_ratio, 0.0, 0.5, false);
+  c.wall.poisson_ratio =
+      r.in_range("wall.poisson_ratio", c.species.front().poisson_ratio, 0.0, 0.5, false);
   if (c.wall.poisson_ratio >= 0.5) r.fail("wall.poisson_ratio", "must be < 0.5");
 
   // [interaction] defaults and [interaction.A-B] overrides
@@ -523,7 +544,8 @@ std::map<std::pair<int, int>, std::string> read_interactions(Reader& r, Case& c)
              "expected a pair 'A-B' of species names (B may be 'wall'); unknown species");
     const InteractionSpec s = read_interaction(r, "interaction." + key, c.interaction);
     c.pair_interaction[{std::min(ia, ib), std::max(ia, ib)}] = s;
-    if (r.has("interaction." + key + ".restitution_model") || r.has("interaction." + key + ".stokes_impact_velocity"))
+    if (r.has("interaction." + key + ".restitution_model") ||
+        r.has("interaction." + key + ".stokes_impact_velocity"))
       interaction_key[{std::min(ia, ib), std::max(ia, ib)}] = "interaction." + key;
   }
 
@@ -539,26 +561,32 @@ void read_lubrication_and_drag(Reader& r, Case& c)
   c.lubrication.roughness = r.nonnegative("lubrication.roughness", c.lubrication.roughness);
   c.lubrication.amplification = r.boolean("lubrication.amplification", true);
   if (r.has("drag.model") && r.string("drag.model", "") == "lu_wei_wei")
-    r.fail("drag.model", "lu_wei_wei is the non-spherical (multisphere) drag, not in this build yet");
+    r.fail("drag.model",
+           "lu_wei_wei is the non-spherical (multisphere) drag, not in this build yet");
   c.drag.model = r.choice("drag.model", c.drag.model, kDragLaws);
   c.drag.ergun_viscous = r.positive("drag.viscous_coefficient", c.drag.ergun_viscous);
   c.drag.ergun_inertial = r.positive("drag.inertial_coefficient", c.drag.ergun_inertial);
   if ((r.has("drag.viscous_coefficient") || r.has("drag.inertial_coefficient")) &&
       c.drag.model != DragLaw::Ergun)
-    r.fail(r.has("drag.viscous_coefficient") ? "drag.viscous_coefficient" : "drag.inertial_coefficient",
-           "only used by drag.model = \"ergun\" (model is \"" + std::string(name_of(c.drag.model)) + "\")");
+    r.fail(r.has("drag.viscous_coefficient") ? "drag.viscous_coefficient"
+                                             : "drag.inertial_coefficient",
+           "only used by drag.model = \"ergun\" (model is \"" + std::string(name_of(c.drag.model)) +
+               "\")");
   // Wall hindrance of a bounded column (drag::wall_factor) and Di Felice's voidage exponent.
   c.drag.column_diameter = r.nonnegative("drag.column_diameter", c.drag.column_diameter);
   c.drag.wall_exponent = r.positive("drag.wall_exponent", c.drag.wall_exponent);
   if (r.has("drag.wall_exponent") && !(c.drag.column_diameter > 0.0))
-    r.fail("drag.wall_exponent", "needs drag.column_diameter > 0 (the bounded column it describes)");
-  c.drag.voidage_exponent = r.has("drag.voidage_exponent") ? r.positive("drag.voidage_exponent", 1.0) : 0.0;
+    r.fail("drag.wall_exponent",
+           "needs drag.column_diameter > 0 (the bounded column it describes)");
+  c.drag.voidage_exponent =
+      r.has("drag.voidage_exponent") ? r.positive("drag.voidage_exponent", 1.0) : 0.0;
   for (const auto& sp : c.species)
     if (c.drag.column_diameter > 0.0 && !(c.drag.column_diameter > sp.diameter))
-      r.fail("drag.column_diameter", "must exceed the particle diameter of species '" + sp.name + "'");
+      r.fail("drag.column_diameter",
+             "must exceed the particle diameter of species '" + sp.name + "'");
   if (r.has("drag.voidage_exponent") && c.drag.model != DragLaw::DiFelice)
-    r.fail("drag.voidage_exponent", "replaces Di Felice's chi: only used by drag.model = \"di_felice\"");
-
+    r.fail("drag.voidage_exponent",
+           "replaces Di Felice's chi: only used by drag.model = \"di_felice\"");
 }
 
 // [experiment], [bed], [output], [random], [insertion].
@@ -575,24 +603,28 @@ void read_experiment(Reader& r, Case& c, bool in_diameters)
   // [bed] (fixed_bed with a prescribed void fraction)
   if (fixed_bed) c.bed.source = r.choice("bed.source", c.bed.source, kBedSources);
   if (fixed_bed && c.bed.source == BedSource::Packing) {
-    c.experiment.steady_tolerance = r.positive("experiment.steady_tolerance", c.experiment.steady_tolerance);
+    c.experiment.steady_tolerance =
+        r.positive("experiment.steady_tolerance", c.experiment.steady_tolerance);
     if (r.has("bed.void_fraction") || r.has("bed.height"))
       r.fail(r.has("bed.void_fraction") ? "bed.void_fraction" : "bed.height",
              "is set by the DEM-poured bed with bed.source = \"packing\"; remove it");
   } else if (fixed_bed) {
-    if (!r.has("bed.void_fraction")) r.fail("bed.void_fraction", "missing (the bed's uniform void fraction)");
+    if (!r.has("bed.void_fraction"))
+      r.fail("bed.void_fraction", "missing (the bed's uniform void fraction)");
     c.bed.void_fraction = r.in_range("bed.void_fraction", 0.0, 0.0, 1.0, false);
     if (!(c.bed.void_fraction > 0.2 && c.bed.void_fraction < 1.0))
       r.fail("bed.void_fraction", "must lie in (0.2, 1)");
     c.bed.height = r.positive("bed.height", c.domain.size[2]);
     if (c.bed.height > c.domain.size[2] * (1 + 1e-12))
       r.fail("bed.height", "exceeds the domain height " + fmt(c.domain.size[2]) + " m");
-    c.experiment.steady_tolerance = r.positive("experiment.steady_tolerance", c.experiment.steady_tolerance);
+    c.experiment.steady_tolerance =
+        r.positive("experiment.steady_tolerance", c.experiment.steady_tolerance);
   }
 
   // [output], [random]
   c.output.snapshot_interval = r.positive("output.snapshot_interval", c.output.snapshot_interval);
-  c.output.checkpoint_interval = r.positive("output.checkpoint_interval", c.output.checkpoint_interval);
+  c.output.checkpoint_interval =
+      r.positive("output.checkpoint_interval", c.output.checkpoint_interval);
   c.output.series_interval = r.nonnegative("output.series_interval", 0.0);
   c.seed = r.integer("random.seed", 1);
   if (c.seed < 1) r.fail("random.seed", "must be >= 1 (Park-Miller generator)");
@@ -618,21 +650,26 @@ void read_experiment(Reader& r, Case& c, bool in_diameters)
 
   // [experiment]
   c.experiment.target = r.choice("experiment.target", c.experiment.target, kTargets);
-  c.experiment.impact_velocity = r.nonnegative("experiment.impact_velocity", c.experiment.impact_velocity);
+  c.experiment.impact_velocity =
+      r.nonnegative("experiment.impact_velocity", c.experiment.impact_velocity);
   c.experiment.impact_angle = r.in_range("experiment.impact_angle", 0.0, 0.0, 89.9, false);
   c.experiment.initial_gap = r.positive("experiment.initial_gap", c.experiment.initial_gap);
   c.experiment.release_height = r.nonnegative("experiment.release_height", 0.0);
-  c.experiment.settle_velocity = r.positive("experiment.settle_velocity", c.experiment.settle_velocity);
-  c.experiment.settle_rotation = r.boolean("experiment.settle_rotation", c.experiment.settle_rotation);
-  c.experiment.check_interval = r.positive("experiment.check_interval", c.experiment.check_interval);
+  c.experiment.settle_velocity =
+      r.positive("experiment.settle_velocity", c.experiment.settle_velocity);
+  c.experiment.settle_rotation =
+      r.boolean("experiment.settle_rotation", c.experiment.settle_rotation);
+  c.experiment.check_interval =
+      r.positive("experiment.check_interval", c.experiment.check_interval);
   c.experiment.min_time = r.number("experiment.min_time", -1.0);
-  if (c.kind == ExperimentKind::Collision && c.experiment.impact_velocity <= 0.0 && c.experiment.release_height <= 0.0)
+  if (c.kind == ExperimentKind::Collision && c.experiment.impact_velocity <= 0.0 &&
+      c.experiment.release_height <= 0.0)
     r.fail("experiment.impact_velocity", "must be > 0, or give experiment.release_height > 0");
-
 }
 
 // What the fluid kinds, lubrication and the Stokes restitution need of the rest of the case.
-void check_media(Reader& r, Case& c, const std::map<std::pair<int, int>, std::string>& interaction_key)
+void check_media(Reader& r, Case& c,
+                 const std::map<std::pair<int, int>, std::string>& interaction_key)
 {
   const std::string& file = c.file;
   const bool fixed_bed = c.kind == ExperimentKind::FixedBed;
@@ -643,7 +680,8 @@ void check_media(Reader& r, Case& c, const std::map<std::pair<int, int>, std::st
   if (c.kind == ExperimentKind::Settling && !c.fluid.enabled)
     throw CaseError(file, "fluid.enabled", "a settling case needs fluid.enabled = true");
   if (c.lubrication.enabled && !c.fluid.enabled)
-    throw CaseError(file, "lubrication.enabled", "lubrication acts in a liquid: it needs fluid.enabled = true");
+    throw CaseError(file, "lubrication.enabled",
+                    "lubrication acts in a liquid: it needs fluid.enabled = true");
   // restitution_model = "stokes": the constant equivalent restitution of Eq. 3.7 (sec. 4.3.3.3), the
   // cheaper alternative to the lubrication force, for collisions in the case's liquid.
   const int ns = static_cast<int>(c.species.size());
@@ -663,14 +701,17 @@ void check_media(Reader& r, Case& c, const std::map<std::pair<int, int>, std::st
                "'stokes' (Eq. 3.7) and lubrication.enabled = true are alternatives (sec. 4.3.3.3): "
                "the lubrication force already damps the impact; disable one of them");
       if (s.stokes_impact_velocity > 0.0) continue;
-      const double g = std::sqrt(c.domain.gravity[0] * c.domain.gravity[0] + c.domain.gravity[1] * c.domain.gravity[1] +
+      const double g = std::sqrt(c.domain.gravity[0] * c.domain.gravity[0] +
+                                 c.domain.gravity[1] * c.domain.gravity[1] +
                                  c.domain.gravity[2] * c.domain.gravity[2]);
       for (int m : {a, b})
         if (m < ns && !(c.species[m].density > c.fluid.density && g > 0.0))
-          r.fail(prefix + ".stokes_impact_velocity",
-                 "not given, and species '" + c.species[m].name + "' does not settle in the liquid "
-                 "(density <= fluid.density or no gravity): its terminal velocity (Eq. 3.4) cannot "
-                 "stand for the impact speed of Eq. 3.1; give the impact speed [m/s]");
+          r.fail(
+              prefix + ".stokes_impact_velocity",
+              "not given, and species '" + c.species[m].name +
+                  "' does not settle in the liquid "
+                  "(density <= fluid.density or no gravity): its terminal velocity (Eq. 3.4) cannot "
+                  "stand for the impact speed of Eq. 3.1; give the impact speed [m/s]");
     }
   if (fixed_bed && !c.fluid.enabled)
     throw CaseError(file, "fluid.enabled", "a fixed_bed case needs fluid.enabled = true");
@@ -681,7 +722,8 @@ void check_media(Reader& r, Case& c, const std::map<std::pair<int, int>, std::st
 
 Case load_case(const std::string& file, const std::vector<std::string>& sets)
 {
-  if (!std::filesystem::is_regular_file(file)) throw CaseError(file, "", "cannot read the case file (no such file)");
+  if (!std::filesystem::is_regular_file(file))
+    throw CaseError(file, "", "cannot read the case file (no such file)");
   std::ifstream probe(file);
   if (!probe) throw CaseError(file, "", "cannot read the case file (permission denied?)");
   toml::value root;
@@ -701,7 +743,9 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
   c.name = std::filesystem::path(file).stem().string();
   c.overrides.assign(override_keys.begin(), override_keys.end());
 
-  if (!r.has("experiment.kind")) r.fail("experiment.kind", "missing (one of collision, settling, packing, fixed_bed, consolidation, suspension)");
+  if (!r.has("experiment.kind"))
+    r.fail("experiment.kind",
+           "missing (one of collision, settling, packing, fixed_bed, consolidation, suspension)");
   c.kind = r.choice("experiment.kind", ExperimentKind::Packing, kKinds);
   const bool in_diameters = read_domain(r, c);
   read_time_and_fluid(r, c);

@@ -32,7 +32,10 @@ class CaseError : public std::runtime_error {
 enum class ExperimentKind { Collision, Settling, Packing, FixedBed, Consolidation, Suspension };
 enum class RestitutionModel { Constant, Stokes };  // Stokes: Eq. 3.7 (sec. 4.3.3.3)
 enum class FluidBoundary { Sedimentation, Consolidation, Periodic };  // Table 4.1
-enum class VoidFractionMethod { Divided, DividedLinear };  // Eq. 2.71: nearest-cell or linear points
+enum class VoidFractionMethod {
+  Divided,
+  DividedLinear
+};  // Eq. 2.71: nearest-cell or linear points
 enum class CollisionTarget { Wall, Particle };
 enum class BedSource { Prescribed, Packing };
 // The drag closure (drag.model) is the kernels' DragLaw; the CG preconditioner (fluid.preconditioner)
@@ -66,12 +69,13 @@ struct InteractionSpec {
   double rolling_friction = 0.002;
   double work_of_adhesion = 0.0;
   RestitutionModel restitution_model = RestitutionModel::Constant;
-  double stokes_impact_velocity = 0.0;  // m/s, impact speed of Eq. 3.1 for "stokes"; 0: terminal velocity
+  double stokes_impact_velocity =
+      0.0;  // m/s, impact speed of Eq. 3.1 for "stokes"; 0: terminal velocity
 };
 
 // The blocks of a case file, one struct per TOML table (docs/cases.md has every key).
 
-struct DomainSpec {  // [domain]
+struct DomainSpec {                               // [domain]
   std::array<double, 3> size{3e-3, 3e-3, 12e-3};  // m (domain.units = "diameters" scales it)
   std::array<bool, 3> periodic{true, true, false};
   double cell_size = 0.0;  // fluid cell [m]; 0: about 3 d_p (sec. 4.3.1)
@@ -109,7 +113,7 @@ struct ParticlesSpec {  // [particles]
   double skin = 0.25;         // neighbour skin, x largest diameter
 };
 
-struct WallSpec {  // [wall] material
+struct WallSpec {                // [wall] material
   double youngs_modulus = -1.0;  // -1: the first species' value
   double poisson_ratio = -1.0;
 };
@@ -130,7 +134,7 @@ struct DragSpec {  // [drag]
   double voidage_exponent = 0.0;  // Di Felice chi override; 0: his Re-dependent chi
 };
 
-struct BedSpec {  // [bed] of a fixed_bed case
+struct BedSpec {                             // [bed] of a fixed_bed case
   BedSource source = BedSource::Prescribed;  // Packing: a DEM-poured bed, then frozen
   double void_fraction = 0.0;                // prescribed: uniform void fraction up to height
   double height = 0.0;

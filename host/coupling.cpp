@@ -12,8 +12,9 @@ Coupling::Coupling(DemSystem& dem, FluidSolver& fluid, const DragParams& d)
   // The coupling's per-particle arrays live on the host in this version: with the DEM on an offload
   // device (CAKEFLOW_DEVICE=gpu) its force kernel would read them through host addresses.
   if (device::present())
-    throw std::runtime_error("the coupled DEM-CFD solver runs on the host in this version; unset "
-                             "CAKEFLOW_DEVICE for cases with fluid.enabled = true");
+    throw std::runtime_error(
+        "the coupled DEM-CFD solver runs on the host in this version; unset "
+        "CAKEFLOW_DEVICE for cases with fluid.enabled = true");
   const Index n = dem.particles.size();
   Id max_id = -1;
   for (Id id : dem.particles.id) max_id = std::max(max_id, id);
@@ -22,8 +23,8 @@ Coupling::Coupling(DemSystem& dem, FluidSolver& fluid, const DragParams& d)
   eps.assign(nid, 1.0);
   dmean.assign(nid, 0.0);
   const Index nc = fluid.grid.ncell();
-  for (auto* a : {&solid, &mass, &mass_over_d, &cell_dmean, &beta_sum, &beta_v[0],
-                  &beta_v[1], &beta_v[2], &cux_, &cuy_, &cuz_, &gpx_, &gpy_, &gpz_})
+  for (auto* a : {&solid, &mass, &mass_over_d, &cell_dmean, &beta_sum, &beta_v[0], &beta_v[1],
+                  &beta_v[2], &cux_, &cuy_, &cuz_, &gpx_, &gpy_, &gpz_})
     a->assign(nc, 0.0);
   cell_of_.assign(n, 0);
   cell_start_.assign(nc + 1, 0);
@@ -96,11 +97,12 @@ void Coupling::deposit()
   // Drag coefficients at the fluid as it is now, then Eq. 2.75's cell coefficient and <V>.
   kernels::cell_fields(fluid_.view(), fluid_.props, cux_.data(), cuy_.data(), cuz_.data(),
                        gpx_.data(), gpy_.data(), gpz_.data());
-  kernels::sample_fluid(pv, g, linear_weights, cux_.data(), cuy_.data(), cuz_.data(), fluid_.eps.data(),
-                        cell_dmean.data(), gpx_.data(), gpy_.data(), gpz_.data(), particle_view());
+  kernels::sample_fluid(pv, g, linear_weights, cux_.data(), cuy_.data(), cuz_.data(),
+                        fluid_.eps.data(), cell_dmean.data(), gpx_.data(), gpy_.data(), gpz_.data(),
+                        particle_view());
   kernels::drag_coefficients(pv, particle_view(), drag);
-  kernels::deposit_drag(pv, particle_view(), g, cp, linear_weights, beta_sum.data(), beta_v[0].data(),
-                        beta_v[1].data(), beta_v[2].data());
+  kernels::deposit_drag(pv, particle_view(), g, cp, linear_weights, beta_sum.data(),
+                        beta_v[0].data(), beta_v[1].data(), beta_v[2].data());
   for (Index c = 0; c < nc; ++c) {
     const double b = beta_sum[c];
     fluid_.beta[c] = b / vcell;

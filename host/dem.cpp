@@ -50,7 +50,8 @@ void DemSystem::finalize(bool forces_known)
       for (int i = 0; i < grid_.n[0]; ++i) {
         std::uint64_t code = 0;
         for (int b = 0; b < 21; ++b)
-          code |= ((std::uint64_t(i) >> b & 1) << (3 * b)) | ((std::uint64_t(j) >> b & 1) << (3 * b + 1)) |
+          code |= ((std::uint64_t(i) >> b & 1) << (3 * b)) |
+                  ((std::uint64_t(j) >> b & 1) << (3 * b + 1)) |
                   ((std::uint64_t(k) >> b & 1) << (3 * b + 2));
         const int row = (k * grid_.n[1] + j) * grid_.n[0] + i;
         codes[row] = {code, row};
@@ -108,7 +109,8 @@ kernels::WallHistoryView DemSystem::wall_history_view()
 
 void DemSystem::near_writeback()
 {
-  if (near_live_ && have_list_) kernels::contact_near_writeback(particles.view(), pair_view(), {&split_});
+  if (near_live_ && have_list_)
+    kernels::contact_near_writeback(particles.view(), pair_view(), {&split_});
 }
 
 void DemSystem::hot_sync()
@@ -123,7 +125,8 @@ void DemSystem::pack_history()
   hot_sync();
   near_writeback();
   if (have_list_)
-    kernels::history_pack(particles.view(), pair_view(), wall_history_view(), walls.n, particles.slot_view());
+    kernels::history_pack(particles.view(), pair_view(), wall_history_view(), walls.n,
+                          particles.slot_view());
   sync_host();
 }
 
@@ -137,7 +140,8 @@ void DemSystem::map_to_device(bool enter)
   if (enter) particles.device_enter();
   else particles.device_exit();
   op(nb_offset_), op(nb_j_), op(rev_offset_), op(rev_k_), op(touch_);
-  op(hist_sx_), op(hist_sy_), op(hist_sz_), op(owner_), op(partner_), op(near_), op(near_i_), op(near_j_), op(near_n_), op(halo_pos_), op(halo_offset_), op(halo_rec_);
+  op(hist_sx_), op(hist_sy_), op(hist_sz_), op(owner_), op(partner_), op(near_), op(near_i_),
+      op(near_j_), op(near_n_), op(halo_pos_), op(halo_offset_), op(halo_rec_);
   op(near_sx_), op(near_sy_), op(near_sz_), op(near_touch_), op(near_halo_);
   op(wall_sx_), op(wall_sy_), op(wall_sz_), op(x0_), op(y0_), op(z0_), op(blocks_a_), op(blocks_b_);
   op(xr_), op(yr_), op(zr_), op(blocks_m_), op(blocks_r_), op(hot_);
@@ -224,11 +228,13 @@ void DemSystem::build_neighbors()
     std::vector<Index> cursor(halo_offset_.begin(), halo_offset_.end() - 1);
     for (Index i = 0; i < n; ++i)
       for (Index k = nb_offset_[i]; k < nb_offset_[i + 1]; ++k)
-        if (nb_j_[k] / block_ != i / block_) halo_pos_[k] = static_cast<std::int32_t>(cursor[nb_j_[k]]++);
+        if (nb_j_[k] / block_ != i / block_)
+          halo_pos_[k] = static_cast<std::int32_t>(cursor[nb_j_[k]]++);
   }
   halo_rec_.assign(std::max<Index>(1, halo_offset_[n]) * kernels::kHaloRecord, 0.0);
   pass_stamp_ = 1.0;  // every record starts stale (stamp 0)
-  for (auto* a : {&near_, &near_i_, &near_j_, &near_halo_}) a->assign(std::max<Index>(1, entries), 0);
+  for (auto* a : {&near_, &near_i_, &near_j_, &near_halo_})
+    a->assign(std::max<Index>(1, entries), 0);
   for (auto* a : {&near_sx_, &near_sy_, &near_sz_}) a->assign(std::max<Index>(1, entries), 0.0);
   near_touch_.assign(std::max<Index>(1, entries), 0);
   near_live_ = false;  // the entries hold the history now (history_unpack below)
@@ -282,10 +288,11 @@ bool DemSystem::block_maxima_exceed_skin()
 kernels::DriftTrack DemSystem::drift_track()
 {
   using device::device_ptr;
-  return {device_ptr(x0_.data()),       device_ptr(y0_.data()), device_ptr(z0_.data()),
-          device_ptr(blocks_m_.data()), device_ptr(xr_.data()), device_ptr(yr_.data()),
-          device_ptr(zr_.data()),       device_ptr(blocks_r_.data()), device_ptr(hot_.data()),
-          block_};
+  return {device_ptr(x0_.data()),  device_ptr(y0_.data()),
+          device_ptr(z0_.data()),  device_ptr(blocks_m_.data()),
+          device_ptr(xr_.data()),  device_ptr(yr_.data()),
+          device_ptr(zr_.data()),  device_ptr(blocks_r_.data()),
+          device_ptr(hot_.data()), block_};
 }
 
 void DemSystem::contact_passes(double kick_dt, bool open_next)
@@ -313,7 +320,8 @@ void DemSystem::contact_passes(double kick_dt, bool open_next)
     opened_ = true;
     hot_ahead_ = true;
   } else {
-    kernels::contact_halo(v, pv, kick_dt, gravity[0], gravity[1], gravity[2], hot_ahead_, fluid_forces);
+    kernels::contact_halo(v, pv, kick_dt, gravity[0], gravity[1], gravity[2], hot_ahead_,
+                          fluid_forces);
     hot_ahead_ = false;
   }
   split_.rebalance();
@@ -322,7 +330,8 @@ void DemSystem::contact_passes(double kick_dt, bool open_next)
 void DemSystem::compute_forces()
 {
   if (need_build_ || displacement_exceeds_skin()) build_neighbors();
-  else kernels::hot_pack(particles.view(), device::device_ptr(hot_.data()));  // after external edits
+  else
+    kernels::hot_pack(particles.view(), device::device_ptr(hot_.data()));  // after external edits
   near_valid_ = false;  // called after external edits too: remake the near list
   opened_ = false;
   contact_passes(0.0);

@@ -23,13 +23,24 @@ struct AlignedAllocator {
   };
   AlignedAllocator() = default;
   template <class U>
-  AlignedAllocator(const AlignedAllocator<U, Align>&) noexcept {}
-  T* allocate(std::size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t(Align))); }
+  AlignedAllocator(const AlignedAllocator<U, Align>&) noexcept
+  {
+  }
+  T* allocate(std::size_t n)
+  {
+    return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t(Align)));
+  }
   void deallocate(T* p, std::size_t) noexcept { ::operator delete(p, std::align_val_t(Align)); }
   template <class U>
-  bool operator==(const AlignedAllocator<U, Align>&) const noexcept { return true; }
+  bool operator==(const AlignedAllocator<U, Align>&) const noexcept
+  {
+    return true;
+  }
   template <class U>
-  bool operator!=(const AlignedAllocator<U, Align>&) const noexcept { return false; }
+  bool operator!=(const AlignedAllocator<U, Align>&) const noexcept
+  {
+    return false;
+  }
 };
 
 struct StepStats {
@@ -51,7 +62,8 @@ class DemSystem {
   double dt = 1e-6;
   double gravity[3] = {0.0, 0.0, -9.81};
   double skin = 0.0;  // neighbour skin [m]; 0: 0.25 x the largest diameter
-  LubricationParams lubrication;  // off unless a liquid case enables it (the skin must cover its range)
+  LubricationParams
+      lubrication;  // off unless a liquid case enables it (the skin must cover its range)
   // Particles per contact block (kernels/contact_pass.cpp); 0: the default, 2048 on the host. Results
   // depend on it only through the order of force sums (round-off), never on the thread count.
   Index contact_block = 0;
@@ -92,7 +104,11 @@ class DemSystem {
   double time() const { return time_; }
   // Restart: the clock continues from t after `steps` steps, with this system's dt (which may differ
   // from the dt that produced the checkpoint).
-  void set_time(double t, long steps) { time_ = time_origin_ = t; steps_ = steps_origin_ = steps; }
+  void set_time(double t, long steps)
+  {
+    time_ = time_origin_ = t;
+    steps_ = steps_origin_ = steps;
+  }
   long neighbor_builds() const { return builds_; }
   // The threads' split of the contact blocks and its smoothed block times (performance work).
   const LoopSplit& thread_split() const { return split_; }
@@ -114,7 +130,7 @@ class DemSystem {
   // After an opening half-kick and drift: whether the skin is used up (else near_disp_ is set).
   bool opened_needs_build();
   kernels::DriftTrack drift_track();
-  bool opened_ = false;  // this step's opening half-kick and drift are done (advance)
+  bool opened_ = false;     // this step's opening half-kick and drift are done (advance)
   bool hot_ahead_ = false;  // the hot records hold x, v, w; the SoA copies are behind
   void hot_sync();          // brings the SoA copies up (hot_unpack) if they are behind
 
@@ -129,7 +145,8 @@ class DemSystem {
   // cross-block entries by partner, with their records (kernels/contact_pass.cpp).
   std::vector<double> hist_sx_, hist_sy_, hist_sz_;
   std::vector<std::uint8_t> touch_;
-  std::vector<std::int32_t> owner_, partner_, halo_pos_, near_, near_i_, near_j_, near_n_, near_halo_;
+  std::vector<std::int32_t> owner_, partner_, halo_pos_, near_, near_i_, near_j_, near_n_,
+      near_halo_;
   // Near list (kernels::contact_near_list), made at the positions xr_, yr_, zr_: valid while the
   // largest displacement from there (near_disp_) is below half its margin.
   bool near_valid_ = false;

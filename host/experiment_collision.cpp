@@ -17,9 +17,9 @@ namespace cakeflow {
 namespace {
 
 struct PairState {
-  double gap;              // surface-to-surface distance (negative: overlap) [m]
-  double vn, vt;           // normal / tangential relative velocity of the centres [m/s]
-  double w;                // angular speed of particle 0 [rad/s]
+  double gap;     // surface-to-surface distance (negative: overlap) [m]
+  double vn, vt;  // normal / tangential relative velocity of the centres [m/s]
+  double w;       // angular speed of particle 0 [rad/s]
 };
 
 // The colliding pair: one sphere above the bottom wall approaching it (wall), or two spheres on
@@ -31,23 +31,27 @@ void place_pair(const Case& c, bool wall, ParticleSoA& p)
   const double r0 = 0.5 * s0.diameter, r1 = 0.5 * s1.diameter;
   const double v = c.experiment.impact_velocity;
   const double th = c.experiment.impact_angle * M_PI / 180.0;
-  const double cx = 0.5 * c.domain.size[0], cy = 0.5 * c.domain.size[1], cz = 0.5 * c.domain.size[2];
+  const double cx = 0.5 * c.domain.size[0], cy = 0.5 * c.domain.size[1],
+               cz = 0.5 * c.domain.size[2];
   if (wall) {
     // Approach along -z onto the bottom wall; the oblique part along +x.
     // Launched at impact_velocity from initial_gap, or released from rest at release_height (the
     // case's gravity then sets the impact speed).
     const bool release = v <= 0.0;
     const double gap = release ? c.experiment.release_height : c.experiment.initial_gap;
-    if (r0 + gap + r0 > c.domain.size[2]) throw CaseError(c.file, "experiment.release_height", "above the domain");
+    if (r0 + gap + r0 > c.domain.size[2])
+      throw CaseError(c.file, "experiment.release_height", "above the domain");
     p.add(0, 0, cx, cy, r0 + gap, r0, s0.density);
     p.vx[0] = v * std::sin(th);
     p.vz[0] = -v * std::cos(th);
   } else {
     // Two spheres on the x axis approaching each other with relative speed v.
     if (v <= 0.0)
-      throw CaseError(c.file, "experiment.impact_velocity", "a sphere-sphere collision needs an impact velocity > 0");
+      throw CaseError(c.file, "experiment.impact_velocity",
+                      "a sphere-sphere collision needs an impact velocity > 0");
     const double half = 0.5 * (r0 + r1 + c.experiment.initial_gap);
-    if (2 * half + r0 + r1 > c.domain.size[0]) throw CaseError(c.file, "domain.size", "too small for two spheres");
+    if (2 * half + r0 + r1 > c.domain.size[0])
+      throw CaseError(c.file, "domain.size", "too small for two spheres");
     p.add(0, 0, cx - half, cy, cz, r0, s0.density);
     p.add(1, static_cast<int>(c.species.size()) - 1, cx + half, cy, cz, r1, s1.density);
     const double m0 = p.mass[0], m1 = p.mass[1];
@@ -68,18 +72,21 @@ ExperimentResult run_collision(const Case& c, const RunOptions& opt)
   DemSystem& dem = sim.dem;
   const bool wall = c.experiment.target == CollisionTarget::Wall;
   if (wall && !c.domain.bottom_wall)
-    throw CaseError(c.file, "domain.bottom_wall", "a collision with the wall needs the bottom wall");
+    throw CaseError(c.file, "domain.bottom_wall",
+                    "a collision with the wall needs the bottom wall");
   const SpeciesSpec& s0 = c.species.front();
   const SpeciesSpec& s1 = c.species.back();
   const double r0 = 0.5 * s0.diameter, r1 = 0.5 * s1.diameter;
   const double v = c.experiment.impact_velocity;
   ParticleSoA& p = dem.particles;
   place_pair(c, wall, p);
-  const double g = std::sqrt(c.domain.gravity[0] * c.domain.gravity[0] + c.domain.gravity[1] * c.domain.gravity[1] +
+  const double g = std::sqrt(c.domain.gravity[0] * c.domain.gravity[0] +
+                             c.domain.gravity[1] * c.domain.gravity[1] +
                              c.domain.gravity[2] * c.domain.gravity[2]);
   const double v_impact = v > 0.0 ? v : std::sqrt(2.0 * g * c.experiment.release_height);
   if (!(v_impact > 0.0))
-    throw CaseError(c.file, "experiment.release_height", "a release from rest needs gravity and a height > 0");
+    throw CaseError(c.file, "experiment.release_height",
+                    "a release from rest needs gravity and a height > 0");
   check_time_step(c, v_impact, opt.force);
   dem.finalize();
 
@@ -134,7 +141,9 @@ ExperimentResult run_collision(const Case& c, const RunOptions& opt)
       after = st;
     }
     max_overlap = std::max(max_overlap, -st.gap);
-    out.series_row(t, {{"gap", st.gap}, {"normal_velocity", st.vn}, {"tangential_velocity", st.vt},
+    out.series_row(t, {{"gap", st.gap},
+                       {"normal_velocity", st.vn},
+                       {"tangential_velocity", st.vt},
                        {"angular_velocity", st.w}});
     prev = st;
     t_prev = t;
@@ -147,7 +156,8 @@ ExperimentResult run_collision(const Case& c, const RunOptions& opt)
   out.close();
   bar.finish();
   if (t_end < 0)
-    throw CaseError(c.file, "time.end", "the collision did not finish before time.end; increase it");
+    throw CaseError(c.file, "time.end",
+                    "the collision did not finish before time.end; increase it");
 
   ExperimentResult r;
   r.n_particles = p.size();
@@ -157,7 +167,10 @@ ExperimentResult run_collision(const Case& c, const RunOptions& opt)
   const double vn_in = std::fabs(before.vn);
   const double m_eff = wall ? p.mass[0] : p.mass[0] * p.mass[1] / (p.mass[0] + p.mass[1]);
   const double r_eff = wall ? r0 : r0 * r1 / (r0 + r1);
-  const double e_star = dem.table.at(0, wall ? static_cast<int>(c.species.size()) : static_cast<int>(c.species.size()) - 1).e_star;
+  const double e_star =
+      dem.table
+          .at(0, wall ? static_cast<int>(c.species.size()) : static_cast<int>(c.species.size()) - 1)
+          .e_star;
   r.summary.set("target", std::string(name_of(c.experiment.target)))
       .set("impact_velocity", vn_in)
       .set("impact_angle", c.experiment.impact_angle)

@@ -24,7 +24,8 @@ namespace cakeflow {
 ExperimentResult run_collision_liquid(const Case& c, const RunOptions& opt)
 {
   if (c.species.size() != 1 || c.experiment.target != CollisionTarget::Wall)
-    throw CaseError(c.file, "experiment.target", "a collision in liquid takes one species against the wall");
+    throw CaseError(c.file, "experiment.target",
+                    "a collision in liquid takes one species against the wall");
   const SpeciesSpec& sp = c.species.front();
   const double R = 0.5 * sp.diameter;
   Simulation sim(c, opt);

@@ -37,7 +37,6 @@ namespace cakeflow {
 
 namespace {
 
-
 // Inside the bed, away from the filter and the bed top: the least-squares slope of the layer-mean
 // modified pressure over the fluid layers whose centres lie in [lo, hi], and the mean void fraction
 // of those layers. Returns the number of layers (the slope needs 2).
@@ -63,7 +62,8 @@ int interior_gradient(const FluidSolver& fs, double lo, double hi, double& dpdz,
     se += e / static_cast<double>(nl);
     ++n;
   }
-  dpdz = n >= 2 ? (n * szp - sz * sp) / (n * szz - sz * sz) : 0.0;  // P rises upwards (inlet on top)
+  dpdz =
+      n >= 2 ? (n * szp - sz * sp) / (n * szz - sz * sz) : 0.0;  // P rises upwards (inlet on top)
   eps_mean = n > 0 ? se / n : 0.0;
   return n;
 }
@@ -168,7 +168,8 @@ LiveBed release_bed(Simulation& sim, io::ResultWriter& out, std::vector<int>& co
   ParticleSoA& p = dem.particles;
   const Index n = p.size();
   out.snapshot(dem.time(), dem.steps_done(), p, &coord);
-  const double ke_threshold = 0.5 * mass * c.experiment.settle_velocity * c.experiment.settle_velocity;
+  const double ke_threshold =
+      0.5 * mass * c.experiment.settle_velocity * c.experiment.settle_velocity;
   const Cadence every(c);
   const double t_flow0 = dem.time();
   const long s_flow0 = dem.steps_done();
@@ -198,17 +199,22 @@ LiveBed release_bed(Simulation& sim, io::ResultWriter& out, std::vector<int>& co
       r.max_speed = std::max(r.max_speed, std::sqrt(v2max));
       r.dpdz = modified_pressure_at(fs, c.domain.size[2]) / zmax;
       if (kk % every.series == 0)
-        out.series_row(dem.time(), {{"pressure_drop_per_height", r.dpdz}, {"kinetic_energy", e.ke_trans},
-                                    {"rotational_energy", e.ke_rot}, {"z_top", zmax},
+        out.series_row(dem.time(), {{"pressure_drop_per_height", r.dpdz},
+                                    {"kinetic_energy", e.ke_trans},
+                                    {"rotational_energy", e.ke_rot},
+                                    {"z_top", zmax},
                                     {"max_particle_speed", std::sqrt(v2max)}});
       if (kk % every.check == 0) {
         if (dem.history_overflowed())
           throw CaseError(c.file, "particles.contact_capacity",
                           "a particle has more contacts than history slots; increase it");
-        const bool dp_steady = std::fabs(r.dpdz - dpdz_check) <= c.experiment.steady_tolerance * std::fabs(r.dpdz);
+        const bool dp_steady =
+            std::fabs(r.dpdz - dpdz_check) <= c.experiment.steady_tolerance * std::fabs(r.dpdz);
         dpdz_check = r.dpdz;
-        std::snprintf(info, sizeof info, "dp/H %.6g Pa/m, KE %.2e J (rest below %.2e)", r.dpdz, r.ke, ke_threshold);
-        if (dem.time() - t_flow0 >= c.experiment.min_flow_time && r.ke < ke_threshold && dp_steady) {
+        std::snprintf(info, sizeof info, "dp/H %.6g Pa/m, KE %.2e J (rest below %.2e)", r.dpdz,
+                      r.ke, ke_threshold);
+        if (dem.time() - t_flow0 >= c.experiment.min_flow_time && r.ke < ke_threshold &&
+            dp_steady) {
           r.steady = true;
           return true;
         }
@@ -227,9 +233,10 @@ LiveBed release_bed(Simulation& sim, io::ResultWriter& out, std::vector<int>& co
 }
 
 // The summary of a consolidation run: the bed before (as poured) and after the liquid moved it.
-ExperimentResult summarize(Simulation& sim, const PouredBed& poured, const FrozenFlow& frozen, const LiveBed& live,
-                           const ExperimentResult& bed, const std::vector<int>& coord,
-                           const std::vector<double>& ovl, double t_flow0, long s_flow0)
+ExperimentResult summarize(Simulation& sim, const PouredBed& poured, const FrozenFlow& frozen,
+                           const LiveBed& live, const ExperimentResult& bed,
+                           const std::vector<int>& coord, const std::vector<double>& ovl,
+                           double t_flow0, long s_flow0)
 {
   const Case& c = sim.c;
   const DemSystem& dem = sim.dem;
@@ -261,14 +268,16 @@ ExperimentResult summarize(Simulation& sim, const PouredBed& poured, const Froze
   r.sim_time = dem.time() - t_flow0;
   r.particle_steps = bed.particle_steps + flow_steps * n;
   r.summary.set("pressure_drop_per_height", dpdz)
-      .set("pressure_drop_per_height_ergun", ergun_41(after.void_fraction_top, poured.d_mean, pr.mu, pr.rho, U))
+      .set("pressure_drop_per_height_ergun",
+           ergun_41(after.void_fraction_top, poured.d_mean, pr.mu, pr.rho, U))
       .set("void_fraction_top", after.void_fraction_top)
       .set("void_fraction_bulk", after.void_fraction_bulk)
       .set("bed_height", after.bed_height)
       .set("coordination_mean", after.coordination_mean)
       .set("max_overlap_ratio", after.max_overlap_ratio)
       .set("pressure_drop_per_height_before", frozen.dpdz)
-      .set("pressure_drop_per_height_ergun_before", ergun_41(before.void_fraction_top, poured.d_mean, pr.mu, pr.rho, U))
+      .set("pressure_drop_per_height_ergun_before",
+           ergun_41(before.void_fraction_top, poured.d_mean, pr.mu, pr.rho, U))
       .set("void_fraction_top_before", before.void_fraction_top)
       .set("void_fraction_bulk_before", before.void_fraction_bulk)
       .set("bed_height_before", before.bed_height)
@@ -281,7 +290,8 @@ ExperimentResult summarize(Simulation& sim, const PouredBed& poured, const Froze
   if (n_int >= 2)
     r.summary.set("pressure_drop_per_height_interior", dpdz_int)
         .set("void_fraction_interior_cells", eps_int)
-        .set("pressure_drop_per_height_ergun_bulk", ergun_41(after.void_fraction_bulk, poured.d_mean, pr.mu, pr.rho, U));
+        .set("pressure_drop_per_height_ergun_bulk",
+             ergun_41(after.void_fraction_bulk, poured.d_mean, pr.mu, pr.rho, U));
   r.summary.set("mean_diameter", poured.d_mean)
       .set("reynolds_number", pr.rho * U * poured.d_mean / pr.mu)
       .set("steady", live.steady)
@@ -296,7 +306,8 @@ ExperimentResult summarize(Simulation& sim, const PouredBed& poured, const Froze
       .set("fluid_steps", fluid_steps)
       .set("fluid_cells", static_cast<long>(g.ncell()))
       .set("cell_size_ratio", g.h[2] / poured.d_mean)
-      .set("cg_iterations_mean", fluid_steps > 0 ? static_cast<double>(live.cg_total) / fluid_steps : 0.0)
+      .set("cg_iterations_mean",
+           fluid_steps > 0 ? static_cast<double>(live.cg_total) / fluid_steps : 0.0)
       .set("pour_time", bed.sim_time)
       .set("flow_time", dem.time() - t_flow0);
   return r;
@@ -320,8 +331,8 @@ ExperimentResult run_consolidation(const Case& c, const RunOptions& opt)
   DemSystem& dem = sim.dem;
   std::vector<int> coord;
   std::vector<double> ovl;
-  const PouredBed poured = load_poured_bed(c, (std::filesystem::path(bed_opt.out_dir) / "checkpoint.h5").string(),
-                                           dem, coord, ovl);
+  const PouredBed poured = load_poured_bed(
+      c, (std::filesystem::path(bed_opt.out_dir) / "checkpoint.h5").string(), dem, coord, ovl);
   const BedMetrics& before = poured.metrics;
   const ParticleSoA& p = dem.particles;
 

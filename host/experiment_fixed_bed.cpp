@@ -37,9 +37,7 @@ double cell_drag(const Case& c, double eps, double d, double slip)
   const double mu = c.fluid.viscosity, rho = c.fluid.density;
   double k;
   switch (c.drag.model) {
-    case DragLaw::Beetstra:
-      k = drag::beetstra_mono(eps, d, mu, rho, slip);
-      break;
+    case DragLaw::Beetstra: k = drag::beetstra_mono(eps, d, mu, rho, slip); break;
     case DragLaw::Ergun:
       k = drag::ergun(eps, d, mu, rho, slip, c.drag.ergun_viscous, c.drag.ergun_inertial);
       break;
@@ -49,13 +47,9 @@ double cell_drag(const Case& c, double eps, double d, double slip)
       k = drag::ergun(eps, d, mu, rho, slip, A, B);
       break;
     }
-    case DragLaw::DiFelice:
-      k = drag::di_felice(eps, d, mu, rho, slip);
-      break;
+    case DragLaw::DiFelice: k = drag::di_felice(eps, d, mu, rho, slip); break;
     case DragLaw::Gidaspow:
-    default:
-      k = drag::gidaspow(eps, d, mu, rho, slip);
-      break;
+    default: k = drag::gidaspow(eps, d, mu, rho, slip); break;
   }
   return (1.0 - eps) * k;
 }
@@ -71,7 +65,9 @@ double bed_pressure_gradient(const FluidSolver& fs, const Case& c, int layers)
     for (int j = 0; j < g.ny; ++j)
       for (int i = 0; i < g.nx; ++i) {
         const double x = (i + 0.5) * g.h[0], y = (j + 0.5) * g.h[1];
-        pm += fs.p[g.cell(i, j, k)] - c.fluid.density * (c.domain.gravity[0] * x + c.domain.gravity[1] * y + c.domain.gravity[2] * z);
+        pm += fs.p[g.cell(i, j, k)] -
+              c.fluid.density *
+                  (c.domain.gravity[0] * x + c.domain.gravity[1] * y + c.domain.gravity[2] * z);
       }
     pm /= static_cast<double>(g.nx) * g.ny;
     sz += z;
@@ -100,8 +96,9 @@ int prescribe_bed(const Case& c, FluidSolver& fs, double& bed_volume, double& be
     bed_eps_volume += frac * c.bed.void_fraction;
   }
   if (full_layers < 2)
-    throw CaseError(c.file, "bed.height", "the bed must span at least 2 fluid cells in z (it spans " +
-                                              std::to_string(full_layers) + ")");
+    throw CaseError(c.file, "bed.height",
+                    "the bed must span at least 2 fluid cells in z (it spans " +
+                        std::to_string(full_layers) + ")");
   return full_layers;
 }
 
@@ -113,7 +110,9 @@ ExperimentResult run_fixed_bed(const Case& c, const RunOptions& opt)
 {
   if (c.bed.source == BedSource::Packing) return run_fixed_bed_packed(c, opt);
   if (c.species.size() != 1)
-    throw CaseError(c.file, "species", "a fixed_bed with a prescribed void fraction takes one species (its diameter sets the drag)");
+    throw CaseError(
+        c.file, "species",
+        "a fixed_bed with a prescribed void fraction takes one species (its diameter sets the drag)");
   const double d = c.species.front().diameter;
   FluidSolver fs = make_fluid(c, ZBoundary::Outlet, ZBoundary::Inlet, false);
   const FluidGrid& g = fs.grid;
@@ -125,7 +124,8 @@ ExperimentResult run_fixed_bed(const Case& c, const RunOptions& opt)
   // Fluid step: time.fluid_dt, or half the stability limit (Eq. 2.66) at the bed's interstitial
   // velocity (u_bed on every axis).
   const double u_bed = c.fluid.inlet_velocity / c.bed.void_fraction;
-  const double dt = c.time.fluid_dt > 0.0 ? c.time.fluid_dt : 0.5 * fs.stable_dt_at(c.fluid.courant, u_bed, 1.0, 1.0);
+  const double dt = c.time.fluid_dt > 0.0 ? c.time.fluid_dt
+                                          : 0.5 * fs.stable_dt_at(c.fluid.courant, u_bed, 1.0, 1.0);
   check_fluid_step(c, fs, dt, u_bed, 1.0, 1.0, "the bed's interstitial speed", opt.force);
 
   io::ResultWriter out(opt.out_dir);
@@ -153,9 +153,12 @@ ExperimentResult run_fixed_bed(const Case& c, const RunOptions& opt)
       fs.step(dt);
     } catch (const CgNotConverged& e) {
       std::ostringstream h;
-      h << "# pressure CG residual history (relative), fluid step " << steps + 1 << ", t = " << t << "\n";
-      for (std::size_t it = 0; it < e.stats.history.size(); ++it) h << it + 1 << " " << e.stats.history[it] << "\n";
-      const std::string path = (std::filesystem::path(opt.out_dir) / "cg_residual_history.txt").string();
+      h << "# pressure CG residual history (relative), fluid step " << steps + 1 << ", t = " << t
+        << "\n";
+      for (std::size_t it = 0; it < e.stats.history.size(); ++it)
+        h << it + 1 << " " << e.stats.history[it] << "\n";
+      const std::string path =
+          (std::filesystem::path(opt.out_dir) / "cg_residual_history.txt").string();
       io::write_text_atomic(path, h.str());
       throw std::runtime_error(std::string(e.what()) + " at t = " + std::to_string(t) +
                                " s; residual history in " + path +
@@ -171,7 +174,9 @@ ExperimentResult run_fixed_bed(const Case& c, const RunOptions& opt)
                        {"cg_iterations", static_cast<double>(fs.last_cg().iterations)},
                        {"max_speed", fs.max_speed()}});
     // Steady: the pressure drop changes by less than the tolerance for 10 steps running.
-    steady_count = std::fabs(dpdz - dpdz_prev) <= c.experiment.steady_tolerance * std::fabs(dpdz) ? steady_count + 1 : 0;
+    steady_count = std::fabs(dpdz - dpdz_prev) <= c.experiment.steady_tolerance * std::fabs(dpdz)
+                       ? steady_count + 1
+                       : 0;
     dpdz_prev = dpdz;
     char extra[96];
     std::snprintf(extra, sizeof extra, "dp/H %.6g Pa/m, CG %d it", dpdz, fs.last_cg().iterations);
@@ -259,9 +264,11 @@ ExperimentResult run_fixed_bed_packed(const Case& c, const RunOptions& opt)
   for (double e : fs.eps) emin = std::min(emin, e);
   // Fluid step: time.fluid_dt, or half the stability limit (Eq. 2.66) at twice the interstitial
   // speed in the densest cell. The bed is frozen: the fluid alone steps (no DEM sub-steps).
-  const double dt = c.time.fluid_dt > 0.0 ? c.time.fluid_dt : 0.5 * fs.stable_dt_at(c.fluid.courant, c.fluid.inlet_velocity, emin, 2.0);
-  check_fluid_step(c, fs, dt, c.fluid.inlet_velocity, emin, 2.0, "twice the interstitial speed in the densest cell",
-                   opt.force);
+  const double dt = c.time.fluid_dt > 0.0
+                        ? c.time.fluid_dt
+                        : 0.5 * fs.stable_dt_at(c.fluid.courant, c.fluid.inlet_velocity, emin, 2.0);
+  check_fluid_step(c, fs, dt, c.fluid.inlet_velocity, emin, 2.0,
+                   "twice the interstitial speed in the densest cell", opt.force);
   sim.schedule.fluid_dt = dt;
 
   io::ResultWriter out(opt.out_dir);
@@ -280,8 +287,11 @@ ExperimentResult run_fixed_bed_packed(const Case& c, const RunOptions& opt)
     cg_total += fs.last_cg().iterations;
     // The reference's measure: the pressure drop across the cake over its height H (top particle).
     dpdz = pressure_at(c.domain.size[2]) / ztop;
-    out.series_row(t, {{"pressure_drop_per_height", dpdz}, {"cg_iterations", double(fs.last_cg().iterations)}});
-    steady_count = std::fabs(dpdz - prev) <= c.experiment.steady_tolerance * std::fabs(dpdz) ? steady_count + 1 : 0;
+    out.series_row(t, {{"pressure_drop_per_height", dpdz},
+                       {"cg_iterations", double(fs.last_cg().iterations)}});
+    steady_count = std::fabs(dpdz - prev) <= c.experiment.steady_tolerance * std::fabs(dpdz)
+                       ? steady_count + 1
+                       : 0;
     prev = dpdz;
     char extra[96];
     std::snprintf(extra, sizeof extra, "dp/H %.6g Pa/m", dpdz);
@@ -304,8 +314,9 @@ ExperimentResult run_fixed_bed_packed(const Case& c, const RunOptions& opt)
   const double e_top = 1.0 - vsum / (area * ztop);
   const double d = c.species.front().diameter;
   const double U = c.fluid.inlet_velocity;
-  const double ergun41 = 182.0 * pr.mu * (1 - e_top) * (1 - e_top) * U / (e_top * e_top * e_top * d * d) +
-                         1.92 * (1 - e_top) * pr.rho * U * U / (e_top * e_top * e_top * d);
+  const double ergun41 =
+      182.0 * pr.mu * (1 - e_top) * (1 - e_top) * U / (e_top * e_top * e_top * d * d) +
+      1.92 * (1 - e_top) * pr.rho * U * U / (e_top * e_top * e_top * d);
   ExperimentResult r;
   r.n_particles = p.size();
   r.steps = steps;

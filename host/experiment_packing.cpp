@@ -33,13 +33,15 @@ void insert_or_restart(const Case& c, const RunOptions& opt, DemSystem& dem, dou
   } else {
     insert_particles(c, dem.box, dem.particles);
   }
-  if (dem.particles.size() == 0) throw CaseError(c.file, "species", "the case inserts no particles");
+  if (dem.particles.size() == 0)
+    throw CaseError(c.file, "species", "the case inserts no particles");
 }
 
 // The bed's measures (sec. 4.3.1.2: void fraction from the top-particle height; bulk slab;
 // coordination) and the run's own.
-ExperimentResult packing_summary(Simulation& sim, const std::vector<int>& coord, const std::vector<double>& ovl,
-                                 long s0, bool settled, const StepStats& last_e, double max_particle_speed,
+ExperimentResult packing_summary(Simulation& sim, const std::vector<int>& coord,
+                                 const std::vector<double>& ovl, long s0, bool settled,
+                                 const StepStats& last_e, double max_particle_speed,
                                  double max_fluid_speed)
 {
   const Case& c = sim.c;
@@ -85,16 +87,19 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
 {
   Simulation sim(c, opt);
   DemSystem& dem = sim.dem;
-  if (!c.domain.bottom_wall) throw CaseError(c.file, "domain.bottom_wall", "a packing needs the bottom wall");
+  if (!c.domain.bottom_wall)
+    throw CaseError(c.file, "domain.bottom_wall", "a packing needs the bottom wall");
   ParticleSoA& p = dem.particles;
   double t0 = 0.0;
   long s0 = 0;
   insert_or_restart(c, opt, dem, t0, s0);
 
   // Largest expected impact speed: free fall over the domain height (Eq. 2.70 needs it).
-  const double g = std::sqrt(c.domain.gravity[0] * c.domain.gravity[0] + c.domain.gravity[1] * c.domain.gravity[1] +
+  const double g = std::sqrt(c.domain.gravity[0] * c.domain.gravity[0] +
+                             c.domain.gravity[1] * c.domain.gravity[1] +
                              c.domain.gravity[2] * c.domain.gravity[2]);
-  const double v_max = c.time.max_velocity > 0 ? c.time.max_velocity : std::sqrt(2.0 * g * c.domain.size[2]);
+  const double v_max =
+      c.time.max_velocity > 0 ? c.time.max_velocity : std::sqrt(2.0 * g * c.domain.size[2]);
   check_time_step(c, std::max(v_max, 1e-6), opt.force);
   dem.set_time(t0, s0);
   dem.finalize(/*forces_known=*/!opt.restart.empty());
@@ -106,8 +111,11 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
   // default the translational energy: the model has no twisting resistance (Eq. 2.51 acts on the
   // rolling part), so a lone sphere on the wall may keep spinning about the normal forever without
   // changing the bed; experiment.settle_rotation = true counts the rotational energy too.
-  const double ke_threshold = 0.5 * mass_sum * c.experiment.settle_velocity * c.experiment.settle_velocity;
-  const double min_time = c.experiment.min_time >= 0 ? c.experiment.min_time : (g > 0 ? std::sqrt(2.0 * c.domain.size[2] / g) : 0.0);
+  const double ke_threshold =
+      0.5 * mass_sum * c.experiment.settle_velocity * c.experiment.settle_velocity;
+  const double min_time = c.experiment.min_time >= 0
+                              ? c.experiment.min_time
+                              : (g > 0 ? std::sqrt(2.0 * c.domain.size[2] / g) : 0.0);
 
   std::filesystem::create_directories(opt.out_dir);
   io::ResultWriter out(opt.out_dir);
@@ -123,7 +131,8 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
 
   // Sedimentation in a liquid (Table 4.1: top outlet, bottom wall): the coupled fluid advances one
   // step every N_c DEM steps (Eq. 2.65).
-  FluidSolver* fluid = c.fluid.enabled ? &sim.add_fluid(ZBoundary::Wall, ZBoundary::Outlet, true) : nullptr;
+  FluidSolver* fluid =
+      c.fluid.enabled ? &sim.add_fluid(ZBoundary::Wall, ZBoundary::Outlet, true) : nullptr;
   double max_fluid_speed = 0.0, max_particle_speed = 0.0;
 
   Progress bar("packing", c.time.end, !opt.quiet);
@@ -149,8 +158,9 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
       }
       max_particle_speed = std::max(max_particle_speed, std::sqrt(v2max));
       if (k % every.series == 0)
-        out.series_row(dem.time(), {{"kinetic_energy", e.ke_trans}, {"rotational_energy", e.ke_rot},
-                                    {"z_top", zmax}});
+        out.series_row(
+            dem.time(),
+            {{"kinetic_energy", e.ke_trans}, {"rotational_energy", e.ke_rot}, {"z_top", zmax}});
       if (k % every.check == 0) {
         if (dem.history_overflowed())
           throw CaseError(c.file, "particles.contact_capacity",

@@ -23,19 +23,23 @@ ExperimentResult run_settling(const Case& c, const RunOptions& opt)
   Simulation sim(c, opt);
   DemSystem& dem = sim.dem;
   check_time_step(c, 1.0, opt.force);
-  const double z0 = c.experiment.release_height > 0.0 ? c.experiment.release_height : 0.8 * c.domain.size[2];
+  const double z0 =
+      c.experiment.release_height > 0.0 ? c.experiment.release_height : 0.8 * c.domain.size[2];
   if (z0 + 0.5 * sp.diameter > c.domain.size[2] || z0 < 10.5 * sp.diameter)
     throw CaseError(c.file, "experiment.release_height",
                     "the sphere must start inside the domain, more than 10 d above the bottom");
-  dem.particles.add(0, 0, 0.5 * c.domain.size[0], 0.5 * c.domain.size[1], z0, 0.5 * sp.diameter, sp.density);
+  dem.particles.add(0, 0, 0.5 * c.domain.size[0], 0.5 * c.domain.size[1], z0, 0.5 * sp.diameter,
+                    sp.density);
   dem.finalize();
 
   FluidSolver& fluid = sim.add_fluid(ZBoundary::Wall, ZBoundary::Outlet, true);
   const FluidGrid& g = fluid.grid;
   const FluidProps& pr = fluid.props;
   const double dt_f = sim.schedule.fluid_dt;
-  const double u_tc = turton_clark_velocity(sp.diameter, sp.density, pr.rho, pr.mu, std::fabs(pr.g[2]));
-  check_fluid_step(c, fluid, dt_f, u_tc, 1.0, 1.5, "1.5 x the expected terminal velocity", opt.force);
+  const double u_tc =
+      turton_clark_velocity(sp.diameter, sp.density, pr.rho, pr.mu, std::fabs(pr.g[2]));
+  check_fluid_step(c, fluid, dt_f, u_tc, 1.0, 1.5, "1.5 x the expected terminal velocity",
+                   opt.force);
 
   io::ResultWriter out(opt.out_dir);
   out.attribute("case", c.file);
@@ -56,7 +60,8 @@ ExperimentResult run_settling(const Case& c, const RunOptions& opt)
     vmax = std::max(vmax, -vz);
     wsum += -vz;
     ++wn;
-    out.series_row(t, {{"velocity_z", vz}, {"z", z}, {"cg_iterations", double(fluid.last_cg().iterations)}});
+    out.series_row(
+        t, {{"velocity_z", vz}, {"z", z}, {"cg_iterations", double(fluid.last_cg().iterations)}});
     char extra[96];
     std::snprintf(extra, sizeof extra, "v %.5f m/s, z %.4f m", -vz, z);
     bar.update(t, extra);

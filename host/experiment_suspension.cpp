@@ -54,8 +54,8 @@ ExperimentResult run_suspension(const Case& c, const RunOptions& opt)
   ParticleSoA& p = dem.particles;
   const Index n = p.size();
   if (n == 0) throw CaseError(c.file, "species", "the case inserts no particles");
-  const double u_t = turton_clark_velocity(sp.diameter, sp.density, c.fluid.density, c.fluid.viscosity,
-                                           std::fabs(c.domain.gravity[2]));
+  const double u_t = turton_clark_velocity(sp.diameter, sp.density, c.fluid.density,
+                                           c.fluid.viscosity, std::fabs(c.domain.gravity[2]));
   check_time_step(c, std::max(4.0 * u_t, 1e-3), opt.force);
   dem.finalize();
 
@@ -108,7 +108,8 @@ ExperimentResult run_suspension(const Case& c, const RunOptions& opt)
     vz /= static_cast<double>(n);
     solid_flux /= box_volume;
     double flux = 0.0;  // superficial fluid flux through the z-faces of one layer
-    for (Index a = 0; a < nl; ++a) flux += 0.5 * (fluid.eps[a] + fluid.eps[a + nl * (g.nz - 1)]) * fluid.w[a];
+    for (Index a = 0; a < nl; ++a)
+      flux += 0.5 * (fluid.eps[a] + fluid.eps[a + nl * (g.nz - 1)]) * fluid.w[a];
     flux /= static_cast<double>(nl);
     const double j = flux + solid_flux;  // mixture volume flux
     if (t >= 0.5 * c.time.end) {
@@ -116,7 +117,8 @@ ExperimentResult run_suspension(const Case& c, const RunOptions& opt)
       sum_flux += j;
       ++samples;
     }
-    out.series_row(t, {{"mean_particle_velocity_z", vz}, {"fluid_flux_z", flux}, {"volume_flux_z", j}});
+    out.series_row(
+        t, {{"mean_particle_velocity_z", vz}, {"fluid_flux_z", flux}, {"volume_flux_z", j}});
     char extra[96];
     std::snprintf(extra, sizeof extra, "<v> %.4e m/s", -vz);
     bar.update(t, extra);

@@ -19,8 +19,8 @@ class FluidSolver {
 
   FluidGrid grid;
   FluidProps props;
-  std::vector<double> u, v, w, p;                // face velocities, cell pressure
-  std::vector<double> eps, eps_old, beta;        // cell fields (eps_old: at the previous step)
+  std::vector<double> u, v, w, p;                 // face velocities, cell pressure
+  std::vector<double> eps, eps_old, beta;         // cell fields (eps_old: at the previous step)
   std::vector<double> upx, upy, upz, fx, fy, fz;  // mean particle velocity, explicit forces
 
   // One projection step of length dt: predictor (Eq. 2.75 split), pressure solve, correction.
@@ -32,7 +32,8 @@ class FluidSolver {
   double stable_dt(double courant = 0.5) const;
   // The same limit before a run, at `margin` x the interstitial speed U / eps of a superficial
   // speed U through a void fraction eps on every axis (Eq. 2.66), and the explicit viscous limit.
-  double stable_dt_at(double courant, double superficial_speed, double void_fraction, double margin) const;
+  double stable_dt_at(double courant, double superficial_speed, double void_fraction,
+                      double margin) const;
   // The explicit viscous limit alone: dt nu sum(2/h^2) <= kViscousSafety.
   double viscous_dt() const;
   // Eq. 2.66 safety factors: the CFL rates of the three axes are bounded by kCflAxes x the largest;

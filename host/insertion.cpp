@@ -36,7 +36,8 @@ void insert_particles(const Case& c, const Box& box, ParticleSoA& p)
     return std::clamp(static_cast<int>((x - box.lo[d]) / box.len[d] * n[d]), 0, n[d] - 1);
   };
   for (Index i = 0; i < p.size(); ++i)
-    cells[(cell_of(p.z[i], 2) * n[1] + cell_of(p.y[i], 1)) * n[0] + cell_of(p.x[i], 0)].push_back(i);
+    cells[(cell_of(p.z[i], 2) * n[1] + cell_of(p.y[i], 1)) * n[0] + cell_of(p.x[i], 0)].push_back(
+        i);
 
   // Park-Miller minimal standard generator, as in the reference (sec. 4.2.2).
   std::minstd_rand gen(static_cast<std::minstd_rand::result_type>(c.seed));
@@ -67,7 +68,8 @@ void insert_particles(const Case& c, const Box& box, ParticleSoA& p)
     for (long k = 0; k < want; ++k) {
       bool placed = false;
       for (long t = 0; t < max_tries && !placed; ++t) {
-        const double pos[3] = {lo[0] + uniform() * (hi[0] - lo[0]), lo[1] + uniform() * (hi[1] - lo[1]),
+        const double pos[3] = {lo[0] + uniform() * (hi[0] - lo[0]),
+                               lo[1] + uniform() * (hi[1] - lo[1]),
                                lo[2] + uniform() * (hi[2] - lo[2])};
         const int ci[3] = {cell_of(pos[0], 0), cell_of(pos[1], 1), cell_of(pos[2], 2)};
         bool free = true;
@@ -98,9 +100,10 @@ void insert_particles(const Case& c, const Box& box, ParticleSoA& p)
         placed = true;
       }
       if (!placed)
-        throw CaseError(c.file, "species." + sp.name,
-                        "could place only " + std::to_string(k) + " of " + std::to_string(want) +
-                            " particles without overlap; enlarge domain.size or the insertion region");
+        throw CaseError(
+            c.file, "species." + sp.name,
+            "could place only " + std::to_string(k) + " of " + std::to_string(want) +
+                " particles without overlap; enlarge domain.size or the insertion region");
     }
   }
 }

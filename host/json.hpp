@@ -52,12 +52,18 @@ inline std::string json_number(double v)
 class JsonObject {
  public:
   JsonObject& set(const std::string& key, double v) { return put(key, Json(v)); }
-  JsonObject& set(const std::string& key, long v) { return put(key, Json(static_cast<std::int64_t>(v))); }
+  JsonObject& set(const std::string& key, long v)
+  {
+    return put(key, Json(static_cast<std::int64_t>(v)));
+  }
   JsonObject& set(const std::string& key, int v) { return set(key, static_cast<long>(v)); }
   JsonObject& set(const std::string& key, bool v) { return put(key, Json(v)); }
   JsonObject& set(const std::string& key, const std::string& v) { return put(key, Json(v)); }
   JsonObject& set(const std::string& key, const char* v) { return set(key, std::string(v)); }
-  JsonObject& set(const std::string& key, const std::vector<double>& v) { return put(key, Json(v)); }
+  JsonObject& set(const std::string& key, const std::vector<double>& v)
+  {
+    return put(key, Json(v));
+  }
   JsonObject& set(const std::string& key, const std::vector<long>& v) { return put(key, Json(v)); }
   JsonObject& set(const std::string& key, const JsonObject& v) { return put(key, v.j_); }
   JsonObject& set(const std::string& key, const std::vector<JsonObject>& v)
@@ -66,7 +72,10 @@ class JsonObject {
     for (const auto& o : v) a.push_back(o.j_);
     return put(key, std::move(a));
   }
-  JsonObject& set(const std::string& key, const std::vector<std::string>& v) { return put(key, Json(v)); }
+  JsonObject& set(const std::string& key, const std::vector<std::string>& v)
+  {
+    return put(key, Json(v));
+  }
   // Appends (or replaces) every key of `other`, keeping its order.
   JsonObject& merge(const JsonObject& other)
   {

@@ -31,7 +31,8 @@ void print_info()
   std::printf(", devices visible: %d", omp_get_num_devices());
   if (CAKEFLOW_OFFLOAD && omp_get_num_devices() == 0) std::printf(" (host fallback)");
   std::printf("\n");
-  std::printf("kinds:    collision, settling, packing, fixed_bed, consolidation, suspension; calibrate\n");
+  std::printf(
+      "kinds:    collision, settling, packing, fixed_bed, consolidation, suspension; calibrate\n");
 }
 
 }  // namespace
@@ -57,20 +58,26 @@ int main(int argc, char** argv)
   std::string dump_file;
   auto* measure = app.add_subcommand("measure", "measure a LIGGGHTS dump like a packing run");
   measure->add_option("case", case_file, "case file giving the box (TOML)")->required();
-  measure->add_option("--liggghts-dump", dump_file, "LIGGGHTS 'dump custom' file (id x y z radius)")->required();
+  measure->add_option("--liggghts-dump", dump_file, "LIGGGHTS 'dump custom' file (id x y z radius)")
+      ->required();
   measure->add_option("--set", sets, "override a case key: key.path=value")->take_all();
 
   cakeflow::calib::CalibrateOptions cal;
-  auto* calibrate = app.add_subcommand("calibrate", "close the loop with measured data (docs/calibrate.md)");
+  auto* calibrate =
+      app.add_subcommand("calibrate", "close the loop with measured data (docs/calibrate.md)");
   calibrate->add_option("--data", cal.data, "measurements, FILE.csv")->required();
   calibrate->add_option("--meta", cal.meta, "meta file (default: FILE.meta.toml beside the CSV)");
   calibrate->add_option("--out", cal.out_dir, "output folder (default: out/calibrate_<data name>)");
-  calibrate->add_option("--jobs", cal.jobs, "virtual experiments run at once (default: OMP_NUM_THREADS)")
+  calibrate
+      ->add_option("--jobs", cal.jobs, "virtual experiments run at once (default: OMP_NUM_THREADS)")
       ->check(CLI::PositiveNumber);
-  calibrate->add_option("--folds", cal.folds, "k of the k-fold cross-validation (default 5)")->check(CLI::Range(2, 100));
-  calibrate->add_option("--max-effects", cal.max_effects, "most effects added (default 3)")->check(CLI::Range(0, 20));
+  calibrate->add_option("--folds", cal.folds, "k of the k-fold cross-validation (default 5)")
+      ->check(CLI::Range(2, 100));
+  calibrate->add_option("--max-effects", cal.max_effects, "most effects added (default 3)")
+      ->check(CLI::Range(0, 20));
   calibrate->add_option("--seed", cal.seed, "seed of the folds and permutation tests (default 1)");
-  calibrate->add_flag("--keep-runs", cal.keep_runs, "keep every virtual experiment's output under DIR/runs");
+  calibrate->add_flag("--keep-runs", cal.keep_runs,
+                      "keep every virtual experiment's output under DIR/runs");
   calibrate->add_flag("--quiet", cal.quiet, "no progress bars");
 
   try {
@@ -89,7 +96,9 @@ int main(int argc, char** argv)
   try {
     if (calibrate->parsed()) {
       if (cal.out_dir.empty())
-        cal.out_dir = (std::filesystem::path("out") / ("calibrate_" + std::filesystem::path(cal.data).stem().string())).string();
+        cal.out_dir = (std::filesystem::path("out") /
+                       ("calibrate_" + std::filesystem::path(cal.data).stem().string()))
+                          .string();
       cal.exe = std::filesystem::read_symlink("/proc/self/exe").string();
       return cakeflow::calib::calibrate(cal);
     }

@@ -14,8 +14,9 @@ namespace cakeflow {
 PairLaw mix_pair(double e1, double nu1, double e2, double nu2, const InteractionSpec& s)
 {
   PairLaw p;
-  p.e_star = 1.0 / ((1.0 - nu1 * nu1) / e1 + (1.0 - nu2 * nu2) / e2);                    // Eq. 2.40
-  p.g_star = 1.0 / (2.0 * (2.0 - nu1) * (1.0 + nu1) / e1 + 2.0 * (2.0 - nu2) * (1.0 + nu2) / e2);  // Eq. 2.47
+  p.e_star = 1.0 / ((1.0 - nu1 * nu1) / e1 + (1.0 - nu2 * nu2) / e2);  // Eq. 2.40
+  p.g_star = 1.0 / (2.0 * (2.0 - nu1) * (1.0 + nu1) / e1 +
+                    2.0 * (2.0 - nu2) * (1.0 + nu2) / e2);  // Eq. 2.47
   const double le = std::log(s.restitution);
   p.beta = le / std::sqrt(le * le + M_PI * M_PI);  // Eqs. 2.43, 2.49
   p.mu_s = s.sliding_friction;
@@ -42,7 +43,8 @@ StokesRestitution stokes_equivalent(const Case& c, int a, int b)
   if (!c.fluid.enabled)  // host/case.cpp refuses it at load time; kept for hand-built cases
     throw CaseError(c.file, "interaction.restitution_model",
                     "'stokes' (Eq. 3.7) needs fluid.enabled = true; use 'constant' in dry runs");
-  const double g = std::sqrt(c.domain.gravity[0] * c.domain.gravity[0] + c.domain.gravity[1] * c.domain.gravity[1] +
+  const double g = std::sqrt(c.domain.gravity[0] * c.domain.gravity[0] +
+                             c.domain.gravity[1] * c.domain.gravity[1] +
                              c.domain.gravity[2] * c.domain.gravity[2]);
   StokesRestitution best;
   best.stokes_number = 1e300;
@@ -54,16 +56,19 @@ StokesRestitution stokes_equivalent(const Case& c, int a, int b)
       if (!(sp.density > c.fluid.density && g > 0.0))
         throw CaseError(c.file, "interaction.stokes_impact_velocity",
                         "needed: species '" + sp.name + "' has no terminal velocity in the liquid");
-      v = turton_clark_velocity(sp.diameter, sp.density, c.fluid.density, c.fluid.viscosity, g);  // Eq. 3.4
+      v = turton_clark_velocity(sp.diameter, sp.density, c.fluid.density, c.fluid.viscosity,
+                                g);  // Eq. 3.4
     }
-    const double st = lubrication::stokes_number(sp.density, sp.diameter, v, c.fluid.viscosity);  // Eq. 3.1
+    const double st =
+        lubrication::stokes_number(sp.density, sp.diameter, v, c.fluid.viscosity);  // Eq. 3.1
     if (st < best.stokes_number) {
       best.stokes_number = st;
       best.impact_velocity = v;
     }
   }
-  best.restitution = std::max(lubrication::stokes_restitution(s.restitution, best.stokes_number),  // Eq. 3.7
-                              std::numeric_limits<double>::min());
+  best.restitution =
+      std::max(lubrication::stokes_restitution(s.restitution, best.stokes_number),  // Eq. 3.7
+               std::numeric_limits<double>::min());
   return best;
 }
 
@@ -84,7 +89,8 @@ ContactTable build_contact_table(const Case& c)
   for (int a = 0; a <= ns; ++a)
     for (int b = 0; b <= ns; ++b) {
       InteractionSpec s = pair_spec(c, a, b);
-      if (s.restitution_model == RestitutionModel::Stokes) s.restitution = stokes_equivalent(c, a, b).restitution;
+      if (s.restitution_model == RestitutionModel::Stokes)
+        s.restitution = stokes_equivalent(c, a, b).restitution;
       double ea, na, eb, nb;
       props(a, ea, na);
       props(b, eb, nb);
@@ -116,7 +122,8 @@ StepLimits step_limits(const Case& c, double v_max)
     const auto& sa = c.species[a];
     const double ra = 0.5 * sa.diameter;
     const double ma = sa.density * M_PI / 6.0 * std::pow(sa.diameter, 3);
-    s.t_rayleigh = std::min(s.t_rayleigh, rayleigh_time(ra, sa.density, sa.youngs_modulus, sa.poisson_ratio));
+    s.t_rayleigh =
+        std::min(s.t_rayleigh, rayleigh_time(ra, sa.density, sa.youngs_modulus, sa.poisson_ratio));
     // Particle-particle pairs and the wall (R* = R, m* = m).
     for (int b = 0; b <= ns; ++b) {
       double r_eff = ra, m_eff = ma;
@@ -127,7 +134,8 @@ StepLimits step_limits(const Case& c, double v_max)
         r_eff = ra * rb / (ra + rb);
         m_eff = ma * mb / (ma + mb);
       }
-      if (v_max > 0.0) s.t_hertz = std::min(s.t_hertz, hertz_time(m_eff, r_eff, t.at(a, b).e_star, v_max));
+      if (v_max > 0.0)
+        s.t_hertz = std::min(s.t_hertz, hertz_time(m_eff, r_eff, t.at(a, b).e_star, v_max));
     }
   }
   return s;

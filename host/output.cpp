@@ -199,10 +199,10 @@ void write_string_attr(hid_t obj, const std::string& name, const std::string& va
   check(H5Tset_cset(type.get(), H5T_CSET_UTF8), file, "cannot set string character set");
   Handle space(check_id(H5Screate(H5S_SCALAR), file, "cannot create dataspace for " + name),
                H5Sclose);
-  Handle attr(check_id(H5Acreate2(obj, name.c_str(), type.get(), space.get(), H5P_DEFAULT,
-                                  H5P_DEFAULT),
-                       file, "cannot create attribute " + name),
-              H5Aclose);
+  Handle attr(
+      check_id(H5Acreate2(obj, name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT),
+               file, "cannot create attribute " + name),
+      H5Aclose);
   check(H5Awrite(attr.get(), type.get(), value.c_str()), file, "cannot write attribute " + name);
 }
 
@@ -239,9 +239,9 @@ void check_sizes(const ParticleSoA& p, const std::string& file)
 {
   const auto n = static_cast<std::size_t>(p.size());
   bool ok = p.species.size() == n && p.body.size() == n;
-  for (const auto* v : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.fx, &p.fy,
-                        &p.fz, &p.tx, &p.ty, &p.tz, &p.radius, &p.mass, &p.inv_mass,
-                        &p.inv_inertia})
+  for (const auto* v :
+       {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.fx, &p.fy, &p.fz, &p.tx,
+        &p.ty, &p.tz, &p.radius, &p.mass, &p.inv_mass, &p.inv_inertia})
     ok = ok && v->size() == n;
   if (!ok) throw std::runtime_error(file + ": particle arrays have inconsistent sizes");
 }
@@ -269,8 +269,7 @@ template <class T>
 void read_dataset(hid_t loc, const std::string& name, hsize_t n, hsize_t cols, std::vector<T>& out,
                   const std::string& file)
 {
-  Handle dset(check_id(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), file,
-                       "missing dataset " + name),
+  Handle dset(check_id(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), file, "missing dataset " + name),
               H5Dclose);
   Handle type(check_id(H5Dget_type(dset.get()), file, "cannot get type of " + name), H5Tclose);
   if (H5Tget_class(type.get()) != H5Types<T>::cls() || H5Tget_size(type.get()) != sizeof(T))
@@ -388,8 +387,7 @@ ResultWriter::~ResultWriter()
 
 void ResultWriter::require_open(const char* what) const
 {
-  if (file_ < 0)
-    throw std::runtime_error(part_path_ + ": " + what + " on a closed ResultWriter");
+  if (file_ < 0) throw std::runtime_error(part_path_ + ": " + what + " on a closed ResultWriter");
 }
 
 void ResultWriter::snapshot(double time, long step, const ParticleSoA& p,
@@ -457,8 +455,7 @@ void ResultWriter::series_row(double time,
     // The first row fixes the columns; each becomes the dataset /series/<name>.
     for (const auto& value : values) {
       const std::string& name = value.first;
-      if (name.empty() || name == "time" || name.find('/') != std::string::npos ||
-          name == "." ||
+      if (name.empty() || name == "time" || name.find('/') != std::string::npos || name == "." ||
           std::find(series_names_.begin(), series_names_.end(), name) != series_names_.end()) {
         series_names_.clear();
         throw std::runtime_error(file + ": series_row: invalid or duplicate series name '" + name +
@@ -471,8 +468,7 @@ void ResultWriter::series_row(double time,
     bool same = values.size() == series_names_.size();
     for (std::size_t i = 0; same && i < values.size(); ++i)
       same = values[i].first == series_names_[i];
-    if (!same)
-      throw std::runtime_error(file + ": series_row: names differ from the first row's");
+    if (!same) throw std::runtime_error(file + ": series_row: names differ from the first row's");
   }
   series_time_.push_back(time);
   for (std::size_t i = 0; i < values.size(); ++i) series_values_[i].push_back(values[i].second);
@@ -500,9 +496,9 @@ void ResultWriter::close()
   try {
     // Time series, buffered during the run, go into the file before it is finished.
     {
-      Handle series(check_id(H5Gopen2(file_, "series", H5P_DEFAULT), file,
-                             "cannot open group series"),
-                    H5Gclose);
+      Handle series(
+          check_id(H5Gopen2(file_, "series", H5P_DEFAULT), file, "cannot open group series"),
+          H5Gclose);
       const auto rows = static_cast<hsize_t>(series_time_.size());
       write_dataset(series.get(), "time", series_time_, rows, 0, file);
       for (std::size_t i = 0; i < series_names_.size(); ++i)
@@ -687,12 +683,15 @@ std::vector<double> read_series(const std::string& path, const std::string& name
 {
   Handle f = open_for_reading(path, "result file", "");
   const std::string ds = "series/" + name;
-  if (H5Lexists(f.get(), "series", H5P_DEFAULT) <= 0 || H5Lexists(f.get(), ds.c_str(), H5P_DEFAULT) <= 0)
+  if (H5Lexists(f.get(), "series", H5P_DEFAULT) <= 0 ||
+      H5Lexists(f.get(), ds.c_str(), H5P_DEFAULT) <= 0)
     throw std::runtime_error(path + ": no time series named " + name);
-  Handle dset(check_id(H5Dopen2(f.get(), ds.c_str(), H5P_DEFAULT), path, "missing dataset " + ds), H5Dclose);
+  Handle dset(check_id(H5Dopen2(f.get(), ds.c_str(), H5P_DEFAULT), path, "missing dataset " + ds),
+              H5Dclose);
   Handle space(check_id(H5Dget_space(dset.get()), path, "cannot get dataspace of " + ds), H5Sclose);
   hsize_t n = 0;
-  if (H5Sget_simple_extent_ndims(space.get()) != 1 || H5Sget_simple_extent_dims(space.get(), &n, nullptr) < 0)
+  if (H5Sget_simple_extent_ndims(space.get()) != 1 ||
+      H5Sget_simple_extent_dims(space.get(), &n, nullptr) < 0)
     throw std::runtime_error(path + ": dataset " + ds + " is not one-dimensional");
   std::vector<double> out;
   read_dataset(f.get(), ds, n, 0, out, path);
@@ -780,9 +779,9 @@ void write_fluid_fields(const std::string& dir, double time, const int n[3], con
                                       H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
                            path, "cannot create dataset " + fld.name),
                   H5Dclose);
-      check(H5Dwrite(dset.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT,
-                     fld.values.data()),
-            path, "cannot write dataset " + fld.name);
+      check(
+          H5Dwrite(dset.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, fld.values.data()),
+          path, "cannot write dataset " + fld.name);
       check(dset.close(), path, "cannot close dataset " + fld.name);
     }
     write_scalar_attr<double>(fid, "time", time, path);
@@ -799,21 +798,24 @@ void write_fluid_fields(const std::string& dir, double time, const int n[3], con
     throw;
   }
   // XDMF: node counts and spacing in z, y, x order (XDMF's ORIGIN_DXDYDZ convention).
-  std::string x = "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n  <Grid Name=\"fluid\">\n";
+  std::string x =
+      "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n  <Grid Name=\"fluid\">\n";
   x += "   <Time Value=\"" + fmt_double(time) + "\"/>\n";
-  const std::string dims = std::to_string(n[2] + 1) + " " + std::to_string(n[1] + 1) + " " +
-                           std::to_string(n[0] + 1);
+  const std::string dims =
+      std::to_string(n[2] + 1) + " " + std::to_string(n[1] + 1) + " " + std::to_string(n[0] + 1);
   x += "   <Topology TopologyType=\"3DCoRectMesh\" Dimensions=\"" + dims + "\"/>\n";
   x += "   <Geometry GeometryType=\"ORIGIN_DXDYDZ\">\n";
   x += "    <DataItem Format=\"XML\" Dimensions=\"3\">" + fmt_double(origin[2]) + " " +
        fmt_double(origin[1]) + " " + fmt_double(origin[0]) + "</DataItem>\n";
-  x += "    <DataItem Format=\"XML\" Dimensions=\"3\">" + fmt_double(h[2]) + " " + fmt_double(h[1]) +
-       " " + fmt_double(h[0]) + "</DataItem>\n   </Geometry>\n";
-  const std::string cdims = std::to_string(n[2]) + " " + std::to_string(n[1]) + " " + std::to_string(n[0]);
+  x += "    <DataItem Format=\"XML\" Dimensions=\"3\">" + fmt_double(h[2]) + " " +
+       fmt_double(h[1]) + " " + fmt_double(h[0]) + "</DataItem>\n   </Geometry>\n";
+  const std::string cdims =
+      std::to_string(n[2]) + " " + std::to_string(n[1]) + " " + std::to_string(n[0]);
   for (const FluidField& fld : fields)
-    x += "   <Attribute Name=\"" + fld.name + "\" Center=\"Cell\" AttributeType=\"Scalar\">\n"
-         "    <DataItem Format=\"HDF\" NumberType=\"Float\" Precision=\"8\" Dimensions=\"" + cdims +
-         "\">fluid.h5:/" + fld.name + "</DataItem>\n   </Attribute>\n";
+    x += "   <Attribute Name=\"" + fld.name +
+         "\" Center=\"Cell\" AttributeType=\"Scalar\">\n"
+         "    <DataItem Format=\"HDF\" NumberType=\"Float\" Precision=\"8\" Dimensions=\"" +
+         cdims + "\">fluid.h5:/" + fld.name + "</DataItem>\n   </Attribute>\n";
   x += "  </Grid>\n </Domain>\n</Xdmf>\n";
   write_text_atomic(dir + "/fluid.xdmf", x);
 }

@@ -21,8 +21,7 @@ void permute_slots(std::vector<T>& v, const std::vector<Index>& perm, int cap)
 {
   std::vector<T> out(v.size());
   for (std::size_t k = 0; k < perm.size(); ++k)
-    for (int s = 0; s < cap; ++s)
-      out[k * cap + s] = v[static_cast<std::size_t>(perm[k]) * cap + s];
+    for (int s = 0; s < cap; ++s) out[k * cap + s] = v[static_cast<std::size_t>(perm[k]) * cap + s];
   v.swap(out);
 }
 

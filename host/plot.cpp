@@ -85,8 +85,9 @@ std::string data_json(const Figure& fig, const std::string& png_path)
   const auto b = [](bool v) { return std::string(v ? "true" : "false"); };
   std::string j = "{\n";
   j += "  \"about\": " +
-       json_quote("data of " + clean_text(fs::path(png_path).filename().string()) +
-                  ", drawn by plot_figure.py (matplotlib); null is a NaN or infinite value, not drawn") +
+       json_quote(
+           "data of " + clean_text(fs::path(png_path).filename().string()) +
+           ", drawn by plot_figure.py (matplotlib); null is a NaN or infinite value, not drawn") +
        ",\n";
   j += "  \"title\": " + json_quote(clean_text(fig.title)) + ",\n";
   j += "  \"xlabel\": " + json_quote(clean_text(fig.xlabel)) + ",\n";
@@ -243,7 +244,8 @@ void draw(const std::string& json, const std::string& tmp)
     ::unlink(tmp.c_str());
     problems += (problems.empty() ? "" : "; ") + problem;
   }
-  throw std::runtime_error(problems + (chosen ? "" : " (install python3-matplotlib, or set CAKEFLOW_PYTHON)"));
+  throw std::runtime_error(problems +
+                           (chosen ? "" : " (install python3-matplotlib, or set CAKEFLOW_PYTHON)"));
 }
 
 }  // namespace

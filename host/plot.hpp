@@ -13,9 +13,9 @@ namespace cakeflow::plot {
 // point i's error bar (a missing, NaN or inf entry draws no bar).
 struct Series {
   std::vector<double> x, y, yerr;
-  std::string label;      // legend text; series with an empty label are left out of the legend
+  std::string label;  // legend text; series with an empty label are left out of the legend
   unsigned rgb = 0x1f77b4;
-  bool line = false;      // connect the points in x order instead of drawing markers
+  bool line = false;  // connect the points in x order instead of drawing markers
 };
 
 struct Figure {

@@ -24,9 +24,9 @@ void Progress::update(double done, const std::string& extra)
   if (tty_) {
     if (std::chrono::duration<double>(now - last_).count() < 0.5) return;
     const int width = 30, fill = static_cast<int>(frac * width);
-    std::fprintf(stderr, "\r%s [%s%s] %5.1f%%  %.0f s elapsed, ETA %.0f s  %s\033[K", label_.c_str(),
-                 std::string(fill, '#').c_str(), std::string(width - fill, ' ').c_str(),
-                 100.0 * frac, elapsed, eta, extra.c_str());
+    std::fprintf(stderr, "\r%s [%s%s] %5.1f%%  %.0f s elapsed, ETA %.0f s  %s\033[K",
+                 label_.c_str(), std::string(fill, '#').c_str(),
+                 std::string(width - fill, ' ').c_str(), 100.0 * frac, elapsed, eta, extra.c_str());
   } else {
     const int decile = static_cast<int>(frac * 10.0);
     if (decile == last_decile_) return;
@@ -41,7 +41,8 @@ void Progress::update(double done, const std::string& extra)
 void Progress::finish(const std::string& extra)
 {
   if (!enabled_) return;
-  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  const double elapsed =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   std::fprintf(stderr, "%s%s done in %.1f s  %s\n", tty_ ? "\r\033[K" : "", label_.c_str(), elapsed,
                extra.c_str());
 }

@@ -184,7 +184,8 @@ void PressureSolver::vcycle(int l)
 
 CgStats PressureSolver::solve(const double* b, double* x)
 {
-  CgStats s = opt_.precond == Preconditioner::Multigrid ? solve_multigrid(b, x) : solve_jacobi(b, x);
+  CgStats s =
+      opt_.precond == Preconditioner::Multigrid ? solve_multigrid(b, x) : solve_jacobi(b, x);
   if (!s.converged) {
     std::ostringstream m;
     m << "pressure CG did not converge: relative residual " << s.relative_residual << " after "

@@ -20,9 +20,11 @@ struct CgOptions {
   Preconditioner precond = Preconditioner::Multigrid;
   double tolerance = 1e-10;  // on ||r|| / ||b||
   int max_iterations = 1000;
-  int pre_smooth = 2, post_smooth = 2;  // smoothing sweeps per V-cycle level (red-black Gauss-Seidel)
-  int coarse_sweeps = 30;               // symmetric sweep pairs on the coarsest level
-  int slabs = 0;  // Jacobi path: z slabs of the one-pass CG (0: one per thread); results do not depend on it
+  int pre_smooth = 2,
+      post_smooth = 2;     // smoothing sweeps per V-cycle level (red-black Gauss-Seidel)
+  int coarse_sweeps = 30;  // symmetric sweep pairs on the coarsest level
+  int slabs =
+      0;  // Jacobi path: z slabs of the one-pass CG (0: one per thread); results do not depend on it
 };
 
 struct CgStats {
@@ -35,7 +37,9 @@ struct CgStats {
 // CG that did not reach its tolerance: the run stops with the residual history (issue 3).
 class CgNotConverged : public std::runtime_error {
  public:
-  CgNotConverged(const std::string& what, CgStats s) : std::runtime_error(what), stats(std::move(s)) {}
+  CgNotConverged(const std::string& what, CgStats s) : std::runtime_error(what), stats(std::move(s))
+  {
+  }
   CgStats stats;
 };
 

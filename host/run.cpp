@@ -27,8 +27,8 @@ void write_fluid_output(const std::string& dir, double time, FluidSolver& fs)
                          gp[0].data(), gp[1].data(), gp[2].data());
   }
   const std::vector<io::FluidField> fields = {
-      {"pressure", fs.p},      {"void_fraction", fs.eps}, {"drag_coefficient", fs.beta},
-      {"velocity_x", cu[0]},   {"velocity_y", cu[1]},     {"velocity_z", cu[2]}};
+      {"pressure", fs.p},    {"void_fraction", fs.eps}, {"drag_coefficient", fs.beta},
+      {"velocity_x", cu[0]}, {"velocity_y", cu[1]},     {"velocity_z", cu[2]}};
   const int n[3] = {g.nx, g.ny, g.nz};
   io::write_fluid_fields(dir, time, n, g.h, g.lo, fields);
 }

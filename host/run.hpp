@@ -12,10 +12,10 @@ namespace cakeflow {
 
 struct RunOptions {
   std::string out_dir = "out";
-  int threads = 0;          // 0: OpenMP default
-  bool quiet = false;       // no progress bar
-  bool force = false;       // run even if dt violates the stability criterion
-  std::string restart;      // checkpoint file to resume from (packing)
+  int threads = 0;      // 0: OpenMP default
+  bool quiet = false;   // no progress bar
+  bool force = false;   // run even if dt violates the stability criterion
+  std::string restart;  // checkpoint file to resume from (packing)
 };
 
 // What an experiment hands back: its kind-specific summary keys and the cost of the run.

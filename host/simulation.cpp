@@ -15,7 +15,8 @@ namespace cakeflow {
 CouplingSchedule coupling_schedule(const Case& c)
 {
   CouplingSchedule s;
-  s.fluid_dt = c.time.fluid_dt > 0.0 ? c.time.fluid_dt : static_cast<double>(kDefaultCouplingSteps) * c.time.dt;
+  s.fluid_dt = c.time.fluid_dt > 0.0 ? c.time.fluid_dt
+                                     : static_cast<double>(kDefaultCouplingSteps) * c.time.dt;
   s.n_c = std::max(1L, std::lround(s.fluid_dt / c.time.dt));
   if (std::fabs(s.n_c * c.time.dt - s.fluid_dt) > 1e-9 * s.fluid_dt)
     throw CaseError(c.file, "time.fluid_dt", "must be a whole multiple of time.dt (Eq. 2.65)");
@@ -99,7 +100,8 @@ FluidSolver make_fluid(const Case& c, ZBoundary bottom, ZBoundary top, bool hydr
   pr.rho = c.fluid.density;
   pr.mu = c.fluid.viscosity;
   for (int a = 0; a < 3; ++a) pr.g[a] = c.domain.gravity[a];
-  pr.inlet_velocity = (bottom == ZBoundary::Inlet || top == ZBoundary::Inlet) ? c.fluid.inlet_velocity : 0.0;
+  pr.inlet_velocity =
+      (bottom == ZBoundary::Inlet || top == ZBoundary::Inlet) ? c.fluid.inlet_velocity : 0.0;
   pr.upwind = c.fluid.upwind;
   CgOptions co;
   co.precond = c.fluid.preconditioner;
@@ -144,17 +146,20 @@ Case dry_pour_case(const Case& c)
   return dry;
 }
 
-void check_fluid_step(const Case& c, const FluidSolver& fluid, double dt_f, double superficial_speed,
-                      double void_fraction, double margin, const char* speed_what, bool force)
+void check_fluid_step(const Case& c, const FluidSolver& fluid, double dt_f,
+                      double superficial_speed, double void_fraction, double margin,
+                      const char* speed_what, bool force)
 {
-  const double limit = fluid.stable_dt_at(c.fluid.courant, superficial_speed, void_fraction, margin);
+  const double limit =
+      fluid.stable_dt_at(c.fluid.courant, superficial_speed, void_fraction, margin);
   if (dt_f <= limit || force) return;
   char m[320];
-  std::snprintf(m, sizeof m,
-                "%.3g s exceeds the fluid stability limit %.3g s (CFL %.2f at %s, %.3g m/s, Eq. 2.66; "
-                "explicit viscous %.3g s); reduce it or pass --force",
-                dt_f, limit, c.fluid.courant, speed_what, margin * superficial_speed / void_fraction,
-                fluid.viscous_dt());
+  std::snprintf(
+      m, sizeof m,
+      "%.3g s exceeds the fluid stability limit %.3g s (CFL %.2f at %s, %.3g m/s, Eq. 2.66; "
+      "explicit viscous %.3g s); reduce it or pass --force",
+      dt_f, limit, c.fluid.courant, speed_what, margin * superficial_speed / void_fraction,
+      fluid.viscous_dt());
   throw CaseError(c.file, "time.fluid_dt", m);
 }
 
@@ -172,13 +177,15 @@ Cadence::Cadence(const Case& c)
   check = std::max(1L, std::lround(c.experiment.check_interval / c.time.dt));
   snapshot = std::max(1L, std::lround(c.output.snapshot_interval / c.time.dt));
   checkpoint = std::max(1L, std::lround(c.output.checkpoint_interval / c.time.dt));
-  const double series_dt = c.output.series_interval > 0 ? c.output.series_interval : c.output.snapshot_interval / 10.0;
+  const double series_dt =
+      c.output.series_interval > 0 ? c.output.series_interval : c.output.snapshot_interval / 10.0;
   series = std::max(1L, std::lround(series_dt / c.time.dt));
 }
 
 long Cadence::steps_to_next(long k) const
 {
-  return std::min({series - k % series, check - k % check, snapshot - k % snapshot, checkpoint - k % checkpoint});
+  return std::min({series - k % series, check - k % check, snapshot - k % snapshot,
+                   checkpoint - k % checkpoint});
 }
 
 Simulation::Simulation(const Case& cs, const RunOptions& o) : c(cs), opt(o)
@@ -221,7 +228,8 @@ bool Simulation::run(double t_origin, double duration, const Observer& obs)
     const long k0 = dem.steps_done();
     long batch = obs.steps_to_next ? obs.steps_to_next(k0) : std::numeric_limits<long>::max();
     if (coupling) batch = std::min(batch, n_c - (k0 - s0) % n_c);
-    batch = std::max(1L, std::min(batch, std::lround((duration - (dem.time() - t_origin)) / c.time.dt)));
+    batch = std::max(
+        1L, std::min(batch, std::lround((duration - (dem.time() - t_origin)) / c.time.dt)));
     dem.advance(batch);
     if (obs.after_batch && obs.after_batch()) return true;
   }

@@ -51,8 +51,9 @@ DragParams drag_params(const Case& c);
 // Eq. 2.66 before a run: refuses dt_f above FluidSolver::stable_dt_at(courant, superficial_speed,
 // void_fraction, margin) (CFL at margin x the interstitial speed, and the explicit viscous limit)
 // unless forced; throws CaseError naming time.fluid_dt, with `speed_what` naming the speed.
-void check_fluid_step(const Case& c, const FluidSolver& fluid, double dt_f, double superficial_speed,
-                      double void_fraction, double margin, const char* speed_what, bool force);
+void check_fluid_step(const Case& c, const FluidSolver& fluid, double dt_f,
+                      double superficial_speed, double void_fraction, double margin,
+                      const char* speed_what, bool force);
 
 // Eq. 2.66 during a run, on the velocity field the last fluid step produced: throws
 // std::runtime_error naming the time t unless forced.

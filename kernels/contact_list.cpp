@@ -99,9 +99,15 @@ void hot_unpack(const ParticleView& p, const double* hot)
 {
   parallel_for(p.n, [=](Index i) {
     const double* __restrict r = hot + kHotRecord * i;
-    p.x[i] = r[kHotX]; p.y[i] = r[kHotY]; p.z[i] = r[kHotZ];
-    p.vx[i] = r[kHotVx]; p.vy[i] = r[kHotVy]; p.vz[i] = r[kHotVz];
-    p.wx[i] = r[kHotWx]; p.wy[i] = r[kHotWy]; p.wz[i] = r[kHotWz];
+    p.x[i] = r[kHotX];
+    p.y[i] = r[kHotY];
+    p.z[i] = r[kHotZ];
+    p.vx[i] = r[kHotVx];
+    p.vy[i] = r[kHotVy];
+    p.vz[i] = r[kHotVz];
+    p.wx[i] = r[kHotWx];
+    p.wy[i] = r[kHotWy];
+    p.wz[i] = r[kHotWz];
   });
 }
 
@@ -125,9 +131,18 @@ void hot_pack(const ParticleView& p, double* hot)
 {
   parallel_for(p.n, [=](Index i) {
     double* __restrict r = hot + kHotRecord * i;
-    r[kHotX] = p.x[i]; r[kHotY] = p.y[i]; r[kHotZ] = p.z[i]; r[kHotR] = p.radius[i];
-    r[kHotVx] = p.vx[i]; r[kHotVy] = p.vy[i]; r[kHotVz] = p.vz[i]; r[kHotM] = p.mass[i];
-    r[kHotWx] = p.wx[i]; r[kHotWy] = p.wy[i]; r[kHotWz] = p.wz[i]; r[11] = 0.0;
+    r[kHotX] = p.x[i];
+    r[kHotY] = p.y[i];
+    r[kHotZ] = p.z[i];
+    r[kHotR] = p.radius[i];
+    r[kHotVx] = p.vx[i];
+    r[kHotVy] = p.vy[i];
+    r[kHotVz] = p.vz[i];
+    r[kHotM] = p.mass[i];
+    r[kHotWx] = p.wx[i];
+    r[kHotWy] = p.wy[i];
+    r[kHotWz] = p.wz[i];
+    r[11] = 0.0;
   });
 }
 
@@ -150,7 +165,8 @@ void history_pack(const ParticleView& p, const PairView& pv, const WallHistoryVi
       slots.sz[base + m] = sz;
       ++m;
     };
-    for (Index k = pv.offset[i]; k < pv.offset[i + 1]; ++k) keep(p.id[pv.j[k]], pv.sx[k], pv.sy[k], pv.sz[k]);
+    for (Index k = pv.offset[i]; k < pv.offset[i + 1]; ++k)
+      keep(p.id[pv.j[k]], pv.sx[k], pv.sy[k], pv.sz[k]);
     for (int w = 0; w < n_walls; ++w) {
       const Index s = w * wh.stride + i;
       keep(wall_partner_id(w), wh.sx[s], wh.sy[s], wh.sz[s]);
@@ -221,7 +237,8 @@ void contact_stats(const ParticleView& p, const PairView& pv, const Box& box, co
       pair(lo);
     }
     for (int w = 0; w < walls.n; ++w) {
-      const double dist = (p.x[i] - walls.ox[w]) * walls.nx[w] + (p.y[i] - walls.oy[w]) * walls.ny[w] +
+      const double dist = (p.x[i] - walls.ox[w]) * walls.nx[w] +
+                          (p.y[i] - walls.oy[w]) * walls.ny[w] +
                           (p.z[i] - walls.oz[w]) * walls.nz[w];
       const double ratio = (ri - dist) / (2.0 * ri);
       worst = ratio > worst ? ratio : worst;

@@ -60,7 +60,8 @@ struct Separation {
 };
 __attribute__((always_inline)) inline Separation separation(const State& st, int i, int j)
 {
-  return {st.wrap(st.at(i, kHotX) - st.at(j, kHotX), 0), st.wrap(st.at(i, kHotY) - st.at(j, kHotY), 1),
+  return {st.wrap(st.at(i, kHotX) - st.at(j, kHotX), 0),
+          st.wrap(st.at(i, kHotY) - st.at(j, kHotY), 1),
           st.wrap(st.at(i, kHotZ) - st.at(j, kHotZ), 2), st.at(i, kHotR), st.at(j, kHotR)};
 }
 

@@ -63,8 +63,7 @@ struct Chunk {
 template <bool Lube>
 CAKEFLOW_SIMD_CLONES void interacting(const ParticleView& p, const PairView& pv, const Wrap& wrap,
                                       double range, const std::int32_t* __restrict is,
-                                      const std::int32_t* __restrict js, int len,
-                                      int* __restrict t)
+                                      const std::int32_t* __restrict js, int len, int* __restrict t)
 {
   const State st(p, pv, wrap);
 #pragma omp simd
@@ -106,7 +105,8 @@ __attribute__((always_inline)) inline Kinematics kinematics(const State& st, int
   g.m_eff = mi * mj * (rsum * g.dist * q);      // m_i m_j / (m_i + m_j)
   const double wxi = st.at(i, kHotWx), wyi = st.at(i, kHotWy), wzi = st.at(i, kHotWz);
   const double wxj = st.at(j, kHotWx), wyj = st.at(j, kHotWy), wzj = st.at(j, kHotWz);
-  const double wsx = d.ri * wxi + d.rj * wxj, wsy = d.ri * wyi + d.rj * wyj, wsz = d.ri * wzi + d.rj * wzj;
+  const double wsx = d.ri * wxi + d.rj * wxj, wsy = d.ri * wyi + d.rj * wyj,
+               wsz = d.ri * wzi + d.rj * wzj;
   g.vrx = st.at(i, kHotVx) - st.at(j, kHotVx) - (wsy * g.nz - wsz * g.ny);
   g.vry = st.at(i, kHotVy) - st.at(j, kHotVy) - (wsz * g.nx - wsx * g.nz);
   g.vrz = st.at(i, kHotVz) - st.at(j, kHotVz) - (wsx * g.ny - wsy * g.nx);
@@ -121,10 +121,18 @@ __attribute__((always_inline)) inline void store(Chunk& __restrict c, int m, con
                                                  double fnx, double fny, double fnz, double sx,
                                                  double sy, double sz)
 {
-  c.sx[m] = sx; c.sy[m] = sy; c.sz[m] = sz;
-  c.fx[m] = pf.fx + fnx; c.fy[m] = pf.fy + fny; c.fz[m] = pf.fz + fnz;
-  c.tax[m] = pf.tax; c.tay[m] = pf.tay; c.taz[m] = pf.taz;
-  c.tbx[m] = pf.tbx; c.tby[m] = pf.tby; c.tbz[m] = pf.tbz;
+  c.sx[m] = sx;
+  c.sy[m] = sy;
+  c.sz[m] = sz;
+  c.fx[m] = pf.fx + fnx;
+  c.fy[m] = pf.fy + fny;
+  c.fz[m] = pf.fz + fnz;
+  c.tax[m] = pf.tax;
+  c.tay[m] = pf.tay;
+  c.taz[m] = pf.taz;
+  c.tbx[m] = pf.tbx;
+  c.tby[m] = pf.tby;
+  c.tbz[m] = pf.tbz;
 }
 
 // Eqs. 2.36-2.56 for every pair of a run of touching pairs (dry). The loop body is the law of one
@@ -167,8 +175,8 @@ CAKEFLOW_SIMD_CLONES void law_run(const ParticleView& p, const PairView& pv, con
 // roughness overlap, sec. 2.4.1) or a lubrication-only pair inside the range (Eq. 2.34 along n,
 // no torque, no history). Scalar: liquid runs are dominated by the fluid, not by this loop.
 void law_run_lubricated(const ParticleView& p, const PairView& pv, const Wrap& wrap,
-                        const ContactTable& tab, double dt,
-                        const LubricationParams& lp, Chunk& c, int cnt)
+                        const ContactTable& tab, double dt, const LubricationParams& lp, Chunk& c,
+                        int cnt)
 {
   const State st(p, pv, wrap);
   for (int m = 0; m < cnt; ++m) {
@@ -193,9 +201,8 @@ void law_run_lubricated(const ParticleView& p, const PairView& pv, const Wrap& w
 // owner, and to the partner when it is in this block, else into its halo record (streamed when
 // the partner is outside this thread's particles [own_lo, own_hi)).
 inline void flush_run(const ParticleView& p, const PairView& pv, const Wrap& wrap,
-                      const ContactTable& tab, double dt, bool lube,
-                      const LubricationParams& lp, Chunk& __restrict c, int cnt,
-                      Index own_lo, Index own_hi)
+                      const ContactTable& tab, double dt, bool lube, const LubricationParams& lp,
+                      Chunk& __restrict c, int cnt, Index own_lo, Index own_hi)
 {
   if (cnt == 0) return;
   if (lube) law_run_lubricated(p, pv, wrap, tab, dt, lp, c, cnt);
@@ -219,17 +226,37 @@ inline void flush_run(const ParticleView& p, const PairView& pv, const Wrap& wra
   for (int m = 0; m < cnt; ++m) {
     const Index i = c.i[m], j = c.j[m], k = c.k[m];
     if (i != cur) {
-      fx[cur] = ofx; fy[cur] = ofy; fz[cur] = ofz; tx[cur] = otx; ty[cur] = oty; tz[cur] = otz;
+      fx[cur] = ofx;
+      fy[cur] = ofy;
+      fz[cur] = ofz;
+      tx[cur] = otx;
+      ty[cur] = oty;
+      tz[cur] = otz;
       cur = i;
-      ofx = fx[i]; ofy = fy[i]; ofz = fz[i]; otx = tx[i]; oty = ty[i]; otz = tz[i];
+      ofx = fx[i];
+      ofy = fy[i];
+      ofz = fz[i];
+      otx = tx[i];
+      oty = ty[i];
+      otz = tz[i];
     }
-    hx[k] = c.sx[m]; hy[k] = c.sy[m]; hz[k] = c.sz[m];
-    ofx += c.fx[m]; ofy += c.fy[m]; ofz += c.fz[m];
-    otx += c.tax[m]; oty += c.tay[m]; otz += c.taz[m];
+    hx[k] = c.sx[m];
+    hy[k] = c.sy[m];
+    hz[k] = c.sz[m];
+    ofx += c.fx[m];
+    ofy += c.fy[m];
+    ofz += c.fz[m];
+    otx += c.tax[m];
+    oty += c.tay[m];
+    otz += c.taz[m];
     const std::int32_t h = halo_pos[k];
     if (h < 0) {  // Newton's third law inside the block
-      fx[j] -= c.fx[m]; fy[j] -= c.fy[m]; fz[j] -= c.fz[m];
-      tx[j] += c.tbx[m]; ty[j] += c.tby[m]; tz[j] += c.tbz[m];
+      fx[j] -= c.fx[m];
+      fy[j] -= c.fy[m];
+      fz[j] -= c.fz[m];
+      tx[j] += c.tbx[m];
+      ty[j] += c.tby[m];
+      tz[j] += c.tbz[m];
     } else {
       double* __restrict r = halo_rec + static_cast<Index>(h) * kHaloRecord;
       if (CAKEFLOW_STREAM_STORES && (j < own_lo || j >= own_hi)) {
@@ -237,18 +264,27 @@ inline void flush_run(const ParticleView& p, const PairView& pv, const Wrap& wra
         stream_line(r, c.fx[m], c.fy[m], c.fz[m], c.tbx[m], c.tby[m], c.tbz[m], stamp, 0.0);
         continue;
       }
-      r[0] = c.fx[m]; r[1] = c.fy[m]; r[2] = c.fz[m];
-      r[3] = c.tbx[m]; r[4] = c.tby[m]; r[5] = c.tbz[m];
+      r[0] = c.fx[m];
+      r[1] = c.fy[m];
+      r[2] = c.fz[m];
+      r[3] = c.tbx[m];
+      r[4] = c.tby[m];
+      r[5] = c.tbz[m];
       r[6] = stamp;
     }
   }
-  fx[cur] = ofx; fy[cur] = ofy; fz[cur] = ofz; tx[cur] = otx; ty[cur] = oty; tz[cur] = otz;
+  fx[cur] = ofx;
+  fy[cur] = ofy;
+  fz[cur] = ofz;
+  tx[cur] = otx;
+  ty[cur] = oty;
+  tz[cur] = otz;
 }
 
 // Particle-wall contacts of particle i: the same law with the wall's own material pair,
 // R* = R_i, m* = m_i; in a liquid Eq. 2.34 sphere-wall before and through the roughness overlap.
-inline void wall_forces(const ParticleView& p, const PairView& pv, const WallHistoryView& wh, const WallSet& walls,
-                        const ContactTable& tab, double dt, bool lube,
+inline void wall_forces(const ParticleView& p, const PairView& pv, const WallHistoryView& wh,
+                        const WallSet& walls, const ContactTable& tab, double dt, bool lube,
                         const LubricationParams& lp, Index i)
 {
   double fxi = 0, fyi = 0, fzi = 0, txi = 0, tyi = 0, tzi = 0;
@@ -264,10 +300,13 @@ inline void wall_forces(const ParticleView& p, const PairView& pv, const WallHis
     if (lube && delta < lp.roughness * ri && -delta < lp.range * ri) {
       const double vn = -(vxi * nx + vyi * ny + vzi * nz);
       const double f = lubrication::sphere_wall(ri, -delta, vn, lp);
-      fxi += f * nx; fyi += f * ny; fzi += f * nz;
+      fxi += f * nx;
+      fyi += f * ny;
+      fzi += f * nz;
     }
     if (delta <= 0.0) {
-      if (wh.sx[s] != 0.0 || wh.sy[s] != 0.0 || wh.sz[s] != 0.0) wh.sx[s] = wh.sy[s] = wh.sz[s] = 0.0;
+      if (wh.sx[s] != 0.0 || wh.sy[s] != 0.0 || wh.sz[s] != 0.0)
+        wh.sx[s] = wh.sy[s] = wh.sz[s] = 0.0;
       continue;
     }
     const double wsx = ri * wxi, wsy = ri * wyi, wsz = ri * wzi;
@@ -275,15 +314,25 @@ inline void wall_forces(const ParticleView& p, const PairView& pv, const WallHis
     const double vry = vyi - (wsz * nx - wsx * nz);
     const double vrz = vzi - (wsx * ny - wsy * nx);
     double sx = wh.sx[s], sy = wh.sy[s], sz = wh.sz[s];
-    const PairForce pf = hertz_mindlin(tab.at(p.species[i], walls.material[w]), nx, ny, nz, delta,
-                                       ri, hr[kHotM], ri, 0.0, vrx, vry, vrz, wxi, wyi, wzi, dt, sx,
-                                       sy, sz);
-    wh.sx[s] = sx; wh.sy[s] = sy; wh.sz[s] = sz;
-    fxi += pf.fx; fyi += pf.fy; fzi += pf.fz;
-    txi += pf.tax; tyi += pf.tay; tzi += pf.taz;
+    const PairForce pf =
+        hertz_mindlin(tab.at(p.species[i], walls.material[w]), nx, ny, nz, delta, ri, hr[kHotM], ri,
+                      0.0, vrx, vry, vrz, wxi, wyi, wzi, dt, sx, sy, sz);
+    wh.sx[s] = sx;
+    wh.sy[s] = sy;
+    wh.sz[s] = sz;
+    fxi += pf.fx;
+    fyi += pf.fy;
+    fzi += pf.fz;
+    txi += pf.tax;
+    tyi += pf.tay;
+    tzi += pf.taz;
   }
-  p.fx[i] = fxi; p.fy[i] = fyi; p.fz[i] = fzi;
-  p.tx[i] = txi; p.ty[i] = tyi; p.tz[i] = tzi;
+  p.fx[i] = fxi;
+  p.fy[i] = fyi;
+  p.fz[i] = fzi;
+  p.tx[i] = txi;
+  p.ty[i] = tyi;
+  p.tz[i] = tzi;
 }
 
 }  // namespace
@@ -347,25 +396,41 @@ void contact_halo(const ParticleView& p, const PairView& pv, double kick_dt, dou
   parallel_for(n, [=](Index i) {
     if (from_hot) {  // the hot records are ahead of the SoA copies (contact_halo_step)
       const double* __restrict r = pv.hot + kHotRecord * i;
-      p.x[i] = r[kHotX]; p.y[i] = r[kHotY]; p.z[i] = r[kHotZ];
-      p.vx[i] = r[kHotVx]; p.vy[i] = r[kHotVy]; p.vz[i] = r[kHotVz];
-      p.wx[i] = r[kHotWx]; p.wy[i] = r[kHotWy]; p.wz[i] = r[kHotWz];
+      p.x[i] = r[kHotX];
+      p.y[i] = r[kHotY];
+      p.z[i] = r[kHotZ];
+      p.vx[i] = r[kHotVx];
+      p.vy[i] = r[kHotVy];
+      p.vz[i] = r[kHotVz];
+      p.wx[i] = r[kHotWx];
+      p.wy[i] = r[kHotWy];
+      p.wz[i] = r[kHotWz];
     }
     const HaloSum h = halo_sum(pv, i);
     double fx = p.fx[i] + h.fx, fy = p.fy[i] + h.fy, fz = p.fz[i] + h.fz;
     const double tx = p.tx[i] + h.tx, ty = p.ty[i] + h.ty, tz = p.tz[i] + h.tz;
     if (coupled) {  // drag at the half-step velocity, pressure gradient and stress (Eqs. 2.8-2.16)
       const FluidForce ff = fluid_force(pf, p.id[i], p.vx[i], p.vy[i], p.vz[i]);
-      fx += ff.x; fy += ff.y; fz += ff.z;
+      fx += ff.x;
+      fy += ff.y;
+      fz += ff.z;
     }
-    p.fx[i] = fx; p.fy[i] = fy; p.fz[i] = fz;
-    p.tx[i] = tx; p.ty[i] = ty; p.tz[i] = tz;
+    p.fx[i] = fx;
+    p.fy[i] = fy;
+    p.fz[i] = fz;
+    p.tx[i] = tx;
+    p.ty[i] = ty;
+    p.tz[i] = tz;
     if (kick_dt != 0.0) {  // closing half-kick of velocity Verlet (Eqs. 2.32, 2.33), as kick()
       double vx = p.vx[i], vy = p.vy[i], vz = p.vz[i], wx = p.wx[i], wy = p.wy[i], wz = p.wz[i];
       verlet::kick(kick_dt, p.inv_mass[i], p.inv_inertia[i], fx, fy, fz, tx, ty, tz, gx, gy, gz, vx,
                    vy, vz, wx, wy, wz);
-      p.vx[i] = vx; p.vy[i] = vy; p.vz[i] = vz;
-      p.wx[i] = wx; p.wy[i] = wy; p.wz[i] = wz;
+      p.vx[i] = vx;
+      p.vy[i] = vy;
+      p.vz[i] = vz;
+      p.wx[i] = wx;
+      p.wy[i] = wy;
+      p.wz[i] = wz;
     }
   });
 }

@@ -22,24 +22,22 @@ inline double law_k(const DragParams& dp, double eps, double d, double dmean, do
   switch (dp.law) {
     case DragLaw::Beetstra:
       return drag::beetstra(e, d, dmean > 0.0 ? dmean : d, dp.mu, dp.rho, slip);
-    case DragLaw::Ergun:
-      return drag::ergun(e, d, dp.mu, dp.rho, slip, dp.ergun_a, dp.ergun_b);
+    case DragLaw::Ergun: return drag::ergun(e, d, dp.mu, dp.rho, slip, dp.ergun_a, dp.ergun_b);
     case DragLaw::ErgunFand: {
       double A, B;
       drag::fand_coefficients(drag::reynolds(e, dp.rho, slip, d, dp.mu), A, B);
       return drag::ergun(e, d, dp.mu, dp.rho, slip, A, B);
     }
-    case DragLaw::DiFelice:
-      return drag::di_felice(e, d, dp.mu, dp.rho, slip, dp.voidage_exponent);
-    default:
-      return drag::gidaspow(e, d, dp.mu, dp.rho, slip);
+    case DragLaw::DiFelice: return drag::di_felice(e, d, dp.mu, dp.rho, slip, dp.voidage_exponent);
+    default: return drag::gidaspow(e, d, dp.mu, dp.rho, slip);
   }
 }
 
 // ... times the wall hindrance of a bounded column (1 when unbounded).
 inline double particle_k(const DragParams& dp, double eps, double d, double dmean, double slip)
 {
-  return drag::wall_factor(d, dp.column_diameter, dp.wall_exponent) * law_k(dp, eps, d, dmean, slip);
+  return drag::wall_factor(d, dp.column_diameter, dp.wall_exponent) *
+         law_k(dp, eps, d, dmean, slip);
 }
 
 CAKEFLOW_KERNEL_END

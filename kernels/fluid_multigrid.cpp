@@ -59,7 +59,8 @@ void coarsen_stencil(const StencilView& fine, const FluidGrid& cg, const int f[3
     int I, J, K;
     cell_ijk(cg, t, I, J, K);
     double wz = 0.0;
-    const int kf = K * f2;  // the fine face at the bottom of coarse cell K (kf = nz_fine at the top)
+    const int kf =
+        K * f2;  // the fine face at the bottom of coarse cell K (kf = nz_fine at the top)
     for (int a = 0; a < f0; ++a)
       for (int b = 0; b < f1; ++b)
         wz += fine.az[static_cast<Index>(I * f0 + a) +
@@ -70,7 +71,8 @@ void coarsen_stencil(const StencilView& fine, const FluidGrid& cg, const int f[3
   parallel_for(cg.ncell(), [=](Index c) {
     int i, j, k;
     cell_ijk(cg, c, i, j, k);
-    double d = ax[c] + ax[cg.cell(wrap_p(i, cg.nx), j, k)] + ay[c] + ay[cg.cell(i, wrap_p(j, cg.ny), k)];
+    double d =
+        ax[c] + ax[cg.cell(wrap_p(i, cg.nx), j, k)] + ay[c] + ay[cg.cell(i, wrap_p(j, cg.ny), k)];
     if (cg.nx == 1) d -= 2.0 * ax[c];
     if (cg.ny == 1) d -= 2.0 * ay[c];
     const double wb = az[zface(cg, i, j, k)], wt = az[zface(cg, i, j, k + 1)];

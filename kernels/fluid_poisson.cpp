@@ -78,7 +78,8 @@ void poisson_stencil(const FluidGrid& g, const double* kx, const double* ky, con
   parallel_for(g.ncell(), [=](Index c) {
     int i, j, k;
     cell_ijk(g, c, i, j, k);
-    double d = ax[c] + ax[g.cell(wrap_p(i, g.nx), j, k)] + ay[c] + ay[g.cell(i, wrap_p(j, g.ny), k)];
+    double d =
+        ax[c] + ax[g.cell(wrap_p(i, g.nx), j, k)] + ay[c] + ay[g.cell(i, wrap_p(j, g.ny), k)];
     // An outlet face couples to p = 0 half a cell away: twice its weight on the diagonal.
     const double wb = az[zface(g, i, j, k)], wt = az[zface(g, i, j, k + 1)];
     const bool per = g.periodic_z();

@@ -49,7 +49,8 @@ inline double predict_horizontal(const FluidView& f, const FluidProps& pr, doubl
   const double vel_p = 0.5 * (qc + q[C(ap, b, k)]);
   const double vel_m = 0.5 * (q[cm] + qc);
   double adv = (E * vel_p * face_value(vel_p, qc, q[C(ap, b, k)], ha, nu, pr.upwind) -
-                Em * vel_m * face_value(vel_m, q[cm], qc, ha, nu, pr.upwind)) / ha;
+                Em * vel_m * face_value(vel_m, q[cm], qc, ha, nu, pr.upwind)) /
+               ha;
   double visc = (E * (q[C(ap, b, k)] - qc) - Em * (qc - q[cm])) / (ha * ha);
 
   // Across the other horizontal axis: edges at b +- 1/2, carried by qo.
@@ -60,7 +61,8 @@ inline double predict_horizontal(const FluidView& f, const FluidProps& pr, doubl
     const double e_m = 0.25 * (Em + E + f.eps[C(am, bm, k)] + f.eps[C(a, bm, k)]);
     const double q_p = q[C(a, bp, k)], q_m = q[C(a, bm, k)];
     adv += (e_p * vel_p2 * face_value(vel_p2, qc, q_p, hb, nu, pr.upwind) -
-            e_m * vel_m2 * face_value(vel_m2, q_m, qc, hb, nu, pr.upwind)) / hb;
+            e_m * vel_m2 * face_value(vel_m2, q_m, qc, hb, nu, pr.upwind)) /
+           hb;
     visc += (e_p * (q_p - qc) - e_m * (qc - q_m)) / (hb * hb);
   }
   // Along z: edges at k +- 1/2, carried by w; ghost values outside non-periodic ends.
@@ -124,7 +126,8 @@ inline double predict_vertical(const FluidView& f, const FluidProps& pr, double 
   const double w_dn = f.w[k == 0 ? zface(g, i, j, g.nz - 1) : zface(g, i, j, k - 1)];
   const double vel_t = 0.5 * (wc + w_up), vel_b = 0.5 * (w_dn + wc);
   double adv = (E * vel_t * face_value(vel_t, wc, w_up, hz, nu, pr.upwind) -
-                Eb * vel_b * face_value(vel_b, w_dn, wc, hz, nu, pr.upwind)) / hz;
+                Eb * vel_b * face_value(vel_b, w_dn, wc, hz, nu, pr.upwind)) /
+               hz;
   double visc = (E * (w_up - wc) - Eb * (wc - w_dn)) / (hz * hz);
 
   // Across x: edges at i +- 1/2, carried by u.
@@ -135,7 +138,8 @@ inline double predict_vertical(const FluidView& f, const FluidProps& pr, double 
     const double e_m = 0.25 * (E + Eb + f.eps[cell_z(g, im, j, k)] + f.eps[cell_z(g, im, j, kb)]);
     const double q_p = f.w[zface(g, ip, j, k)], q_m = f.w[zface(g, im, j, k)];
     adv += (e_p * vel_p * face_value(vel_p, wc, q_p, hx, nu, pr.upwind) -
-            e_m * vel_m * face_value(vel_m, q_m, wc, hx, nu, pr.upwind)) / hx;
+            e_m * vel_m * face_value(vel_m, q_m, wc, hx, nu, pr.upwind)) /
+           hx;
     visc += (e_p * (q_p - wc) - e_m * (wc - q_m)) / (hx * hx);
   }
   // Across y: edges at j +- 1/2, carried by v.
@@ -146,7 +150,8 @@ inline double predict_vertical(const FluidView& f, const FluidProps& pr, double 
     const double e_m = 0.25 * (E + Eb + f.eps[cell_z(g, i, jm, k)] + f.eps[cell_z(g, i, jm, kb)]);
     const double q_p = f.w[zface(g, i, jp, k)], q_m = f.w[zface(g, i, jm, k)];
     adv += (e_p * vel_p * face_value(vel_p, wc, q_p, hy, nu, pr.upwind) -
-            e_m * vel_m * face_value(vel_m, q_m, wc, hy, nu, pr.upwind)) / hy;
+            e_m * vel_m * face_value(vel_m, q_m, wc, hy, nu, pr.upwind)) /
+           hy;
     visc += (e_p * (q_p - wc) - e_m * (wc - q_m)) / (hy * hy);
   }
 
@@ -202,7 +207,8 @@ void fluid_boundary_faces(const FluidView& f, const FluidProps& pr, double* ws)
     for (int end = 0; end < 2; ++end) {
       const ZBoundary b = end == 0 ? g.bottom : g.top;
       const int k = end == 0 ? 0 : g.nz;
-      const Index fc = static_cast<Index>(i) + static_cast<Index>(g.nx) * (j + static_cast<Index>(g.ny) * k);
+      const Index fc =
+          static_cast<Index>(i) + static_cast<Index>(g.nx) * (j + static_cast<Index>(g.ny) * k);
       const Index cadj = g.cell(i, j, end == 0 ? 0 : g.nz - 1);
       if (b == ZBoundary::Wall) {
         ws[fc] = 0.0;

@@ -21,8 +21,12 @@ inline HaloSum halo_sum(const PairView& pv, Index i)
   for (Index m = pv.halo_offset[i]; m < pv.halo_offset[i + 1]; ++m) {
     const double* __restrict r = pv.halo_rec + m * kHaloRecord;
     const bool on = r[6] == stamp;
-    s.fx -= on ? r[0] : 0.0; s.fy -= on ? r[1] : 0.0; s.fz -= on ? r[2] : 0.0;
-    s.tx += on ? r[3] : 0.0; s.ty += on ? r[4] : 0.0; s.tz += on ? r[5] : 0.0;
+    s.fx -= on ? r[0] : 0.0;
+    s.fy -= on ? r[1] : 0.0;
+    s.fz -= on ? r[2] : 0.0;
+    s.tx += on ? r[3] : 0.0;
+    s.ty += on ? r[4] : 0.0;
+    s.tz += on ? r[5] : 0.0;
   }
   return s;
 }

@@ -19,8 +19,12 @@ void kick(const ParticleView& p, double dt_k, double gx, double gy, double gz)
     double vx = p.vx[i], vy = p.vy[i], vz = p.vz[i], wx = p.wx[i], wy = p.wy[i], wz = p.wz[i];
     verlet::kick(dt_k, p.inv_mass[i], p.inv_inertia[i], p.fx[i], p.fy[i], p.fz[i], p.tx[i], p.ty[i],
                  p.tz[i], gx, gy, gz, vx, vy, vz, wx, wy, wz);
-    p.vx[i] = vx; p.vy[i] = vy; p.vz[i] = vz;
-    p.wx[i] = wx; p.wy[i] = wy; p.wz[i] = wz;
+    p.vx[i] = vx;
+    p.vy[i] = vy;
+    p.vz[i] = vz;
+    p.wx[i] = wx;
+    p.wy[i] = wy;
+    p.wz[i] = wz;
   });
 }
 
@@ -79,14 +83,11 @@ struct DriftBox {
 // writes the new state to the hot record (and with WriteSoA to the SoA arrays), and raises the block's displacement maxima (since the last
 // neighbour build, as max_displacement2_blocks(), and since the near list was made).
 template <bool WriteSoA>
-__attribute__((always_inline)) inline void open_step(const ParticleView& p, const DriftBox& bx,
-                                                     const DriftTrack& tr, Index i, double dt_k,
-                                                     double dt, double gx, double gy, double gz,
-                                                     double fx, double fy, double fz, double tx,
-                                                     double ty, double tz, double x, double y,
-                                                     double z, double vx, double vy, double vz,
-                                                     double wx, double wy, double wz, double& m,
-                                                     double& mr)
+__attribute__((always_inline)) inline void open_step(
+    const ParticleView& p, const DriftBox& bx, const DriftTrack& tr, Index i, double dt_k,
+    double dt, double gx, double gy, double gz, double fx, double fy, double fz, double tx,
+    double ty, double tz, double x, double y, double z, double vx, double vy, double vz, double wx,
+    double wy, double wz, double& m, double& mr)
 {
   double vxi = vx, vyi = vy, vzi = vz, wxi = wx, wyi = wy, wzi = wz;
   verlet::kick(dt_k, p.inv_mass[i], p.inv_inertia[i], fx, fy, fz, tx, ty, tz, gx, gy, gz, vxi, vyi,
@@ -98,14 +99,26 @@ __attribute__((always_inline)) inline void open_step(const ParticleView& p, cons
   yi = yi < bx.lo[1] ? yi + bx.len[1] : (yi >= bx.hi[1] ? yi - bx.len[1] : yi);
   zi = zi < bx.lo[2] ? zi + bx.len[2] : (zi >= bx.hi[2] ? zi - bx.len[2] : zi);
   if (WriteSoA) {
-    p.vx[i] = vxi; p.vy[i] = vyi; p.vz[i] = vzi;
-    p.wx[i] = wxi; p.wy[i] = wyi; p.wz[i] = wzi;
-    p.x[i] = xi; p.y[i] = yi; p.z[i] = zi;
+    p.vx[i] = vxi;
+    p.vy[i] = vyi;
+    p.vz[i] = vzi;
+    p.wx[i] = wxi;
+    p.wy[i] = wyi;
+    p.wz[i] = wzi;
+    p.x[i] = xi;
+    p.y[i] = yi;
+    p.z[i] = zi;
   }
   double* __restrict h = tr.hot + kHotRecord * i;
-  h[kHotX] = xi; h[kHotY] = yi; h[kHotZ] = zi;
-  h[kHotVx] = vxi; h[kHotVy] = vyi; h[kHotVz] = vzi;
-  h[kHotWx] = wxi; h[kHotWy] = wyi; h[kHotWz] = wzi;
+  h[kHotX] = xi;
+  h[kHotY] = yi;
+  h[kHotZ] = zi;
+  h[kHotVx] = vxi;
+  h[kHotVy] = vyi;
+  h[kHotVz] = vzi;
+  h[kHotWx] = wxi;
+  h[kHotWy] = wyi;
+  h[kHotWz] = wzi;
   const double d2 = moved2(xi - tr.x0[i], yi - tr.y0[i], zi - tr.z0[i], bx.half, bx.len);
   const double e2 = moved2(xi - tr.xr[i], yi - tr.yr[i], zi - tr.zr[i], bx.half, bx.len);
   m = d2 > m ? d2 : m;
@@ -160,7 +173,9 @@ void contact_halo_step(const ParticleView& p, const PairView& pv, const Box& box
     const double* __restrict r = track.hot + kHotRecord * i;
     if (coupled) {  // as contact_halo: the fluid force at the half-step velocity
       const FluidForce ff = fluid_force(pf, p.id[i], r[kHotVx], r[kHotVy], r[kHotVz]);
-      fx += ff.x; fy += ff.y; fz += ff.z;
+      fx += ff.x;
+      fy += ff.y;
+      fz += ff.z;
     }
     double vx = r[kHotVx], vy = r[kHotVy], vz = r[kHotVz];
     double wx = r[kHotWx], wy = r[kHotWy], wz = r[kHotWz];
@@ -172,8 +187,7 @@ void contact_halo_step(const ParticleView& p, const PairView& pv, const Box& box
 }
 
 void max_displacement2_blocks(const ParticleView& p, const Box& box, Index block, const double* x0,
-                              const double* y0, const double* z0, double* block_max,
-                              SplitUse split)
+                              const double* y0, const double* z0, double* block_max, SplitUse split)
 {
   const Index n = p.n;
   const Index bs = block;

@@ -50,7 +50,7 @@ inline Row row_of(int nx, int ny, int j, const PlaneWeights& w, const double* xb
   const Index row = static_cast<Index>(j) * nx;
   const Index rm = static_cast<Index>(j == 0 ? ny - 1 : j - 1) * nx;
   const Index rp = static_cast<Index>(j == ny - 1 ? 0 : j + 1) * nx;
-  return Row{xc + row, xc + rm, xc + rp, xb + row, xt + row,
+  return Row{xc + row,   xc + rm,    xc + rp,   xb + row,    xt + row,
              w.sx + row, w.sy + row, w.sy + rp, w.szb + row, w.szt + row};
 }
 
@@ -112,8 +112,8 @@ inline void plane_update(int nx, int ny, const PlaneWeights& w, const double* pb
 }
 
 // Stage 3 over a whole plane, rows in order: gamma = (r, r), delta = (A r, r) of the plane.
-inline void plane_products(int nx, int ny, const PlaneWeights& w, const double* rb, const double* rc,
-                           double& gamma, double& delta)
+inline void plane_products(int nx, int ny, const PlaneWeights& w, const double* rb,
+                           const double* rc, double& gamma, double& delta)
 {
   double g = 0.0, f = 0.0;
   for (int j = 0; j < ny; ++j) row_products(nx, ny, j, w, rb, rc, g, f);
@@ -152,8 +152,9 @@ struct Slab {
   bool per, below, above;  // periodic column; planes exist under k0 / over k1 - 1
 
   Slab(const SweepArgs& A, Index s)
-      : nz(A.nz), k0(static_cast<int>(s * A.nz / A.ns)), k1(static_cast<int>((s + 1) * A.nz / A.ns)),
-        nxy(A.nxy), per(A.per), below(A.per || s > 0), above(A.per || s < A.ns - 1)
+      : nz(A.nz), k0(static_cast<int>(s * A.nz / A.ns)),
+        k1(static_cast<int>((s + 1) * A.nz / A.ns)), nxy(A.nxy), per(A.per), below(A.per || s > 0),
+        above(A.per || s < A.ns - 1)
   {
   }
   bool owned(int k) const { return k >= k0 && k < k1; }

@@ -33,7 +33,7 @@ inline void divided_point(int q, double r, double& ox, double& oy, double& oz)
     oz = axis == 2 ? sgn * rad : 0.0;
     return;
   }
-  const int d = m - 6;  // 0..7: corners of the cube
+  const int d = m - 6;                         // 0..7: corners of the cube
   const double c = rad * 0.57735026918962576;  // 1/sqrt(3)
   ox = (d & 1) ? -c : c;
   oy = (d & 2) ? -c : c;
@@ -89,7 +89,8 @@ inline void tent(double x, double lo, double h, int n, bool periodic, int& a, in
 // Calls add(cell, weight) for the 29 points of a sphere at (x, y, z) of radius r: each point's one
 // cell (weight 1) or its 8 nearest cell centres (trilinear weights summing to 1).
 template <class Add>
-inline void for_points(const FluidGrid& g, bool linear, double x, double y, double z, double r, Add add)
+inline void for_points(const FluidGrid& g, bool linear, double x, double y, double z, double r,
+                       Add add)
 {
   for (int q = 0; q < kDividedPoints; ++q) {
     double ox, oy, oz;
@@ -151,7 +152,8 @@ CAKEFLOW_KERNEL_END
 // Calls f(particle) for every particle of the cell-sorted list s, colour by colour; the blocks of one
 // colour run in parallel, each visiting its cells and their particles in order.
 template <class F>
-void for_particles_coloured(const ParticleView& p, const FluidGrid& g, CellParticles s, bool linear, F f)
+void for_particles_coloured(const ParticleView& p, const FluidGrid& g, CellParticles s, bool linear,
+                            F f)
 {
   double r_max = 0.0;
   for (Index i = 0; i < p.n; ++i) r_max = p.radius[i] > r_max ? p.radius[i] : r_max;
@@ -286,7 +288,8 @@ void cell_fields(const FluidView& f, const FluidProps& pr, double* cux, double* 
       if (kf == 0 || kf == g.nz) {
         const ZBoundary b = kf == 0 ? g.bottom : g.top;
         if (b == ZBoundary::Outlet)
-          return kf == 0 ? p[g.cell(i, j, 0)] / (0.5 * hz) : -p[g.cell(i, j, g.nz - 1)] / (0.5 * hz);
+          return kf == 0 ? p[g.cell(i, j, 0)] / (0.5 * hz)
+                         : -p[g.cell(i, j, g.nz - 1)] / (0.5 * hz);
         if (g.nz < 2) return 0.0;
         const int ki = kf == 0 ? 1 : g.nz - 1;  // adjacent interior face
         return (p[g.cell(i, j, ki)] - p[g.cell(i, j, ki - 1)]) / hz;
@@ -296,7 +299,8 @@ void cell_fields(const FluidView& f, const FluidProps& pr, double* cux, double* 
     const double gz = 0.5 * (face_grad(k) + face_grad(k + 1));
     // mu lap(u) of the cell-centred velocity; z ends: no slip at walls / inlets, zero gradient at outlets.
     auto lap = [&](const double* q) -> double {
-      double s = (q[xp] - 2.0 * q[c] + q[xm]) / (hx * hx) + (q[yp] - 2.0 * q[c] + q[ym]) / (hy * hy);
+      double s =
+          (q[xp] - 2.0 * q[c] + q[xm]) / (hx * hx) + (q[yp] - 2.0 * q[c] + q[ym]) / (hy * hy);
       double up, dn;
       if (per) {
         up = q[cell_z(g, i, j, k + 1)];

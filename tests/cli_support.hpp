@@ -21,7 +21,8 @@ inline CliResult run_cli(const std::string& args, const std::string& log_name)
 {
   const std::string log = std::string(CAKEFLOW_TEST_OUT) + "/" + log_name;
   std::filesystem::create_directories(CAKEFLOW_TEST_OUT);
-  const int status = std::system((std::string(CAKEFLOW_BINARY) + " " + args + " >/dev/null 2>" + log).c_str());
+  const int status =
+      std::system((std::string(CAKEFLOW_BINARY) + " " + args + " >/dev/null 2>" + log).c_str());
   std::ifstream in(log);
   std::stringstream ss;
   ss << in.rdbuf();

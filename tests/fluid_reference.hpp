@@ -15,7 +15,8 @@ namespace cftest {
 
 using SpMat = Eigen::SparseMatrix<double, Eigen::RowMajor>;
 
-inline SpMat assemble_pressure_operator(const cakeflow::FluidGrid& g, const std::vector<double>& eps,
+inline SpMat assemble_pressure_operator(const cakeflow::FluidGrid& g,
+                                        const std::vector<double>& eps,
                                         const std::vector<double>& beta, double rho, double dt)
 {
   using cakeflow::Index;

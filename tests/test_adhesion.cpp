@@ -32,19 +32,22 @@ constexpr double kDensity = 2500.0;
 constexpr double kYoungs = 1e6;
 constexpr double kPoisson = 0.3;
 constexpr double kG = 9.81;
-constexpr double kDt = 1e-6;    // contact period at equilibrium ~6e-4 s: ~600 steps per period
-constexpr double kH = 10e-3;    // domain height; the ceiling is the top wall at z = kH
+constexpr double kDt = 1e-6;  // contact period at equilibrium ~6e-4 s: ~600 steps per period
+constexpr double kH = 10e-3;  // domain height; the ceiling is the top wall at z = kH
 constexpr double kTEnd = 20e-3;
 
 double mass() { return cftest::sphere_mass(kRadius, kDensity); }
 
 // W_a such that 3/2 pi R* W_a = ratio * m g for a sphere-wall contact (R* = R).
-double work_of_adhesion_for(double ratio) { return ratio * mass() * kG / (1.5 * cftest::kPi * kRadius); }
+double work_of_adhesion_for(double ratio)
+{
+  return ratio * mass() * kG / (1.5 * cftest::kPi * kRadius);
+}
 
 using Adhesion = cftest::SingleThreadTest;
 
 struct Hanging {
-  double gap;      // surface gap to the ceiling (< 0: in contact)
+  double gap;  // surface gap to the ceiling (< 0: in contact)
   double vz;
   double max_gap;  // largest gap over the run
   std::vector<double> t, gaps, vzs;
@@ -56,7 +59,8 @@ Hanging hang_from_ceiling(double w_adh)
   cftest::set_box(dem, 2e-3, 2e-3, kH, 1, 1, 0);
   cftest::add_wall(dem, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1);  // floor, far below
   cftest::add_wall(dem, 0.0, 0.0, kH, 0.0, 0.0, -1.0, 1);  // ceiling
-  cftest::single_material_table(dem, kYoungs, kPoisson, cftest::interaction(0.5, 0.3, 0.002, w_adh));
+  cftest::single_material_table(dem, kYoungs, kPoisson,
+                                cftest::interaction(0.5, 0.3, 0.002, w_adh));
   dem.dt = kDt;
   dem.gravity[0] = dem.gravity[1] = 0.0;
   dem.gravity[2] = -kG;
@@ -90,9 +94,10 @@ TEST_F(Adhesion, SphereStaysOnCeilingWhenPullOffExceedsWeight)
   const double es = cftest::e_star_same(kYoungs, kPoisson);
   const double d_eq =
       std::pow(0.2 * mass() * kG / (4.0 / 3.0 * es * std::sqrt(kRadius)), 2.0 / 3.0);
-  std::printf("W_a = %.4e J/m^2 (F_JKR = 1.2 m g): after %.0f ms gap %.4e m (equilibrium %.4e m), "
-              "v_z %.3e m/s, largest gap %.3e m\n",
-              w_adh, kTEnd * 1e3, h.gap, -d_eq, h.vz, h.max_gap);
+  std::printf(
+      "W_a = %.4e J/m^2 (F_JKR = 1.2 m g): after %.0f ms gap %.4e m (equilibrium %.4e m), "
+      "v_z %.3e m/s, largest gap %.3e m\n",
+      w_adh, kTEnd * 1e3, h.gap, -d_eq, h.vz, h.max_gap);
   RecordProperty("attached_overlap_over_equilibrium", std::to_string(-h.gap / d_eq));
   // Still in contact, and it never left the ceiling.
   EXPECT_LE(h.gap, 0.0);
@@ -116,9 +121,10 @@ TEST_F(Adhesion, SphereFallsFromCeilingWhenWeightExceedsPullOff)
       t_detach = h.t[k];
       break;
     }
-  std::printf("W_a = %.4e J/m^2 (F_JKR = 0.8 m g): detached at %.3e s; after %.0f ms gap %.4e m, "
-              "v_z %.5e m/s (-g t = %.5e)\n",
-              w_adh, t_detach, kTEnd * 1e3, h.gap, h.vz, -kG * kTEnd);
+  std::printf(
+      "W_a = %.4e J/m^2 (F_JKR = 0.8 m g): detached at %.3e s; after %.0f ms gap %.4e m, "
+      "v_z %.5e m/s (-g t = %.5e)\n",
+      w_adh, t_detach, kTEnd * 1e3, h.gap, h.vz, -kG * kTEnd);
   RecordProperty("fall_velocity_over_gt", std::to_string(h.vz / (-kG * kTEnd)));
   ASSERT_GT(t_detach, 0.0) << "the sphere never left the ceiling";
   // It leaves at once: the net force is >= 0.2 m g away from the wall from the first step.
@@ -178,9 +184,10 @@ TEST_F(Adhesion, AdhesivePairAtRestStaysTogether)
                        std::pow(p.vz[b] - p.vz[a], 2));
       max_gap = std::max(max_gap, gap);
     }
-    std::printf("pair W_a = %.4e J/m^2: after %.0f ms gap %.4e m (adhesive equilibrium %.4e m), "
-                "|v_rel| %.3e m/s, largest gap %.3e m\n",
-                w, kTEnd * 1e3, gap, -d_eq, vrel, max_gap);
+    std::printf(
+        "pair W_a = %.4e J/m^2: after %.0f ms gap %.4e m (adhesive equilibrium %.4e m), "
+        "|v_rel| %.3e m/s, largest gap %.3e m\n",
+        w, kTEnd * 1e3, gap, -d_eq, vrel, max_gap);
     if (w > 0.0) {
       RecordProperty("pair_overlap_over_equilibrium", std::to_string(-gap / d_eq));
       // Together throughout, at rest (same decay argument as on the ceiling: 1e-6 m/s).

@@ -29,8 +29,8 @@ DemSystem random_system(int n, unsigned seed)
   std::uniform_real_distribution<double> u(0.0, 1.0);
   for (int i = 0; i < n; ++i) {
     const double r = i % 3 == 0 ? 150e-6 : 100e-6;
-    dem.particles.add(i, i % 3 == 0 ? 0 : 1, u(gen) * L[0], u(gen) * L[1], r + u(gen) * (L[2] - 2 * r),
-                      r, 2500.0);
+    dem.particles.add(i, i % 3 == 0 ? 0 : 1, u(gen) * L[0], u(gen) * L[1],
+                      r + u(gen) * (L[2] - 2 * r), r, 2500.0);
   }
   dem.gravity[2] = 0.0;
   dem.finalize();
@@ -63,9 +63,12 @@ TEST(Binning, ParticlesAreSortedByBin)
   const auto& start = dem.cell_start();
   for (Index c = 0; c < g.ncell(); ++c)
     for (Index i = start[c]; i < start[c + 1]; ++i) {
-      const int a = std::clamp(static_cast<int>(std::floor(dem.particles.x[i] * g.inv_h[0])), 0, g.n[0] - 1);
-      const int b = std::clamp(static_cast<int>(std::floor(dem.particles.y[i] * g.inv_h[1])), 0, g.n[1] - 1);
-      const int k = std::clamp(static_cast<int>(std::floor(dem.particles.z[i] * g.inv_h[2])), 0, g.n[2] - 1);
+      const int a =
+          std::clamp(static_cast<int>(std::floor(dem.particles.x[i] * g.inv_h[0])), 0, g.n[0] - 1);
+      const int b =
+          std::clamp(static_cast<int>(std::floor(dem.particles.y[i] * g.inv_h[1])), 0, g.n[1] - 1);
+      const int k =
+          std::clamp(static_cast<int>(std::floor(dem.particles.z[i] * g.inv_h[2])), 0, g.n[2] - 1);
       EXPECT_EQ(g.bin(a, b, k), c);
     }
 }

@@ -19,7 +19,10 @@ using namespace cakeflow::calib;
 
 namespace {
 
-std::string out(const std::string& rel) { return std::string(CAKEFLOW_TEST_OUT) + "/calibrate_data/" + rel; }
+std::string out(const std::string& rel)
+{
+  return std::string(CAKEFLOW_TEST_OUT) + "/calibrate_data/" + rel;
+}
 
 void write(const std::string& path, const std::string& text)
 {
@@ -27,16 +30,20 @@ void write(const std::string& path, const std::string& text)
   std::ofstream(path) << text;
 }
 
-const std::string kCase = std::string(CAKEFLOW_SOURCE_DIR) + "/cases/calibrate/restitution/collision_without_lubrication.toml";
+const std::string kCase = std::string(CAKEFLOW_SOURCE_DIR) +
+                          "/cases/calibrate/restitution/collision_without_lubrication.toml";
 
-std::string meta(const std::string& extra_dataset = "", const std::string& columns = "v = \"experiment.impact_velocity\"\n")
+std::string meta(const std::string& extra_dataset = "",
+                 const std::string& columns = "v = \"experiment.impact_velocity\"\n")
 {
   return "[dataset]\nname = \"t\"\nexperiment = \"collision\"\ncase = \"" + kCase +
-         "\"\nobservable = \"restitution\"\nobservable_column = \"e\"\n" + extra_dataset + "[columns]\n" + columns;
+         "\"\nobservable = \"restitution\"\nobservable_column = \"e\"\n" + extra_dataset +
+         "[columns]\n" + columns;
 }
 
 // The CaseError message of load_dataset on (csv, meta) texts; "" when it loads.
-std::string load_error(const std::string& name, const std::string& csv, const std::string& meta_text)
+std::string load_error(const std::string& name, const std::string& csv,
+                       const std::string& meta_text)
 {
   write(out(name + ".csv"), csv);
   write(out(name + ".meta.toml"), meta_text);
@@ -145,7 +152,9 @@ TEST(CalibrateData, NonNumericCellIsNamed)
 TEST(CalibrateData, UnitsOffByOrdersOfMagnitudeAreRefused)
 {
   // Diameters in micrometres instead of metres.
-  const std::string e = load_error("units", "d,v,e\n500,0.3,0.6\n", meta("", "d = \"species.particle.diameter\"\nv = \"experiment.impact_velocity\"\n"));
+  const std::string e = load_error(
+      "units", "d,v,e\n500,0.3,0.6\n",
+      meta("", "d = \"species.particle.diameter\"\nv = \"experiment.impact_velocity\"\n"));
   EXPECT_NE(e.find("species.particle.diameter"), std::string::npos) << e;
   EXPECT_NE(e.find("SI units"), std::string::npos) << e;
   // A restitution in percent.
@@ -158,7 +167,8 @@ TEST(CalibrateData, UnitsOffByOrdersOfMagnitudeAreRefused)
 
 TEST(CalibrateData, MetaKeyThatNamesNoCaseKeyIsRefused)
 {
-  const std::string e = load_error("badkey", "v,e\n0.3,0.6\n", meta("", "v = \"experiment.impact_speed\"\n"));
+  const std::string e =
+      load_error("badkey", "v,e\n0.3,0.6\n", meta("", "v = \"experiment.impact_speed\"\n"));
   EXPECT_NE(e.find("columns.v"), std::string::npos) << e;
   EXPECT_NE(e.find("names no key of the case"), std::string::npos) << e;
 }
@@ -187,8 +197,8 @@ TEST(CalibrateData, CommandLineExitsWithTwo)
   const std::string dir = out("cli_report");
   std::filesystem::remove_all(dir);
   const std::string log = out("cli_stderr.txt");
-  const std::string cmd = std::string(CAKEFLOW_BINARY) + " calibrate --data " + out("cli.csv") + " --out " + dir +
-                          " --quiet 2>" + log;
+  const std::string cmd = std::string(CAKEFLOW_BINARY) + " calibrate --data " + out("cli.csv") +
+                          " --out " + dir + " --quiet 2>" + log;
   const int status = std::system(cmd.c_str());
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 2);
@@ -204,9 +214,10 @@ TEST(CalibrateData, CommandLineExitsWithTwo)
 // collisions: 0.02 s a run, no candidate effect applies, so the loop ends after the analysis.
 TEST(Calibrate, RowsThatFailToSimulateAreReportedNotDropped)
 {
-  const std::string m = "[dataset]\nexperiment = \"collision\"\ncase = \"" + std::string(CAKEFLOW_SOURCE_DIR) +
-                        "/cases/collision.toml\"\nobservable = \"restitution\"\nobservable_column = \"e\"\n"
-                        "[columns]\nd = \"species.particle.diameter\"\nv = \"experiment.impact_velocity\"\n";
+  const std::string m =
+      "[dataset]\nexperiment = \"collision\"\ncase = \"" + std::string(CAKEFLOW_SOURCE_DIR) +
+      "/cases/collision.toml\"\nobservable = \"restitution\"\nobservable_column = \"e\"\n"
+      "[columns]\nd = \"species.particle.diameter\"\nv = \"experiment.impact_velocity\"\n";
   write(out("fail.csv"), "d,v,e\n250e-6,0.1,0.1\n2e-6,0.1,0.1\n250e-6,0.2,0.1\n200e-6,0.1,0.1\n");
   write(out("fail.meta.toml"), m);
   CalibrateOptions opt;

@@ -37,7 +37,8 @@ void expect_error(const std::string& path, const std::vector<std::string>& sets,
     FAIL() << "no error for " << path;
   } catch (const CaseError& e) {
     const std::string msg = e.what();
-    for (const auto& f : fragments) EXPECT_NE(msg.find(f), std::string::npos) << msg << " lacks " << f;
+    for (const auto& f : fragments)
+      EXPECT_NE(msg.find(f), std::string::npos) << msg << " lacks " << f;
   }
 }
 
@@ -66,7 +67,8 @@ TEST(Case, DefaultsAndOverridesApply)
 
 TEST(Case, UnknownKeyIsAnErrorNamingFileAndKey)
 {
-  const std::string p = write_case("typo.toml", std::string(kMinimal) + "[interaction]\nsliding_fricton = 0.3\n");
+  const std::string p =
+      write_case("typo.toml", std::string(kMinimal) + "[interaction]\nsliding_fricton = 0.3\n");
   expect_error(p, {}, {p, "interaction.sliding_fricton", "unknown key"});
 }
 
@@ -100,15 +102,18 @@ TEST(Case, MissingSpeciesIsAnError)
 {
   const std::string p = write_case("nospecies.toml", "[experiment]\nkind = \"packing\"\n");
   expect_error(p, {}, {p, "species", "no species"});
-  const std::string q = write_case("nodiam.toml", "[experiment]\nkind = \"packing\"\n[species.particle]\ncount = 3\n");
+  const std::string q = write_case(
+      "nodiam.toml", "[experiment]\nkind = \"packing\"\n[species.particle]\ncount = 3\n");
   expect_error(q, {}, {"species.particle.diameter", "missing"});
-  const std::string r = write_case("pair.toml", std::string(kMinimal) + "[interaction.particle-sand]\nrestitution = 0.5\n");
+  const std::string r = write_case(
+      "pair.toml", std::string(kMinimal) + "[interaction.particle-sand]\nrestitution = 0.5\n");
   expect_error(r, {}, {"interaction.particle-sand", "unknown species"});
 }
 
 TEST(Case, UnreadableOrInvalidFileIsAnError)
 {
-  expect_error(std::string(CAKEFLOW_TEST_OUT) + "/does/not/exist.toml", {}, {"exist.toml", "cannot read"});
+  expect_error(std::string(CAKEFLOW_TEST_OUT) + "/does/not/exist.toml", {},
+               {"exist.toml", "cannot read"});
   const std::string p = write_case("broken.toml", "[experiment\nkind = packing\n");
   expect_error(p, {}, {p, "not valid TOML"});
 }

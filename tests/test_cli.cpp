@@ -52,10 +52,13 @@ TEST(Cli, BadInputExitsWithTwoAndOneMessage)
   const struct {
     std::string args, fragment;
   } cases[] = {
-      {"run " + c + " --quiet --set interaction.restitutoin=0.5", "interaction.restitutoin: unknown key"},
+      {"run " + c + " --quiet --set interaction.restitutoin=0.5",
+       "interaction.restitutoin: unknown key"},
       {"run " + c + " --quiet --set time.dt=fast", "time.dt: expected a number"},
-      {"run " + c + " --quiet --set species.particle.diameter=0", "species.particle.diameter: must be a positive"},
-      {"run " + c + " --quiet --set species.particle.youngs_modulus=-1e8", "youngs_modulus: must be a positive"},
+      {"run " + c + " --quiet --set species.particle.diameter=0",
+       "species.particle.diameter: must be a positive"},
+      {"run " + c + " --quiet --set species.particle.youngs_modulus=-1e8",
+       "youngs_modulus: must be a positive"},
       {"run " + out("missing.toml"), "missing.toml: cannot read"},
       {"run " + c + " --threads 0", "command line"},
       {"run " + c + " --no-such-flag", "command line"},
@@ -83,7 +86,8 @@ TEST(Cli, MissingSpeciesFileNamesTheKey)
 TEST(Cli, ForceAllowsAnUnstableStep)
 {
   // dt = 2e-6 s is above 0.4 t_Rayleigh = 1.37e-6 s: refused, and run with --force.
-  const std::string base = "run " + src("cases/collision.toml") + " --quiet --set time.dt=2e-6 --out " + out("cli_force");
+  const std::string base = "run " + src("cases/collision.toml") +
+                           " --quiet --set time.dt=2e-6 --out " + out("cli_force");
   EXPECT_EQ(run(base).code, 2);
   const Result r = run(base + " --force");
   EXPECT_EQ(r.code, 0) << r.err;
@@ -100,7 +104,8 @@ TEST(Cli, FailedRunLeavesEarlierResultsIntact)
   ASSERT_FALSE(before.str().empty());
   EXPECT_TRUE(std::filesystem::exists(dir + "/result.h5"));
   EXPECT_TRUE(std::filesystem::exists(dir + "/result.xdmf"));
-  EXPECT_EQ(run("run " + src("cases/collision.toml") + " --quiet --set time.dt=-1 --out " + dir).code, 2);
+  EXPECT_EQ(
+      run("run " + src("cases/collision.toml") + " --quiet --set time.dt=-1 --out " + dir).code, 2);
   std::ifstream b(dir + "/summary.json");
   std::stringstream after;
   after << b.rdbuf();

@@ -105,10 +105,10 @@ TEST_F(Collision, ReboundVelocityMatchesReferenceOdeForWallAndSphere)
       const cftest::ImpactSolution ref = cftest::reference_impact(p.m_eff, p.r_eff, p.e_star, e, v);
       const double got = r.summary.number("rebound_velocity");
       const double rel = got / ref.rebound_velocity - 1.0;
-      std::printf("%-8s e_n %.1f: engine rebound %.6e m/s, ODE %.6e m/s, rel. diff %+.3e "
-                  "(engine e %.5f)\n",
-                  target.c_str(), e, got, ref.rebound_velocity, rel,
-                  r.summary.number("restitution"));
+      std::printf(
+          "%-8s e_n %.1f: engine rebound %.6e m/s, ODE %.6e m/s, rel. diff %+.3e "
+          "(engine e %.5f)\n",
+          target.c_str(), e, got, ref.rebound_velocity, rel, r.summary.number("restitution"));
       char key[64];
       std::snprintf(key, sizeof key, "rebound_reldiff_%s_e%.1f", target.c_str(), e);
       ::testing::Test::RecordProperty(key, std::to_string(rel));
@@ -177,16 +177,18 @@ TEST_F(Collision, ElasticContactDurationMatchesHertz)
 TEST_F(Collision, ReleaseFromRestHitsAtFreeFallSpeed)
 {
   const double h = 2e-4;  // m: v = sqrt(2 g h) = 0.0626 m/s
-  const Case c = load_case(std::string(CAKEFLOW_SOURCE_DIR) + "/cases/collision.toml",
-                           {"experiment.impact_velocity=0", "experiment.release_height=2e-4",
-                            "domain.gravity=[0,0,-9.81]", "time.end=0.02", "interaction.restitution=0.5"});
+  const Case c =
+      load_case(std::string(CAKEFLOW_SOURCE_DIR) + "/cases/collision.toml",
+                {"experiment.impact_velocity=0", "experiment.release_height=2e-4",
+                 "domain.gravity=[0,0,-9.81]", "time.end=0.02", "interaction.restitution=0.5"});
   RunOptions o;
   o.out_dir = cftest::out_dir("release");
   o.quiet = true;
   const ExperimentResult r = run_collision(c, o);
   // Velocity Verlet integrates free fall exactly; the speed is sampled at the last step before
   // contact, g dt / v = 4e-6 short of the touch-down speed: 1e-4 relative.
-  EXPECT_NEAR(r.summary.number("impact_velocity"), std::sqrt(2 * 9.81 * h), 1e-4 * std::sqrt(2 * 9.81 * h));
+  EXPECT_NEAR(r.summary.number("impact_velocity"), std::sqrt(2 * 9.81 * h),
+              1e-4 * std::sqrt(2 * 9.81 * h));
   // Gravity acts during the ~20 us contact too (g t_c / v ~ 3e-3 of the rebound): within 1 %.
   EXPECT_NEAR(r.summary.number("restitution"), 0.5, 5e-3);
 }

@@ -20,7 +20,10 @@ using namespace cakeflow;
 
 namespace {
 
-std::string consolidation_case() { return std::string(CAKEFLOW_SOURCE_DIR) + "/cases/consolidation.toml"; }
+std::string consolidation_case()
+{
+  return std::string(CAKEFLOW_SOURCE_DIR) + "/cases/consolidation.toml";
+}
 
 double key(const std::string& json, const std::string& k)
 {
@@ -29,7 +32,10 @@ double key(const std::string& json, const std::string& k)
   return x;
 }
 
-cftest::CliResult cli(const std::string& args) { return cftest::run_cli(args, "consolidation_stderr.txt"); }
+cftest::CliResult cli(const std::string& args)
+{
+  return cftest::run_cli(args, "consolidation_stderr.txt");
+}
 
 }  // namespace
 
@@ -44,8 +50,9 @@ cftest::CliResult cli(const std::string& args) { return cftest::run_cli(args, "c
 // cannot expand: void_fraction_top after <= before + 0.002 (the top particle rising by 0.04 d).
 TEST(Consolidation, SmallBedBalancesForcesAndStaysOnTheFilter)
 {
-  const Case c = load_case(consolidation_case(), {"species.particle.count=800", "domain.size=[2.25e-3,2.25e-3,6e-3]",
-                                                  "insertion.region_max=[2.25e-3,2.25e-3,5.9e-3]"});
+  const Case c = load_case(consolidation_case(),
+                           {"species.particle.count=800", "domain.size=[2.25e-3,2.25e-3,6e-3]",
+                            "insertion.region_max=[2.25e-3,2.25e-3,5.9e-3]"});
   RunOptions o;
   o.quiet = true;
   o.threads = 1;
@@ -58,9 +65,11 @@ TEST(Consolidation, SmallBedBalancesForcesAndStaysOnTheFilter)
   const double fp = key(s, "pressure_force");
   EXPECT_GT(fp, 0.0);
   EXPECT_NEAR(key(s, "fluid_force_on_particles") / fp, 1.0, 0.01) << s;
-  EXPECT_NEAR(key(s, "fluid_force_on_particles_before") / (key(s, "pressure_drop_per_height_before") *
-                                                           key(s, "bed_height_before") * 2.25e-3 * 2.25e-3),
-              1.0, 0.01) << s;
+  EXPECT_NEAR(
+      key(s, "fluid_force_on_particles_before") / (key(s, "pressure_drop_per_height_before") *
+                                                   key(s, "bed_height_before") * 2.25e-3 * 2.25e-3),
+      1.0, 0.01)
+      << s;
   EXPECT_GT(key(s, "pressure_drop_per_height_before"), 0.0);
   EXPECT_GT(key(s, "pressure_drop_per_height_ergun"), 0.0);
   EXPECT_GT(key(s, "bed_height_before"), 0.0);
@@ -78,18 +87,23 @@ TEST(Consolidation, BadInputExitsWithTwo)
   const struct {
     std::string sets, fragment;
   } bad[] = {
-      {"--set fluid.enabled=false", "fluid.enabled: a consolidation case needs fluid.enabled = true"},
+      {"--set fluid.enabled=false",
+       "fluid.enabled: a consolidation case needs fluid.enabled = true"},
       {"--set fluid.inlet_velocity=0", "fluid.inlet_velocity: must be > 0"},
-      {"--set fluid.boundary=sedimentation", "fluid.inlet_velocity: is 0.01 m/s but fluid.boundary"},
+      {"--set fluid.boundary=sedimentation",
+       "fluid.inlet_velocity: is 0.01 m/s but fluid.boundary"},
       {"--set experiment.min_flow_time=0", "experiment.min_flow_time: must be a positive"},
       {"--set experiment.steady_tolerance=-1", "experiment.steady_tolerance: must be a positive"},
       {"--set bed.source=packing", "bed.source: unknown key"},
       {"--set time.fluid_dt=1.5e-6", "time.fluid_dt: must be a whole multiple of time.dt"},
-      {"--set domain.periodic=[true,true,true]", "domain.periodic: z must not be periodic with the fluid phase"},
-      {"--set species.particle.count=100 --set fluid.inlet_velocity=10", "time.fluid_dt: 0.0001 s exceeds the fluid stability limit"},
+      {"--set domain.periodic=[true,true,true]",
+       "domain.periodic: z must not be periodic with the fluid phase"},
+      {"--set species.particle.count=100 --set fluid.inlet_velocity=10",
+       "time.fluid_dt: 0.0001 s exceeds the fluid stability limit"},
   };
   for (const auto& b : bad) {
-    const auto r = cli("run " + c + " --quiet --threads 1 --out " + std::string(CAKEFLOW_TEST_OUT) + "/cons_bad " + b.sets);
+    const auto r = cli("run " + c + " --quiet --threads 1 --out " + std::string(CAKEFLOW_TEST_OUT) +
+                       "/cons_bad " + b.sets);
     EXPECT_EQ(r.code, 2) << b.sets << ": " << r.err;
     EXPECT_NE(r.err.find(b.fragment), std::string::npos) << b.sets << ": " << r.err;
     EXPECT_NE(r.err.find("consolidation.toml"), std::string::npos) << r.err;

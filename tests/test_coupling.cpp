@@ -44,8 +44,8 @@ struct Bed {
       double x = ux(rng), y = ux(rng), z = uz(rng);
       if (i < 20) x = 3e-3 - 0.3 * r;  // straddles the x face
       if (i >= 20 && i < 40) y = 0.2 * r;
-      if (i >= 40 && i < 50) z = 0.5 * r;          // pokes through the bottom plane
-      if (i >= 50 && i < 60) z = 6e-3 - 0.5 * r;   // and the top plane
+      if (i >= 40 && i < 50) z = 0.5 * r;         // pokes through the bottom plane
+      if (i >= 50 && i < 60) z = 6e-3 - 0.5 * r;  // and the top plane
       dem.particles.add(i, sp, x, y, z, r, 2500.0 + 3000.0 * sp);
     }
     g.nx = g.ny = 4;
@@ -88,32 +88,32 @@ Deposit deposit(Bed& s, bool linear = false)
 // Tolerance 1e-14 relative: the two sums differ only in the order of 400 additions.
 TEST(Deposition, ConservesParticleVolumeIncludingPeriodicWrap)
 {
- for (bool linear : {false, true}) {
-  Bed s;
-  const Deposit d = deposit(s, linear);
-  double vp = 0.0, vc = 0.0, m = 0.0, mc = 0.0;
-  const auto& p = s.dem.particles;
-  for (Index i = 0; i < p.size(); ++i) {
-    const double v = 4.0 / 3.0 * kPi * std::pow(p.radius[i], 3);
-    vp += v;
-    m += p.mass[i];
-  }
-  for (Index c = 0; c < s.g.ncell(); ++c) {
-    vc += d.solid[c];
-    mc += d.mass[c];
-  }
-  EXPECT_NEAR(vc / vp, 1.0, 1e-14);
-  EXPECT_NEAR(mc / m, 1.0, 1e-14);
-  // A straddling particle really is split: the cells of the x = 0 and x = L columns both hold parts.
-  double left = 0.0, right = 0.0;
-  for (int k = 0; k < s.g.nz; ++k)
-    for (int j = 0; j < s.g.ny; ++j) {
-      left += d.solid[s.g.cell(0, j, k)];
-      right += d.solid[s.g.cell(3, j, k)];
+  for (bool linear : {false, true}) {
+    Bed s;
+    const Deposit d = deposit(s, linear);
+    double vp = 0.0, vc = 0.0, m = 0.0, mc = 0.0;
+    const auto& p = s.dem.particles;
+    for (Index i = 0; i < p.size(); ++i) {
+      const double v = 4.0 / 3.0 * kPi * std::pow(p.radius[i], 3);
+      vp += v;
+      m += p.mass[i];
     }
-  EXPECT_GT(left, 0.0);
-  EXPECT_GT(right, 0.0);
- }
+    for (Index c = 0; c < s.g.ncell(); ++c) {
+      vc += d.solid[c];
+      mc += d.mass[c];
+    }
+    EXPECT_NEAR(vc / vp, 1.0, 1e-14);
+    EXPECT_NEAR(mc / m, 1.0, 1e-14);
+    // A straddling particle really is split: the cells of the x = 0 and x = L columns both hold parts.
+    double left = 0.0, right = 0.0;
+    for (int k = 0; k < s.g.nz; ++k)
+      for (int j = 0; j < s.g.ny; ++j) {
+        left += d.solid[s.g.cell(0, j, k)];
+        right += d.solid[s.g.cell(3, j, k)];
+      }
+    EXPECT_GT(left, 0.0);
+    EXPECT_GT(right, 0.0);
+  }
 }
 
 // The coloured scatter visits every particle exactly once and puts each point where an independent
@@ -144,19 +144,31 @@ TEST(Deposition, ColouredScatterMatchesSerialSumOnAwkwardGrids)
     kernels::counting_sort(cell.data(), np, nc, start.data(), order.data());
     std::vector<double> expect(nc, 0.0);
     const double diag = 1.0 / std::sqrt(3.0);
-    const double dirs[14][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1},
-                                {diag, diag, diag}, {-diag, diag, diag}, {diag, -diag, diag},
-                                {-diag, -diag, diag}, {diag, diag, -diag}, {-diag, diag, -diag},
-                                {diag, -diag, -diag}, {-diag, -diag, -diag}};
+    const double dirs[14][3] = {{1, 0, 0},
+                                {-1, 0, 0},
+                                {0, 1, 0},
+                                {0, -1, 0},
+                                {0, 0, 1},
+                                {0, 0, -1},
+                                {diag, diag, diag},
+                                {-diag, diag, diag},
+                                {diag, -diag, diag},
+                                {-diag, -diag, diag},
+                                {diag, diag, -diag},
+                                {-diag, diag, -diag},
+                                {diag, -diag, -diag},
+                                {-diag, -diag, -diag}};
     for (Index i = 0; i < np; ++i) {
       const double r = p.radius[i], v = 4.0 / 3.0 * kPi * r * r * r / 29.0;
       auto put = [&](double x, double y, double z) {
-        expect[s.g.cell(wrap(int(std::floor(x / s.g.h[0])), n[0]), wrap(int(std::floor(y / s.g.h[1])), n[1]),
+        expect[s.g.cell(wrap(int(std::floor(x / s.g.h[0])), n[0]),
+                        wrap(int(std::floor(y / s.g.h[1])), n[1]),
                         std::clamp(int(std::floor(z / s.g.h[2])), 0, n[2] - 1))] += v;
       };
       put(p.x[i], p.y[i], p.z[i]);
       for (double rad : {0.62761 * r, 0.90853 * r})
-        for (const auto& d : dirs) put(p.x[i] + rad * d[0], p.y[i] + rad * d[1], p.z[i] + rad * d[2]);
+        for (const auto& d : dirs)
+          put(p.x[i] + rad * d[0], p.y[i] + rad * d[1], p.z[i] + rad * d[2]);
     }
     std::vector<double> got[2];
     for (int t = 0; t < 2; ++t) {
@@ -232,7 +244,8 @@ TEST(DragLaws, BeetstraReducesToMonodisperseForOneSize)
 {
   const double mu = 1e-3, rho = 1000.0;
   for (double eps : {0.4, 0.7, 0.95})
-    EXPECT_EQ(drag::beetstra(eps, 2e-4, 2e-4, mu, rho, 0.01), drag::beetstra_mono(eps, 2e-4, mu, rho, 0.01));
+    EXPECT_EQ(drag::beetstra(eps, 2e-4, 2e-4, mu, rho, 0.01),
+              drag::beetstra_mono(eps, 2e-4, mu, rho, 0.01));
   // Same <d> (so the same F), particle twice the mean: k scales as poly / d^2.
   const double k1 = drag::beetstra(0.5, 1e-4, 1e-4, mu, rho, 0.01);
   const double k2 = drag::beetstra(0.5, 2e-4, 1e-4, mu, rho, 0.01);
@@ -297,7 +310,8 @@ TEST(Coupling, SettlingIsBitwiseIdenticalForOneAndTwoThreads)
   std::vector<std::string> out;
   for (int threads : {1, 2}) {
     omp_set_num_threads(threads);
-    const Case c = load_case(std::string(CAKEFLOW_SOURCE_DIR) + "/cases/settling.toml", {"time.end=0.01"});
+    const Case c =
+        load_case(std::string(CAKEFLOW_SOURCE_DIR) + "/cases/settling.toml", {"time.end=0.01"});
     RunOptions o;
     o.quiet = true;
     o.out_dir = std::string(CAKEFLOW_TEST_OUT) + "/coupling_threads_" + std::to_string(threads);

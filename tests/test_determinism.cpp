@@ -16,9 +16,12 @@ TEST(Determinism, PackingIsBitwiseIdenticalForOneAndTwoThreads)
 {
   // A short pour of 800 spheres: 40 ms, long enough for a dense bottom layer with many sliding
   // and rolling contacts, neighbour rebuilds and re-sorts. Tolerance: none, bit-for-bit.
-  const std::vector<std::string> sets = {"species.particle.count=800", "domain.size=[2e-3,2e-3,6e-3]",
-                                         "time.end=0.04", "insertion.region_max=[2e-3,2e-3,5.9e-3]",
-                                         "output.snapshot_interval=0.02", "experiment.min_time=1.0"};
+  const std::vector<std::string> sets = {"species.particle.count=800",
+                                         "domain.size=[2e-3,2e-3,6e-3]",
+                                         "time.end=0.04",
+                                         "insertion.region_max=[2e-3,2e-3,5.9e-3]",
+                                         "output.snapshot_interval=0.02",
+                                         "experiment.min_time=1.0"};
   const Case c = load_case(std::string(CAKEFLOW_SOURCE_DIR) + "/cases/packing.toml", sets);
   std::vector<ParticleSoA> finals;
   for (int threads : {1, 2}) {
@@ -57,9 +60,12 @@ TEST(Restart, ResumesFromTheCheckpointWhereTheRunStopped)
   // only the remaining steps and ends at time.end.
   const std::string dir = std::string(CAKEFLOW_TEST_OUT) + "/restart";
   const std::string pack = std::string(CAKEFLOW_SOURCE_DIR) + "/cases/packing.toml";
-  std::vector<std::string> sets = {"species.particle.count=500", "domain.size=[2e-3,2e-3,6e-3]",
-                                   "insertion.region_max=[2e-3,2e-3,5.9e-3]", "time.end=0.02",
-                                   "output.snapshot_interval=0.01", "experiment.min_time=1.0"};
+  std::vector<std::string> sets = {"species.particle.count=500",
+                                   "domain.size=[2e-3,2e-3,6e-3]",
+                                   "insertion.region_max=[2e-3,2e-3,5.9e-3]",
+                                   "time.end=0.02",
+                                   "output.snapshot_interval=0.01",
+                                   "experiment.min_time=1.0"};
   RunOptions o;
   o.quiet = true;
   o.out_dir = dir + "/first";

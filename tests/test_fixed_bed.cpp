@@ -19,7 +19,8 @@ namespace {
 
 std::string fixed_bed_case() { return std::string(CAKEFLOW_SOURCE_DIR) + "/cases/fixed_bed.toml"; }
 
-double run_key(const std::vector<std::string>& sets, const std::string& name, const std::string& key)
+double run_key(const std::vector<std::string>& sets, const std::string& name,
+               const std::string& key)
 {
   const Case c = load_case(fixed_bed_case(), sets);
   RunOptions o;
@@ -31,7 +32,10 @@ double run_key(const std::vector<std::string>& sets, const std::string& name, co
   return std::stod(text.substr(at + key.size() + 4));
 }
 
-cftest::CliResult cli(const std::string& args) { return cftest::run_cli(args, "fixed_bed_stderr.txt"); }
+cftest::CliResult cli(const std::string& args)
+{
+  return cftest::run_cli(args, "fixed_bed_stderr.txt");
+}
 
 }  // namespace
 
@@ -40,9 +44,9 @@ cftest::CliResult cli(const std::string& args) { return cftest::run_cli(args, "f
 // momentum balance is exact, so only the steady-state tolerance (1e-8) is left.
 TEST(FixedBed, ErgunDragReproducesEquation41)
 {
-  const double dp = run_key({"drag.model=ergun", "drag.viscous_coefficient=182",
-                             "drag.inertial_coefficient=1.92"},
-                            "fixed_bed_ergun", "pressure_drop_per_height");
+  const double dp = run_key(
+      {"drag.model=ergun", "drag.viscous_coefficient=182", "drag.inertial_coefficient=1.92"},
+      "fixed_bed_ergun", "pressure_drop_per_height");
   EXPECT_NEAR(dp / 17498.0, 1.0, 0.005) << dp;
 }
 
@@ -75,9 +79,11 @@ TEST(FixedBed, BadFluidInputExitsWithTwo)
       {"--set domain.cell_size=7e-4", "domain.cell_size: 0.0007 m does not divide"},
       {"--set fluid.viscosity=0", "fluid.viscosity: must be a positive"},
       {"--set fluid.density=-789", "fluid.density: must be a positive"},
-      {"--set fluid.boundary=sedimentation", "fluid.inlet_velocity: is 0.001 m/s but fluid.boundary"},
+      {"--set fluid.boundary=sedimentation",
+       "fluid.inlet_velocity: is 0.001 m/s but fluid.boundary"},
       {"--set fluid.inlet_velocity=0", "fluid.inlet_velocity: must be > 0"},
-      {"--set domain.periodic=[false,true,false]", "domain.periodic: the fluid phase needs periodic x and y"},
+      {"--set domain.periodic=[false,true,false]",
+       "domain.periodic: the fluid phase needs periodic x and y"},
       {"--set fluid.enabled=false", "fluid.enabled: a fixed_bed case needs"},
       {"--set bed.void_fraction=1.5", "bed.void_fraction: must lie in"},
       {"--set bed.height=1", "bed.height: exceeds the domain height"},
@@ -86,7 +92,8 @@ TEST(FixedBed, BadFluidInputExitsWithTwo)
       {"--set fluid.preconditioner=ilu", "fluid.preconditioner"},
   };
   for (const auto& b : bad) {
-    const auto r = cli("run " + c + " --quiet --out " + std::string(CAKEFLOW_TEST_OUT) + "/fb_bad " + b.sets);
+    const auto r =
+        cli("run " + c + " --quiet --out " + std::string(CAKEFLOW_TEST_OUT) + "/fb_bad " + b.sets);
     EXPECT_EQ(r.code, 2) << b.sets << ": " << r.err;
     EXPECT_NE(r.err.find(b.fragment), std::string::npos) << b.sets << ": " << r.err;
     EXPECT_NE(r.err.find("fixed_bed.toml"), std::string::npos) << r.err;
@@ -99,8 +106,9 @@ TEST(FixedBed, NonConvergingPressureSolveStopsWithHistory)
 {
   const std::string dir = std::string(CAKEFLOW_TEST_OUT) + "/fb_cg_fail";
   std::filesystem::remove_all(dir);
-  const auto r = cli("run " + fixed_bed_case() + " --quiet --out " + dir +
-                    " --set fluid.preconditioner=jacobi --set fluid.cg_max_iterations=2 --set fluid.cg_tolerance=1e-14");
+  const auto r = cli(
+      "run " + fixed_bed_case() + " --quiet --out " + dir +
+      " --set fluid.preconditioner=jacobi --set fluid.cg_max_iterations=2 --set fluid.cg_tolerance=1e-14");
   EXPECT_EQ(r.code, 1) << r.err;
   EXPECT_NE(r.err.find("did not converge"), std::string::npos) << r.err;
   std::ifstream h(dir + "/cg_residual_history.txt");

@@ -70,7 +70,8 @@ TEST(FluidFlows, PlanePoiseuilleMatchesTheParabola)
         for (int i = 0; i < 4; ++i)
           worst = std::max(worst, std::fabs(fs.u[fs.grid.cell(i, j, k)] - exact) / umax);
     }
-    std::printf("Poiseuille eps %.1f: largest error %.4f %% of the centre-line speed\n", e, 100 * worst);
+    std::printf("Poiseuille eps %.1f: largest error %.4f %% of the centre-line speed\n", e,
+                100 * worst);
     EXPECT_LT(worst, 0.01) << "eps " << e;
     EXPECT_LT(fs.max_speed(), 1.02 * umax);
   }

@@ -166,43 +166,43 @@ TEST(Projection, RemovesTheDivergenceToTenDigits)
     for (auto [bottom, top] : {std::pair{ZBoundary::Wall, ZBoundary::Outlet},
                                std::pair{ZBoundary::Outlet, ZBoundary::Inlet},
                                std::pair{ZBoundary::Periodic, ZBoundary::Periodic}}) {
-     for (int dims : {0, 1}) {
-      // 8 x 8 x 16 halves down to 64 cells; 10 x 10 x 30 coarsens by 2, then 5 and 3 with Jacobi
-      // smoothing on the odd periodic levels.
-      const FluidGrid g = dims == 0 ? make_grid(8, 8, 16, bottom, top, 7.5e-4)
-                                    : make_grid(10, 10, 30, bottom, top, 7.5e-4);
-      CgOptions o;
-      o.precond = pc;
-      o.tolerance = 1e-11;
-      FluidProps pr;
-      pr.rho = 789.0;
-      pr.mu = 1.1e-3;
-      pr.g[2] = -9.81;
-      pr.inlet_velocity = 1e-3;
-      FluidSolver fs(g, pr, o);
-      random_bed(rng, g.ncell(), fs.eps, fs.beta);
-      fs.eps_old = fs.eps;
-      std::uniform_real_distribution<double> de(-0.01, 0.01), uv(-0.01, 0.01);
-      // The bed moved during the step; in a closed (periodic) box the total particle volume is
-      // conserved, so the change has zero sum there.
-      double mean = 0.0;
-      std::vector<double> change(g.ncell());
-      for (double& e : change) mean += (e = de(rng));
-      mean /= static_cast<double>(g.ncell());
-      for (Index c = 0; c < g.ncell(); ++c)
-        fs.eps_old[c] += change[c] - (bottom == ZBoundary::Periodic ? mean : 0.0);
-      for (auto* a : {&fs.u, &fs.v, &fs.w})
-        for (double& x : *a) x = uv(rng);
-      const double dt = 5e-5;
-      const CgStats& st = fs.step(dt);
-      EXPECT_TRUE(st.converged);
-      const double after = fs.continuity_norm(dt);
-      std::printf("projection pc %d bottom %d: divergence after/before %.2e (%d iterations)\n",
-                  int(pc), int(bottom), after / fs.last_predictor_divergence(), st.iterations);
-      EXPECT_LT(after, 1e-10 * fs.last_predictor_divergence())
-          << "preconditioner " << int(pc) << " bottom " << int(bottom) << " iterations "
-          << st.iterations;
-     }
+      for (int dims : {0, 1}) {
+        // 8 x 8 x 16 halves down to 64 cells; 10 x 10 x 30 coarsens by 2, then 5 and 3 with Jacobi
+        // smoothing on the odd periodic levels.
+        const FluidGrid g = dims == 0 ? make_grid(8, 8, 16, bottom, top, 7.5e-4)
+                                      : make_grid(10, 10, 30, bottom, top, 7.5e-4);
+        CgOptions o;
+        o.precond = pc;
+        o.tolerance = 1e-11;
+        FluidProps pr;
+        pr.rho = 789.0;
+        pr.mu = 1.1e-3;
+        pr.g[2] = -9.81;
+        pr.inlet_velocity = 1e-3;
+        FluidSolver fs(g, pr, o);
+        random_bed(rng, g.ncell(), fs.eps, fs.beta);
+        fs.eps_old = fs.eps;
+        std::uniform_real_distribution<double> de(-0.01, 0.01), uv(-0.01, 0.01);
+        // The bed moved during the step; in a closed (periodic) box the total particle volume is
+        // conserved, so the change has zero sum there.
+        double mean = 0.0;
+        std::vector<double> change(g.ncell());
+        for (double& e : change) mean += (e = de(rng));
+        mean /= static_cast<double>(g.ncell());
+        for (Index c = 0; c < g.ncell(); ++c)
+          fs.eps_old[c] += change[c] - (bottom == ZBoundary::Periodic ? mean : 0.0);
+        for (auto* a : {&fs.u, &fs.v, &fs.w})
+          for (double& x : *a) x = uv(rng);
+        const double dt = 5e-5;
+        const CgStats& st = fs.step(dt);
+        EXPECT_TRUE(st.converged);
+        const double after = fs.continuity_norm(dt);
+        std::printf("projection pc %d bottom %d: divergence after/before %.2e (%d iterations)\n",
+                    int(pc), int(bottom), after / fs.last_predictor_divergence(), st.iterations);
+        EXPECT_LT(after, 1e-10 * fs.last_predictor_divergence())
+            << "preconditioner " << int(pc) << " bottom " << int(bottom) << " iterations "
+            << st.iterations;
+      }
     }
   }
 }

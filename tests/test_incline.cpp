@@ -34,8 +34,8 @@ struct Sphere {
   double mass = 0.0;
 };
 
-void make_sphere_on_wall(Sphere& s, double theta, double e_n, double mu_s, double mu_r,
-                         double vx0, double wy0)
+void make_sphere_on_wall(Sphere& s, double theta, double e_n, double mu_s, double mu_r, double vx0,
+                         double wy0)
 {
   DemSystem& dem = s.dem;
   cftest::set_box(dem, 2e-3, 2e-3, 2e-3, 1, 1, 0);  // periodic in x and y: it can roll freely
@@ -114,9 +114,10 @@ TEST_F(Incline, RollsWithoutSlippingBelowCriticalAngle)
         max_slip = std::max(max_slip, std::fabs(tr.slip[k]) / std::fabs(tr.vx[k]));
         max_gap = std::max(max_gap, tr.gap[k]);
       }
-    std::printf("tan th %.2f mu_s %.2f mu_r %.3f: a = %.5f m/s^2, predicted 5/7 g (sin - mu_r cos) "
-                "= %.5f, ratio %.5f; max |v - R w|/v = %.2e\n",
-                ic.tan_theta, ic.mu_s, ic.mu_r, f.slope, a_pred, f.slope / a_pred, max_slip);
+    std::printf(
+        "tan th %.2f mu_s %.2f mu_r %.3f: a = %.5f m/s^2, predicted 5/7 g (sin - mu_r cos) "
+        "= %.5f, ratio %.5f; max |v - R w|/v = %.2e\n",
+        ic.tan_theta, ic.mu_s, ic.mu_r, f.slope, a_pred, f.slope / a_pred, max_slip);
     char key[64];
     std::snprintf(key, sizeof key, "rolling_ratio_tan%.2f_mur%.3f", ic.tan_theta, ic.mu_r);
     RecordProperty(key, std::to_string(f.slope / a_pred));
@@ -134,8 +135,8 @@ TEST_F(Incline, RollsWithoutSlippingBelowCriticalAngle)
 // d(v - R w)/dt = g (sin - mu_s cos) - 5/2 g cos (mu_s - mu_r).
 TEST_F(Incline, SlipsAboveCriticalAngle)
 {
-  for (const InclineCase ic : {InclineCase{1.5, 0.3, 0.0}, InclineCase{1.5, 0.3, 0.002},
-                               InclineCase{2.0, 0.3, 0.002}}) {
+  for (const InclineCase ic :
+       {InclineCase{1.5, 0.3, 0.0}, InclineCase{1.5, 0.3, 0.002}, InclineCase{2.0, 0.3, 0.002}}) {
     const double th = std::atan(ic.tan_theta);
     Sphere s;
     make_sphere_on_wall(s, th, 0.5, ic.mu_s, ic.mu_r, 0.0, 0.0);
@@ -144,10 +145,10 @@ TEST_F(Incline, SlipsAboveCriticalAngle)
     const cftest::LineFit fs = fit_window(tr.t, tr.slip, 2e-3, 10e-3);
     const double a_pred = kG * (std::sin(th) - ic.mu_s * std::cos(th));
     const double slip_pred = a_pred - 2.5 * kG * std::cos(th) * (ic.mu_s - ic.mu_r);
-    std::printf("tan th %.2f mu_s %.2f mu_r %.3f: a = %.5f m/s^2, predicted g (sin - mu_s cos) = "
-                "%.5f, ratio %.5f; slip rate %.5f vs %.5f\n",
-                ic.tan_theta, ic.mu_s, ic.mu_r, f.slope, a_pred, f.slope / a_pred, fs.slope,
-                slip_pred);
+    std::printf(
+        "tan th %.2f mu_s %.2f mu_r %.3f: a = %.5f m/s^2, predicted g (sin - mu_s cos) = "
+        "%.5f, ratio %.5f; slip rate %.5f vs %.5f\n",
+        ic.tan_theta, ic.mu_s, ic.mu_r, f.slope, a_pred, f.slope / a_pred, fs.slope, slip_pred);
     char key[64];
     std::snprintf(key, sizeof key, "slipping_ratio_tan%.2f_mur%.3f", ic.tan_theta, ic.mu_r);
     RecordProperty(key, std::to_string(f.slope / a_pred));
@@ -187,10 +188,11 @@ TEST_F(Incline, RollingResistanceDeceleratesAtConstantRate)
   double v_after = 0.0;
   for (std::size_t k = 0; k < tr.t.size(); ++k)
     if (tr.t[k] > t_stop + 2e-3) v_after = std::max(v_after, std::fabs(tr.vx[k]));
-  std::printf("rolling resistance mu_r %.3f: a = %.5f m/s^2, predicted -5/7 mu_r g = %.5f, ratio "
-              "%.5f; stop at %.5f s (predicted %.5f s); max |v - R w|/v = %.2e; |v| after stop "
-              "<= %.2e m/s\n",
-              mu_r, f.slope, a_pred, f.slope / a_pred, t_stop, t_stop_pred, max_slip, v_after);
+  std::printf(
+      "rolling resistance mu_r %.3f: a = %.5f m/s^2, predicted -5/7 mu_r g = %.5f, ratio "
+      "%.5f; stop at %.5f s (predicted %.5f s); max |v - R w|/v = %.2e; |v| after stop "
+      "<= %.2e m/s\n",
+      mu_r, f.slope, a_pred, f.slope / a_pred, t_stop, t_stop_pred, max_slip, v_after);
   RecordProperty("rolling_resistance_ratio", std::to_string(f.slope / a_pred));
   // The constant-torque model gives a constant deceleration: 1 % required.
   EXPECT_NEAR(f.slope / a_pred, 1.0, 1e-2);

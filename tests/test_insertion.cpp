@@ -64,7 +64,9 @@ TEST(Insertion, NoOverlapsIncludingPeriodicImagesAndInsideWalls)
   setup_dem(c, dem);
   insert_particles(c, dem.box, dem.particles);
   const ParticleSoA& p = dem.particles;
-  auto img = [&](double d, int a) { return d - c.domain.size[a] * std::nearbyint(d / c.domain.size[a]); };
+  auto img = [&](double d, int a) {
+    return d - c.domain.size[a] * std::nearbyint(d / c.domain.size[a]);
+  };
   long pairs = 0;
   for (Index i = 0; i < p.size(); ++i) {
     EXPECT_GE(p.z[i] - p.radius[i], 0.0);  // inside the bottom and top walls

@@ -30,30 +30,47 @@ JsonObject inner()
 TEST(Json, LayoutOfTheHandWrittenDumperIsKept)
 {
   JsonObject top;
-  top.set("case", "/a/b.toml").set("l", 12345678901234L).set("d", 2.0 / 3.0).set("nan", NAN).set("inf", -INFINITY);
-  top.set("t", true).set("vl", std::vector<long>{1, -2}).set("vs", std::vector<std::string>{"a", "b"});
+  top.set("case", "/a/b.toml")
+      .set("l", 12345678901234L)
+      .set("d", 2.0 / 3.0)
+      .set("nan", NAN)
+      .set("inf", -INFINITY);
+  top.set("t", true)
+      .set("vl", std::vector<long>{1, -2})
+      .set("vs", std::vector<std::string>{"a", "b"});
   const std::vector<JsonObject> list{inner(), JsonObject().set("empty", JsonObject())};
-  top.set("inner", inner()).set("list", list).set("elist", std::vector<JsonObject>{}).set("ev", std::vector<double>{});
+  top.set("inner", inner())
+      .set("list", list)
+      .set("elist", std::vector<JsonObject>{})
+      .set("ev", std::vector<double>{});
   top.merge(JsonObject().set("d", 5.5).set("new", 1));
   top.set("nested", JsonObject().set("list", list).set("o", inner()));
   top.set("case", "replaced");
-  const std::string in = R"({"x": 0.10000000000000001, "n": 3, "b": false, "s": "q\"\\\n\t\u0001z", "v": [1, null, -0, 1e-300, null]})";
-  const std::string want = "{\n"
-                           "  \"case\": \"replaced\",\n"
-                           "  \"l\": 12345678901234,\n"
-                           "  \"d\": 5.5,\n"
-                           "  \"nan\": null,\n"
-                           "  \"inf\": null,\n"
-                           "  \"t\": true,\n"
-                           "  \"vl\": [1, -2],\n"
-                           "  \"vs\": [\"a\", \"b\"],\n"
-                           "  \"inner\": " + in + ",\n"
-                           "  \"list\": [\n    " + in + ",\n    {\"empty\": {}}\n  ],\n"
-                           "  \"elist\": [],\n"
-                           "  \"ev\": [],\n"
-                           "  \"new\": 1,\n"
-                           "  \"nested\": {\"list\": [\n    " + in + ",\n    {\"empty\": {}}\n  ], \"o\": " + in + "}\n"
-                           "}\n";
+  const std::string in =
+      R"({"x": 0.10000000000000001, "n": 3, "b": false, "s": "q\"\\\n\t\u0001z", "v": [1, null, -0, 1e-300, null]})";
+  const std::string want =
+      "{\n"
+      "  \"case\": \"replaced\",\n"
+      "  \"l\": 12345678901234,\n"
+      "  \"d\": 5.5,\n"
+      "  \"nan\": null,\n"
+      "  \"inf\": null,\n"
+      "  \"t\": true,\n"
+      "  \"vl\": [1, -2],\n"
+      "  \"vs\": [\"a\", \"b\"],\n"
+      "  \"inner\": " +
+      in +
+      ",\n"
+      "  \"list\": [\n    " +
+      in +
+      ",\n    {\"empty\": {}}\n  ],\n"
+      "  \"elist\": [],\n"
+      "  \"ev\": [],\n"
+      "  \"new\": 1,\n"
+      "  \"nested\": {\"list\": [\n    " +
+      in + ",\n    {\"empty\": {}}\n  ], \"o\": " + in +
+      "}\n"
+      "}\n";
   EXPECT_EQ(top.dump(), want);
   EXPECT_EQ(inner().dump(0), in);
   EXPECT_EQ(JsonObject().dump(), "{\n}\n");
@@ -62,7 +79,12 @@ TEST(Json, LayoutOfTheHandWrittenDumperIsKept)
 TEST(Json, NumberReadsBackWhatWasSet)
 {
   JsonObject o;
-  o.set("d", 2.0 / 3.0).set("l", 7L).set("nan", NAN).set("inf", INFINITY).set("t", true).set("s", "1");
+  o.set("d", 2.0 / 3.0)
+      .set("l", 7L)
+      .set("nan", NAN)
+      .set("inf", INFINITY)
+      .set("t", true)
+      .set("s", "1");
   EXPECT_EQ(o.number("d"), 2.0 / 3.0);
   EXPECT_EQ(o.number("l"), 7.0);
   EXPECT_TRUE(std::isnan(o.number("nan")));
@@ -77,11 +99,13 @@ TEST(Json, NumberReadsBackWhatWasSet)
 // Every double survives the text exactly (the calibrate loop reads its children's summaries back).
 TEST(Json, DoublesRoundTripThroughTheText)
 {
-  const std::vector<double> v{0.1, 1.0 / 3.0, 6.02214076e23, 5e-324, -1.7976931348623157e308, 123456789.123456789};
+  const std::vector<double> v{
+      0.1, 1.0 / 3.0, 6.02214076e23, 5e-324, -1.7976931348623157e308, 123456789.123456789};
   JsonObject o;
   for (std::size_t i = 0; i < v.size(); ++i) o.set("k" + std::to_string(i), v[i]);
   const cakeflow::Json back = cakeflow::Json::parse(o.dump());
-  for (std::size_t i = 0; i < v.size(); ++i) EXPECT_EQ(back.at("k" + std::to_string(i)).get<double>(), v[i]);
+  for (std::size_t i = 0; i < v.size(); ++i)
+    EXPECT_EQ(back.at("k" + std::to_string(i)).get<double>(), v[i]);
 }
 
 // calibrate reads its children's summary.json back: every number exactly as strtod reads its text

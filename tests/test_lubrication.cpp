@@ -24,9 +24,9 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 
 // Zirconia in ethanol, the reference's lubrication validation (sec. 4.3.2): d = 250 um.
-constexpr double kR = 125e-6;     // m
-constexpr double kRho = 6060.0;   // kg/m^3 (sec. 3.2.2)
-constexpr double kMu = 1.2e-3;    // Pa s (ethanol)
+constexpr double kR = 125e-6;    // m
+constexpr double kRho = 6060.0;  // kg/m^3 (sec. 3.2.2)
+constexpr double kMu = 1.2e-3;   // Pa s (ethanol)
 
 double sphere_mass(double r, double rho) { return rho * 4.0 / 3.0 * kPi * r * r * r; }
 
@@ -90,8 +90,7 @@ TEST(Lubrication, ClassicalReynoldsWithoutAmplification)
     const double rh = 0.5 * kR;
     expect_rel(lub::sphere_sphere(kR, kR, h, v, p), 6.0 * kPi * kMu * rh * rh * v / h, 1e-13);
     const double r3 = 3.0 * kR * kR / (4.0 * kR);  // R * 3R / (R + 3R)
-    expect_rel(lub::sphere_sphere(kR, 3.0 * kR, h, v, p), 6.0 * kPi * kMu * r3 * r3 * v / h,
-               1e-13);
+    expect_rel(lub::sphere_sphere(kR, 3.0 * kR, h, v, p), 6.0 * kPi * kMu * r3 * r3 * v / h, 1e-13);
   }
 }
 
@@ -187,10 +186,8 @@ TEST(Lubrication, WallIsSphereOfInfiniteRadius)
       const double h = x * kR;
       const double wall = lub::sphere_wall(kR, h, v, p);
       const double big = lub::sphere_sphere(kR, 1e12 * kR, h, v, p);
-      if (wall == 0.0)
-        EXPECT_EQ(big, 0.0) << "x = " << x;
-      else
-        expect_rel(big, wall, 1e-10);
+      if (wall == 0.0) EXPECT_EQ(big, 0.0) << "x = " << x;
+      else expect_rel(big, wall, 1e-10);
     }
   }
 }
@@ -324,9 +321,7 @@ struct State {
 // One classical RK4 step of dh/dt = -v, m dv/dt = -F(h, v) with F = sphere_wall(...).
 State rk4_step(const State& s, double dt, double m, const cakeflow::LubricationParams& p)
 {
-  auto deriv = [&](const State& q) {
-    return State{-q.v, -lub::sphere_wall(kR, q.h, q.v, p) / m};
-  };
+  auto deriv = [&](const State& q) { return State{-q.v, -lub::sphere_wall(kR, q.h, q.v, p) / m}; };
   const State k1 = deriv(s);
   const State k2 = deriv({s.h + 0.5 * dt * k1.h, s.v + 0.5 * dt * k1.v});
   const State k3 = deriv({s.h + 0.5 * dt * k2.h, s.v + 0.5 * dt * k2.v});

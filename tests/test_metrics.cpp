@@ -28,7 +28,8 @@ TEST(Metrics, SimpleCubicLatticeHasAnalyticVoidFraction)
   Id id = 0;
   for (int k = 0; k < nz; ++k)
     for (int j = 0; j < nx; ++j)
-      for (int i = 0; i < nx; ++i) p.add(id++, 0, (i + 0.5) * d, (j + 0.5) * d, (k + 0.5) * d, r, 1.0);
+      for (int i = 0; i < nx; ++i)
+        p.add(id++, 0, (i + 0.5) * d, (j + 0.5) * d, (k + 0.5) * d, r, 1.0);
   Box box;
   for (int a = 0; a < 3; ++a) {
     box.len[a] = a < 2 ? nx * d : 1.0;
@@ -43,8 +44,10 @@ TEST(Metrics, SimpleCubicLatticeHasAnalyticVoidFraction)
   double vs = 0.0;
   for (Index i = 0; i < p.size(); ++i) vs += sphere_slab_volume(p.z[i], r, 3 * d, 16.5 * d);
   EXPECT_NEAR(m.void_fraction_bulk, 1.0 - vs / (nx * nx * d * d * 13.5 * d), 1e-12);
-  EXPECT_NEAR(m.void_fraction_bulk, 1.0 - M_PI / 6.0, 1e-12);  // whole and half layers: exactly pi/6
-  EXPECT_NEAR(m.void_fraction_top, 1.0 - p.size() * M_PI / 6 * d * d * d / (nx * nx * d * d * m.bed_height), 1e-12);
+  EXPECT_NEAR(m.void_fraction_bulk, 1.0 - M_PI / 6.0,
+              1e-12);  // whole and half layers: exactly pi/6
+  EXPECT_NEAR(m.void_fraction_top,
+              1.0 - p.size() * M_PI / 6 * d * d * d / (nx * nx * d * d * m.bed_height), 1e-12);
   EXPECT_DOUBLE_EQ(m.coordination_mean, 6.0);
   ASSERT_EQ(m.coordination_histogram.size(), 7u);
   EXPECT_EQ(m.coordination_histogram[6], p.size());

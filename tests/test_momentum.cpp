@@ -116,11 +116,14 @@ std::set<std::pair<Id, Id>> contact_pairs(const DemSystem& dem)
   std::set<std::pair<Id, Id>> out;
   const ParticleSoA& p = dem.particles;
   const NeighborView nl = dem.neighbors();
-  auto img = [&](double d, int a) { return d - dem.box.len[a] * std::nearbyint(d / dem.box.len[a]); };
+  auto img = [&](double d, int a) {
+    return d - dem.box.len[a] * std::nearbyint(d / dem.box.len[a]);
+  };
   for (Index i = 0; i < p.size(); ++i)
     for (Index k = nl.offset[i]; k < nl.offset[i + 1]; ++k) {
       const Index j = nl.j[k];
-      const double dx = img(p.x[i] - p.x[j], 0), dy = img(p.y[i] - p.y[j], 1), dz = img(p.z[i] - p.z[j], 2);
+      const double dx = img(p.x[i] - p.x[j], 0), dy = img(p.y[i] - p.y[j], 1),
+                   dz = img(p.z[i] - p.z[j], 2);
       const double rs = p.radius[i] + p.radius[j];
       if (dx * dx + dy * dy + dz * dz < rs * rs) out.emplace(p.id[i], p.id[j]);
     }
@@ -130,8 +133,8 @@ std::set<std::pair<Id, Id>> contact_pairs(const DemSystem& dem)
 struct RunResult {
   Momentum start, end;
   double ke_start = 0.0, ke_end = 0.0;
-  long collisions = 0;     // distinct particle-particle contacts that began during the run
-  long max_active = 0;     // most particle-particle contacts at one time
+  long collisions = 0;  // distinct particle-particle contacts that began during the run
+  long max_active = 0;  // most particle-particle contacts at one time
   long builds = 0;
   double seconds = 0.0;
   bool overflow = false;
@@ -158,9 +161,9 @@ RunResult run_gas(int threads, Index block = 0, double margin = 0.0, long steps 
       const auto id = static_cast<std::size_t>(dem.particles.id[i]);
       const double m = dem.particles.mass[i];
       fl[0][id] = 0.05 * std::sin(1e3 * dem.particles.z[i]);  // u_x [m/s]
-      fl[2][id] = -0.02;                                       // u_z
-      fl[3][id] = 2e-7 * m / 3e-4;                             // f_x [N]
-      fl[6][id] = m / 5e-3;                                    // beta: response time 5 ms [kg/s]
+      fl[2][id] = -0.02;                                      // u_z
+      fl[3][id] = 2e-7 * m / 3e-4;                            // f_x [N]
+      fl[6][id] = m / 5e-3;                                   // beta: response time 5 ms [kg/s]
     }
     dem.fluid_forces.ux = fl[0].data();
     dem.fluid_forces.uy = fl[1].data();
@@ -196,7 +199,8 @@ RunResult run_gas(int threads, Index block = 0, double margin = 0.0, long steps 
   r.state.assign(static_cast<std::size_t>(9 * kN), 0.0);
   for (Index k = 0; k < p.size(); ++k) {
     const std::size_t i = static_cast<std::size_t>(p.id[k]);
-    const double v[9] = {p.x[k], p.y[k], p.z[k], p.vx[k], p.vy[k], p.vz[k], p.wx[k], p.wy[k], p.wz[k]};
+    const double v[9] = {p.x[k],  p.y[k],  p.z[k],  p.vx[k], p.vy[k],
+                         p.vz[k], p.wx[k], p.wy[k], p.wz[k]};
     for (int c = 0; c < 9; ++c) r.state[9 * i + c] = v[c];
   }
   return r;
@@ -215,19 +219,21 @@ TEST(Momentum, LinearMomentumConservedAndThreadCountIndependent)
 
   for (const RunResult* r : {&r1, &r2}) {
     long double dp2 = 0;
-    for (int c = 0; c < 3; ++c) dp2 += (r->end.p[c] - r->start.p[c]) * (r->end.p[c] - r->start.p[c]);
+    for (int c = 0; c < 3; ++c)
+      dp2 += (r->end.p[c] - r->start.p[c]) * (r->end.p[c] - r->start.p[c]);
     const double dp = std::sqrt(static_cast<double>(dp2));
     const double scale = static_cast<double>(r->start.scale);
     const double drop = 1.0 - r->ke_end / r->ke_start;
-    std::printf("%s: |P_end - P_start| = %.3e kg m/s = %.3e x sum m|v| (%.3e kg m/s); |P_start| "
-                "= %.3e; KE dropped by %.1f %%; %ld collisions (%.2f per particle), at most %ld "
-                "at once; %ld neighbour builds; %.2f s\n",
-                r == &r1 ? "1 thread " : "2 threads", dp, dp / scale, scale,
-                static_cast<double>(std::sqrt(r->start.p[0] * r->start.p[0] +
-                                              r->start.p[1] * r->start.p[1] +
-                                              r->start.p[2] * r->start.p[2])),
-                100.0 * drop, r->collisions, 2.0 * static_cast<double>(r->collisions) / kN, r->max_active, r->builds,
-                r->seconds);
+    std::printf(
+        "%s: |P_end - P_start| = %.3e kg m/s = %.3e x sum m|v| (%.3e kg m/s); |P_start| "
+        "= %.3e; KE dropped by %.1f %%; %ld collisions (%.2f per particle), at most %ld "
+        "at once; %ld neighbour builds; %.2f s\n",
+        r == &r1 ? "1 thread " : "2 threads", dp, dp / scale, scale,
+        static_cast<double>(std::sqrt(r->start.p[0] * r->start.p[0] +
+                                      r->start.p[1] * r->start.p[1] +
+                                      r->start.p[2] * r->start.p[2])),
+        100.0 * drop, r->collisions, 2.0 * static_cast<double>(r->collisions) / kN, r->max_active,
+        r->builds, r->seconds);
     RecordProperty(r == &r1 ? "momentum_error_rel_1thread" : "momentum_error_rel_2threads",
                    std::to_string(dp / scale));
     // Pair forces are exactly antisymmetric; only the summation order into each particle and the
@@ -235,8 +241,8 @@ TEST(Momentum, LinearMomentumConservedAndThreadCountIndependent)
     EXPECT_LE(dp, 1e-12 * scale);
     // The test must exercise collisions: e_n = 0.5, friction and rolling friction dissipate.
     EXPECT_GT(drop, 0.01);
-    EXPECT_GT(r->collisions, kN);     // every particle collides about twice or more
-    EXPECT_GT(r->builds, 1);          // and the neighbour list was rebuilt (particles moved)
+    EXPECT_GT(r->collisions, kN);  // every particle collides about twice or more
+    EXPECT_GT(r->builds, 1);       // and the neighbour list was rebuilt (particles moved)
     EXPECT_FALSE(r->overflow);
   }
 
@@ -288,7 +294,8 @@ TEST(Momentum, ConservedAndThreadIndependentAcrossContactBlocks)
     const double scale = k % 9 < 3 ? box_length() : (k % 9 < 6 ? 0.1 : 0.1 / kRad[1]);
     worst = std::max(worst, std::fabs(shortb.state[k] - shortw.state[k]) / scale);
   }
-  std::printf("64- vs 4096-particle blocks after 300 steps: largest difference %.2e (scaled)\n", worst);
+  std::printf("64- vs 4096-particle blocks after 300 steps: largest difference %.2e (scaled)\n",
+              worst);
   EXPECT_LT(worst, 1e-10);
 }
 

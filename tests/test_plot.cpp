@@ -179,9 +179,9 @@ void decode(const std::string& png, Image& img)
   const std::size_t stride = static_cast<std::size_t>(img.width) * 3;
   std::vector<Bytef> raw((stride + 1) * img.height + 1);  // one spare byte: detects extra data
   uLongf raw_len = raw.size();
-  ASSERT_EQ(uncompress(raw.data(), &raw_len, reinterpret_cast<const Bytef*>(idat.data()),
-                       idat.size()),
-            Z_OK);
+  ASSERT_EQ(
+      uncompress(raw.data(), &raw_len, reinterpret_cast<const Bytef*>(idat.data()), idat.size()),
+      Z_OK);
   ASSERT_EQ(raw_len, (stride + 1) * img.height) << "decompressed image data has the wrong size";
   img.rgb.assign(stride * img.height, 0);
   for (std::uint32_t y = 0; y < img.height; ++y) {
@@ -414,7 +414,8 @@ TEST(Plot, PngIsValidRgbOfRequestedSizeWithSeriesInTheirColours)
   EXPECT_GT(img.count(0xd62728, kColourTol), 50u) << "markers of the first series";
   EXPECT_GT(img.count(0x2ca02c, kColourTol), 50u) << "line of the second series";
   EXPECT_GT(img.count(0x000000, 60), 500u) << "frame, ticks and text";
-  EXPECT_EQ(dir_entries(dir), (std::vector<std::string>{"residuals_before.json", "residuals_before.png"}))
+  EXPECT_EQ(dir_entries(dir),
+            (std::vector<std::string>{"residuals_before.json", "residuals_before.png"}))
       << "the data file beside the figure, and no temporary file";
 }
 
@@ -443,7 +444,14 @@ TEST(Plot, DataFileHoldsThePlottedValuesExactly)
   s.label = "cases";
   s.rgb = 0x9467bd;
   // Values whose shortest decimal forms need all 17 digits, extremes and specials.
-  s.x = {0.1, 1.0 / 3.0, 2.0 / 3.0 * 1e-17, 6.02214076e23, -0.0, 4.9406564584124654e-324, 1.7976931348623157e308, nan};
+  s.x = {0.1,
+         1.0 / 3.0,
+         2.0 / 3.0 * 1e-17,
+         6.02214076e23,
+         -0.0,
+         4.9406564584124654e-324,
+         1.7976931348623157e308,
+         nan};
   s.y = {0.1 + 0.2, std::sqrt(2.0), -1e-300, 1e300, 1.0, 2.0, 3.0, 4.0, 5.0};  // one more than x
   s.yerr = {0.01, inf, -0.02};
   Series l;
@@ -598,7 +606,9 @@ TEST(Plot, MissingScriptGivesAClearErrorAndKeepsTheData)
   const std::string msg = failure_of(residual_figure(), p);
   EXPECT_NE(msg.find(p.string()), std::string::npos) << msg;
   EXPECT_NE(msg.find("Residuals before calibration"), std::string::npos) << msg;
-  EXPECT_NE(msg.find((dir / "nowhere" / "plot_figure.py").string() + " is not a file"), std::string::npos) << msg;
+  EXPECT_NE(msg.find((dir / "nowhere" / "plot_figure.py").string() + " is not a file"),
+            std::string::npos)
+      << msg;
   EXPECT_NE(msg.find("its data is in " + (dir / "parity.json").string()), std::string::npos) << msg;
   EXPECT_EQ(read_file(p), "old figure") << "a failed figure leaves the old one as it was";
   EXPECT_EQ(load_json(dir / "parity.json")["series"].a.size(), 2u);
@@ -645,7 +655,8 @@ TEST(Plot, FailingScriptReportsItsStatusAndMessage)
              "sys.exit(1)\n");
   const ScopedEnv env("CAKEFLOW_PLOT_SCRIPT", script.string());
   const std::string msg = failure_of(residual_figure(), dir / "fig.png");
-  EXPECT_NE(msg.find("exited with status 1: plot_figure.py: something broke"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("exited with status 1: plot_figure.py: something broke"), std::string::npos)
+      << msg;
   EXPECT_NE(msg.find((dir / "fig.png").string()), std::string::npos) << msg;
   EXPECT_EQ(dir_entries(dir), (std::vector<std::string>{"failing.py", "fig.json"}));
 }

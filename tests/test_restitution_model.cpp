@@ -24,7 +24,10 @@ using namespace cakeflow;
 
 namespace {
 
-std::string case_file(const std::string& name) { return std::string(CAKEFLOW_SOURCE_DIR) + "/cases/" + name + ".toml"; }
+std::string case_file(const std::string& name)
+{
+  return std::string(CAKEFLOW_SOURCE_DIR) + "/cases/" + name + ".toml";
+}
 
 // 800 um ZrO2 (rho 6060, dry e_n 0.846 against the wall) in ethanol (rho 789, mu 1.1e-3), sec. 4.3.2,
 // on a 4 x 4 x 14 column of h = 3 d cells, lubrication off, restitution_model = "stokes".
@@ -59,7 +62,10 @@ double key(const std::string& json, const std::string& k)
   return x;
 }
 
-cftest::CliResult cli(const std::string& args) { return cftest::run_cli(args, "restitution_model_stderr.txt"); }
+cftest::CliResult cli(const std::string& args)
+{
+  return cftest::run_cli(args, "restitution_model_stderr.txt");
+}
 
 }  // namespace
 
@@ -67,13 +73,15 @@ cftest::CliResult cli(const std::string& args) { return cftest::run_cli(args, "r
 // the Eq. 3.7 restitution, the others keep e_dry. Exact up to round-off (1e-12): the same formula.
 TEST(StokesRestitution, ContactTableCarriesEquation37ForThatPairOnly)
 {
-  std::vector<std::string> sets = {"lubrication.enabled=false", "interaction.particle-wall.restitution_model=stokes",
-                                   "interaction.particle-wall.stokes_impact_velocity=0.3",
-                                   "species.particle.diameter=800e-6"};
+  std::vector<std::string> sets = {
+      "lubrication.enabled=false", "interaction.particle-wall.restitution_model=stokes",
+      "interaction.particle-wall.stokes_impact_velocity=0.3", "species.particle.diameter=800e-6"};
   const Case c = load_case(case_file("collision_liquid"), sets);
   const ContactTable t = build_contact_table(c);
   const double e_wall = eq37(stokes_number(0.3));  // St 146.9, e 0.6676
-  auto beta = [](double e) { return std::log(e) / std::sqrt(std::log(e) * std::log(e) + M_PI * M_PI); };
+  auto beta = [](double e) {
+    return std::log(e) / std::sqrt(std::log(e) * std::log(e) + M_PI * M_PI);
+  };
   EXPECT_NEAR(t.at(0, 1).beta, beta(e_wall), 1e-12);
   EXPECT_NEAR(t.at(1, 0).beta, beta(e_wall), 1e-12);
   EXPECT_NEAR(t.at(0, 0).beta, beta(kEdry), 1e-12);  // particle-particle: constant e_dry
@@ -95,9 +103,9 @@ TEST(StokesRestitution, DefaultImpactSpeedIsTheTerminalVelocity)
     EXPECT_NEAR(s.restitution / eq37(stokes_number(vt)), 1.0, 1e-12);
   }
   {
-    const Case c = load_case(case_file("packing_liquid"), {"interaction.restitution_model=stokes",
-                                                           "species.particle.diameter=40e-6",
-                                                           "interaction.restitution=0.9"});
+    const Case c = load_case(case_file("packing_liquid"),
+                             {"interaction.restitution_model=stokes",
+                              "species.particle.diameter=40e-6", "interaction.restitution=0.9"});
     const StokesRestitution s = stokes_equivalent(c, 0, 0);
     EXPECT_LT(s.stokes_number, 0.1);
     const ContactTable t = build_contact_table(c);
@@ -146,24 +154,34 @@ TEST(StokesRestitution, BadInputExitsWithTwo)
     std::string file, sets, fragment;
   } bad[] = {
       // a dry run: no liquid to define St in
-      {dry, "--set interaction.restitution_model=stokes", "interaction.restitution_model: 'stokes' (Eq. 3.7) is the restitution of an impact in a liquid: it needs fluid.enabled = true"},
+      {dry, "--set interaction.restitution_model=stokes",
+       "interaction.restitution_model: 'stokes' (Eq. 3.7) is the restitution of an impact in a liquid: it needs fluid.enabled = true"},
       // the two alternatives of sec. 4.3.3.3 together (collision_liquid.toml has lubrication on)
-      {liquid, "--set interaction.restitution_model=stokes", "interaction.restitution_model: 'stokes' (Eq. 3.7) and lubrication.enabled = true are alternatives"},
-      {liquid, "--set interaction.particle-wall.restitution_model=stokes", "interaction.particle-wall.restitution_model: 'stokes' (Eq. 3.7) and lubrication.enabled = true"},
-      {liquid, "--set lubrication.enabled=false --set interaction.restitution_model=stokes --set fluid.enabled=false",
+      {liquid, "--set interaction.restitution_model=stokes",
+       "interaction.restitution_model: 'stokes' (Eq. 3.7) and lubrication.enabled = true are alternatives"},
+      {liquid, "--set interaction.particle-wall.restitution_model=stokes",
+       "interaction.particle-wall.restitution_model: 'stokes' (Eq. 3.7) and lubrication.enabled = true"},
+      {liquid,
+       "--set lubrication.enabled=false --set interaction.restitution_model=stokes --set fluid.enabled=false",
        "it needs fluid.enabled = true"},
-      {liquid, "--set interaction.stokes_impact_velocity=0.3", "interaction.stokes_impact_velocity: only used by restitution_model = \"stokes\""},
-      {liquid, "--set lubrication.enabled=false --set interaction.restitution_model=stokes --set interaction.stokes_impact_velocity=-1",
+      {liquid, "--set interaction.stokes_impact_velocity=0.3",
+       "interaction.stokes_impact_velocity: only used by restitution_model = \"stokes\""},
+      {liquid,
+       "--set lubrication.enabled=false --set interaction.restitution_model=stokes --set interaction.stokes_impact_velocity=-1",
        "interaction.stokes_impact_velocity: must be >= 0"},
-      {liquid, "--set lubrication.enabled=false --set interaction.restitution_model=stokes --set species.particle.density=700",
+      {liquid,
+       "--set lubrication.enabled=false --set interaction.restitution_model=stokes --set species.particle.density=700",
        "interaction.stokes_impact_velocity: not given, and species 'particle' does not settle in the liquid"},
-      {liquid, "--set lubrication.enabled=false --set interaction.restitution_model=lubricated", "interaction.restitution_model: 'lubricated' is not one of: constant, stokes"},
+      {liquid, "--set lubrication.enabled=false --set interaction.restitution_model=lubricated",
+       "interaction.restitution_model: 'lubricated' is not one of: constant, stokes"},
   };
   for (const auto& x : bad) {
-    const auto r = cli("run " + x.file + " --quiet --out " + std::string(CAKEFLOW_TEST_OUT) + "/stokes_bad " + x.sets);
+    const auto r = cli("run " + x.file + " --quiet --out " + std::string(CAKEFLOW_TEST_OUT) +
+                       "/stokes_bad " + x.sets);
     EXPECT_EQ(r.code, 2) << x.sets << ": " << r.err;
     EXPECT_NE(r.err.find(x.fragment), std::string::npos) << x.sets << ": " << r.err;
-    EXPECT_NE(r.err.find(std::filesystem::path(x.file).filename().string()), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(std::filesystem::path(x.file).filename().string()), std::string::npos)
+        << r.err;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
   }
 }

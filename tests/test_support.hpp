@@ -86,8 +86,8 @@ inline void set_box(cakeflow::DemSystem& dem, double lx, double ly, double lz, i
 }
 
 // A plane wall through (ox, oy, oz) with inward unit normal (nx, ny, nz).
-inline int add_wall(cakeflow::DemSystem& dem, double ox, double oy, double oz, double nx,
-                    double ny, double nz, int material)
+inline int add_wall(cakeflow::DemSystem& dem, double ox, double oy, double oz, double nx, double ny,
+                    double nz, int material)
 {
   const int w = dem.walls.n++;
   dem.walls.ox[w] = ox;
@@ -107,10 +107,12 @@ inline void single_material_table(cakeflow::DemSystem& dem, double youngs, doubl
   dem.table = cakeflow::ContactTable{};
   dem.table.n_mat = 2;
   for (int a = 0; a < 2; ++a)
-    for (int b = 0; b < 2; ++b) dem.table.at(a, b) = cakeflow::mix_pair(youngs, poisson, youngs, poisson, s);
+    for (int b = 0; b < 2; ++b)
+      dem.table.at(a, b) = cakeflow::mix_pair(youngs, poisson, youngs, poisson, s);
 }
 
-inline cakeflow::InteractionSpec interaction(double e_n, double mu_s, double mu_r, double w_adh = 0.0)
+inline cakeflow::InteractionSpec interaction(double e_n, double mu_s, double mu_r,
+                                             double w_adh = 0.0)
 {
   cakeflow::InteractionSpec s;
   s.restitution = e_n;

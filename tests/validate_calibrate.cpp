@@ -28,12 +28,12 @@ namespace {
 
 struct Scenario {
   std::string template_case, experiment, observable;
-  std::vector<std::string> effect_sets;                // what made the data (the "truth")
+  std::vector<std::string> effect_sets;                      // what made the data (the "truth")
   std::vector<std::pair<std::string, std::string>> columns;  // column -> case key
-  std::vector<std::vector<double>> rows;               // values of the mapped columns
+  std::vector<std::vector<double>> rows;                     // values of the mapped columns
   std::vector<std::string> extra_names;
-  std::vector<std::vector<double>> extra;              // per row
-  std::vector<std::string> per_row_truth;              // e.g. drag.column_diameter=<extra D>
+  std::vector<std::vector<double>> extra;  // per row
+  std::vector<std::string> per_row_truth;  // e.g. drag.column_diameter=<extra D>
   double sigma = 0.0;
   bool relative = false;  // sigma is relative to the value (1 sigma = sigma x y)
   double (*extra_effect)(const std::vector<double>&) = nullptr;  // added to the data, not modelled
@@ -58,7 +58,8 @@ void make_dataset(const Scenario& s, const std::string& dir, const std::string& 
   csv << "y,y_err\n";
   for (std::size_t i = 0; i < s.rows.size(); ++i) {
     std::vector<std::string> sets = s.effect_sets;
-    for (std::size_t k = 0; k < s.columns.size(); ++k) sets.push_back(s.columns[k].second + "=" + num(s.rows[i][k]));
+    for (std::size_t k = 0; k < s.columns.size(); ++k)
+      sets.push_back(s.columns[k].second + "=" + num(s.rows[i][k]));
     if (!s.per_row_truth.empty()) sets.push_back(s.per_row_truth[0] + "=" + num(s.extra[i][0]));
     const Case c = load_case(s.template_case, sets);
     RunOptions o;
@@ -85,9 +86,10 @@ void make_dataset(const Scenario& s, const std::string& dir, const std::string& 
 
 // What a scenario's calibration must find.
 struct Expectation {
-  std::string effect, key, unexplained;  // the effect added first, its key, a variable left unexplained
-  double value = 0;                      // the true value of key
-  bool none = false;                     // no effect may be added
+  std::string effect, key,
+      unexplained;    // the effect added first, its key, a variable left unexplained
+  double value = 0;   // the true value of key
+  bool none = false;  // no effect may be added
 };
 
 // The synthetic data of scenario `which` and what calibrating it must find; false if unknown.
@@ -108,7 +110,8 @@ bool build_scenario(const std::string& which, const std::string& src, Scenario& 
     const double temps[] = {31, 18, 42, 25, 12, 37, 22, 46};
     for (double t : temps) s.extra.push_back({t});
     if (which == "lubrication") {
-      s.effect_sets = {"lubrication.enabled=true", "lubrication.amplification=true", "lubrication.roughness=0.01"};
+      s.effect_sets = {"lubrication.enabled=true", "lubrication.amplification=true",
+                       "lubrication.roughness=0.01"};
       w.effect = "lubrication_amplified";
       w.key = "lubrication.roughness";
       w.value = 0.01;
@@ -149,7 +152,8 @@ bool build_scenario(const std::string& which, const std::string& src, Scenario& 
     s.experiment = "fixed_bed";
     s.observable = "pressure_drop_per_height";
     s.columns = {{"U", "fluid.inlet_velocity"}};
-    for (double u : {1e-3, 2e-3, 4e-3, 7e-3, 1.2e-2, 2e-2, 3.5e-2, 6e-2, 1e-1}) s.rows.push_back({u});
+    for (double u : {1e-3, 2e-3, 4e-3, 7e-3, 1.2e-2, 2e-2, 3.5e-2, 6e-2, 1e-1})
+      s.rows.push_back({u});
     s.effect_sets = {"drag.model=ergun", "drag.inertial_coefficient=3.0"};
     s.sigma = 0.02;
     s.relative = true;
@@ -177,7 +181,8 @@ bool build_scenario(const std::string& which, const std::string& src, Scenario& 
 }
 
 // 1 if the calibration missed what the scenario expects (the reasons printed), else 0.
-int check(const std::string& which, const Scenario& s, const Expectation& w, const calib::CalibrationResult& r)
+int check(const std::string& which, const Scenario& s, const Expectation& w,
+          const calib::CalibrationResult& r)
 {
   int fail = 0;
   if (w.none && !r.effects.empty()) {
@@ -191,7 +196,8 @@ int check(const std::string& which, const Scenario& s, const Expectation& w, con
     } else {
       const auto& e = r.effects.front();
       if (!(w.value >= e.lo95 && w.value <= e.hi95)) {
-        std::printf("FAIL: the true %s = %g is outside the reported 95 %% interval\n", w.key.c_str(), w.value);
+        std::printf("FAIL: the true %s = %g is outside the reported 95 %% interval\n",
+                    w.key.c_str(), w.value);
         fail = 1;
       }
     }
@@ -222,7 +228,8 @@ int main(int argc, char** argv)
     std::fprintf(stderr, "usage: validate_calibrate SCENARIO OUT_DIR CAKEFLOW_EXE\n");
     return 2;
   }
-  const std::string which = argv[1], out = std::string(argv[2]) + "/calibrate_" + which, exe = argv[3];
+  const std::string which = argv[1], out = std::string(argv[2]) + "/calibrate_" + which,
+                    exe = argv[3];
   const std::string src = CAKEFLOW_SOURCE_DIR;
   std::filesystem::remove_all(out);
   Scenario s;
@@ -240,11 +247,12 @@ int main(int argc, char** argv)
   opt.quiet = true;
   calib::CalibrationResult r;
   const int rc = calib::calibrate(opt, &r);
-  std::printf("scenario %s: exit %d; RMSE %.4g -> %.4g, held-out %.4g -> %.4g (sigma %.4g)\n", which.c_str(), rc,
-              r.rmse_before, r.rmse_after, r.heldout_before, r.heldout_after, s.sigma);
+  std::printf("scenario %s: exit %d; RMSE %.4g -> %.4g, held-out %.4g -> %.4g (sigma %.4g)\n",
+              which.c_str(), rc, r.rmse_before, r.rmse_after, r.heldout_before, r.heldout_after,
+              s.sigma);
   for (const auto& e : r.effects)
-    std::printf("  added %s: %s = %.4g +- %.3g (95 %%: %.4g .. %.4g)\n", e.name.c_str(), e.key.c_str(), e.value,
-                e.sigma, e.lo95, e.hi95);
+    std::printf("  added %s: %s = %.4g +- %.3g (95 %%: %.4g .. %.4g)\n", e.name.c_str(),
+                e.key.c_str(), e.value, e.sigma, e.lo95, e.hi95);
   for (const auto& u : r.unexplained) std::printf("  unexplained: %s\n", u.c_str());
   const int fail = rc != 0 || check(which, s, w, r);
   std::printf("%s\n", fail ? "FAILED" : "passed");

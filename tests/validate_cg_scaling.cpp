@@ -48,7 +48,9 @@ Result run(int n, Preconditioner pc)
         const Index c = g.cell(i, j, k);
         const bool bed = (k + 0.5) / n < 0.4;
         fs.eps[c] = bed ? 0.40 + noise(rng) : 1.0;
-        fs.beta[c] = bed ? (1.0 - fs.eps[c]) * drag::beetstra_mono(fs.eps[c], 250e-6, pr.mu, pr.rho, 2.5e-3) : 0.0;
+        fs.beta[c] =
+            bed ? (1.0 - fs.eps[c]) * drag::beetstra_mono(fs.eps[c], 250e-6, pr.mu, pr.rho, 2.5e-3)
+                : 0.0;
       }
   std::vector<double> kx(g.ncell()), ky(g.ncell()), kz(g.nzface());
   const double dt = 5e-5;

@@ -42,7 +42,8 @@ int main(int argc, char** argv)
   const std::string s = run_case(c, o);
   auto key = [&](const char* k) { return cftest::summary_number(s, k); };
   const double dp = key("pressure_drop_per_height"), ergun = key("pressure_drop_per_height_ergun");
-  const double dpi = key("pressure_drop_per_height_interior"), ergun_b = key("pressure_drop_per_height_ergun_bulk");
+  const double dpi = key("pressure_drop_per_height_interior"),
+               ergun_b = key("pressure_drop_per_height_ergun_bulk");
   const double f = key("fluid_force_on_particles"), fp = key("pressure_force");
   const double et0 = key("void_fraction_top_before"), et1 = key("void_fraction_top");
   const double dp0 = key("pressure_drop_per_height_before");
@@ -54,14 +55,24 @@ int main(int argc, char** argv)
     std::printf(" %s\n", ok ? "ok" : "OUT OF BOUNDS");
     if (!ok) ++fail;
   };
-  row(std::fabs(e1) <= 0.04, "(1) interior dP/dz %.1f Pa/m (%ld layers, cells eps %.4f), Eq. 4.1 at eps_bulk %.4f: %.1f Pa/m, %+.2f %% (bound 4 %%)",
-      dpi, static_cast<long>(key("interior_layers")), key("void_fraction_interior_cells"), key("void_fraction_bulk"), ergun_b, 100 * e1);
-  row(std::fabs(e2) <= 0.08, "(2) dP(H)/H %.1f Pa/m, Eq. 4.1 at eps_top %.4f: %.1f Pa/m, %+.2f %% (bound 8 %%)", dp, et1, ergun, 100 * e2);
-  row(std::fabs(e3) <= 0.01, "(3) fluid force on the particles %.5e N, dP A %.5e N: %+.3f %% (bound 1 %%)", f, fp, 100 * e3);
-  row(steady && et1 <= et0 + 0.002, "(4) eps_top %.5f -> %.5f, eps_bulk %.5f -> %.5f, H %.4e -> %.4e m, steady %s (bound +0.002)",
-      et0, et1, key("void_fraction_bulk_before"), key("void_fraction_bulk"), key("bed_height_before"), key("bed_height"),
-      steady ? "yes" : "no");
-  row(std::fabs(e5) <= 0.025, "(5) dP/H live %.1f Pa/m, frozen bed before %.1f Pa/m: %+.3f %% (bound 2.5 %%)", dp, dp0, 100 * e5);
-  std::printf("    pour %.3f s + flow %.3f s simulated, wall time %.1f s\n", key("pour_time"), key("flow_time"), key("wall_time"));
+  row(std::fabs(e1) <= 0.04,
+      "(1) interior dP/dz %.1f Pa/m (%ld layers, cells eps %.4f), Eq. 4.1 at eps_bulk %.4f: %.1f Pa/m, %+.2f %% (bound 4 %%)",
+      dpi, static_cast<long>(key("interior_layers")), key("void_fraction_interior_cells"),
+      key("void_fraction_bulk"), ergun_b, 100 * e1);
+  row(std::fabs(e2) <= 0.08,
+      "(2) dP(H)/H %.1f Pa/m, Eq. 4.1 at eps_top %.4f: %.1f Pa/m, %+.2f %% (bound 8 %%)", dp, et1,
+      ergun, 100 * e2);
+  row(std::fabs(e3) <= 0.01,
+      "(3) fluid force on the particles %.5e N, dP A %.5e N: %+.3f %% (bound 1 %%)", f, fp,
+      100 * e3);
+  row(steady && et1 <= et0 + 0.002,
+      "(4) eps_top %.5f -> %.5f, eps_bulk %.5f -> %.5f, H %.4e -> %.4e m, steady %s (bound +0.002)",
+      et0, et1, key("void_fraction_bulk_before"), key("void_fraction_bulk"),
+      key("bed_height_before"), key("bed_height"), steady ? "yes" : "no");
+  row(std::fabs(e5) <= 0.025,
+      "(5) dP/H live %.1f Pa/m, frozen bed before %.1f Pa/m: %+.3f %% (bound 2.5 %%)", dp, dp0,
+      100 * e5);
+  std::printf("    pour %.3f s + flow %.3f s simulated, wall time %.1f s\n", key("pour_time"),
+              key("flow_time"), key("wall_time"));
   return fail == 0 ? 0 : 1;
 }

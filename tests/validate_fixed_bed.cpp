@@ -20,9 +20,13 @@ using namespace cakeflow;
 
 namespace {
 
-double key(const std::string& json, const std::string& k) { return cftest::summary_number(json, k); }
+double key(const std::string& json, const std::string& k)
+{
+  return cftest::summary_number(json, k);
+}
 
-std::string run(const std::vector<std::string>& sets, const std::string& out, const std::string& restart = "")
+std::string run(const std::vector<std::string>& sets, const std::string& out,
+                const std::string& restart = "")
 {
   const Case c = load_case(std::string(CAKEFLOW_SOURCE_DIR) + "/cases/fixed_bed_dem.toml", sets);
   RunOptions o;
@@ -44,26 +48,31 @@ int main(int argc, char** argv)
   std::filesystem::create_directories(out);
   if (what == "dem") {
     const std::string s = run({}, out + "/fixed_bed_dem");
-    const double dp = key(s, "pressure_drop_per_height"), ergun = key(s, "ergun_pressure_drop_per_height");
+    const double dp = key(s, "pressure_drop_per_height"),
+                 ergun = key(s, "ergun_pressure_drop_per_height");
     const double f = key(s, "fluid_force_on_particles"), fp = key(s, "pressure_force");
     const double ec = dp / ergun - 1.0, ee = f / fp - 1.0;
-    std::printf("(c) dp/H %.1f Pa/m, Eq. 4.1 at eps_top %.4f: %.1f Pa/m, %+.2f %% (bound 2 %%)\n", dp,
-                key(s, "void_fraction_top"), ergun, 100 * ec);
-    std::printf("(e) fluid force on the particles %.4e N, dP A %.4e N: %+.3f %% (bound 1 %%)\n", f, fp, 100 * ee);
+    std::printf("(c) dp/H %.1f Pa/m, Eq. 4.1 at eps_top %.4f: %.1f Pa/m, %+.2f %% (bound 2 %%)\n",
+                dp, key(s, "void_fraction_top"), ergun, 100 * ec);
+    std::printf("(e) fluid force on the particles %.4e N, dP A %.4e N: %+.3f %% (bound 1 %%)\n", f,
+                fp, 100 * ee);
     std::printf("    void_fraction_bulk %.4f, bed height %.3e m, steady %s, wall time %.1f s\n",
                 key(s, "void_fraction_bulk"), key(s, "bed_height"),
-                s.find("\"steady\": true") != std::string::npos ? "yes" : "no", key(s, "wall_time"));
+                s.find("\"steady\": true") != std::string::npos ? "yes" : "no",
+                key(s, "wall_time"));
     return (std::fabs(ec) <= 0.02 && std::fabs(ee) <= 0.01) ? 0 : 1;
   }
   if (what == "sweep") {
     const double d = 250e-6;
-    const std::vector<std::string> box = {"domain.size=[7.5e-3,7.5e-3,15e-3]", "species.particle.count=18750",
+    const std::vector<std::string> box = {"domain.size=[7.5e-3,7.5e-3,15e-3]",
+                                          "species.particle.count=18750",
                                           "insertion.region_max=[7.5e-3,7.5e-3,14.9e-3]"};
     std::ofstream t(out + "/fixed_bed_sweep.md");
     t << "| h/d_p | dp/H [Pa/m] | Eq. 4.1 at eps_top [Pa/m] | error | reference DEM-CFD (Table 4.3) |\n"
          "|---|---|---|---|---|\n";
     const double ratios[] = {2.0, 2.5, 3.0, 5.0};
-    const char* ref[] = {"16526.22 (5.23 %)", "16945.18 (2.82 %)", "17398.92 (0.22 %)", "17405.09 (0.18 %)"};
+    const char* ref[] = {"16526.22 (5.23 %)", "16945.18 (2.82 %)", "17398.92 (0.22 %)",
+                         "17405.09 (0.18 %)"};
     std::string bed;
     for (int i = 0; i < 4; ++i) {
       std::vector<std::string> sets = box;
@@ -73,12 +82,13 @@ int main(int argc, char** argv)
       const std::string dir = out + "/fixed_bed_sweep_" + std::to_string(i);
       const std::string s = run(sets, dir, bed);
       if (bed.empty()) bed = dir + "/bed/checkpoint.h5";
-      const double dp = key(s, "pressure_drop_per_height"), ergun = key(s, "ergun_pressure_drop_per_height");
-      std::printf("h/d_p %.1f: dp/H %.1f Pa/m, Eq. 4.1 %.1f Pa/m (%+.2f %%)\n", ratios[i], dp, ergun,
-                  100 * (dp / ergun - 1));
+      const double dp = key(s, "pressure_drop_per_height"),
+                   ergun = key(s, "ergun_pressure_drop_per_height");
+      std::printf("h/d_p %.1f: dp/H %.1f Pa/m, Eq. 4.1 %.1f Pa/m (%+.2f %%)\n", ratios[i], dp,
+                  ergun, 100 * (dp / ergun - 1));
       char line[256];
-      std::snprintf(line, sizeof line, "| %.1f | %.1f | %.1f | %+.2f %% | %s |\n", ratios[i], dp, ergun,
-                    100 * (dp / ergun - 1), ref[i]);
+      std::snprintf(line, sizeof line, "| %.1f | %.1f | %.1f | %+.2f %% | %s |\n", ratios[i], dp,
+                    ergun, 100 * (dp / ergun - 1), ref[i]);
       t << line;
     }
     std::printf("table written to %s/fixed_bed_sweep.md\n", out.c_str());

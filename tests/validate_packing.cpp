@@ -45,14 +45,16 @@ double summary_number(const std::string& file, const std::string& key)
 int failures = 0;
 void check(bool ok, const char* what, double got, double want, double tol)
 {
-  std::printf("%-40s %s  got %.4f, want %.4f +/- %.4f\n", what, ok ? "ok  " : "FAIL", got, want, tol);
+  std::printf("%-40s %s  got %.4f, want %.4f +/- %.4f\n", what, ok ? "ok  " : "FAIL", got, want,
+              tol);
   if (!ok) ++failures;
 }
 
 // Runs CASE (a file of cases/) with the overrides into DIR and checks that it settled, that KEY is
 // within TOL of WANT, and that the largest overlap stays below 2 % of d.
-void run_and_check(const char* case_name, const std::vector<std::string>& sets, const std::string& dir,
-                   const char* key, const char* what, double want, double tol)
+void run_and_check(const char* case_name, const std::vector<std::string>& sets,
+                   const std::string& dir, const char* key, const char* what, double want,
+                   double tol)
 {
   const cakeflow::Case c =
       cakeflow::load_case(std::string(CAKEFLOW_SOURCE_DIR) + "/cases/" + case_name + ".toml", sets);
@@ -91,7 +93,8 @@ int main(int argc, char** argv)
       double prev = -1.0;
       for (const char* mu : {"0.1", "0.3", "0.6"}) {
         const double v = summary_number(dir + "/packing_mu" + mu + "/summary.json", key);
-        check(std::isfinite(v) && v > prev, (std::string(key) + " rises, mu_s=" + mu).c_str(), v, prev, 0);
+        check(std::isfinite(v) && v > prev, (std::string(key) + " rises, mu_s=" + mu).c_str(), v,
+              prev, 0);
         prev = v;
       }
     }
@@ -121,8 +124,8 @@ int main(int argc, char** argv)
       std::snprintf(b, sizeof b, "insertion.region_max=[%.9g,%.9g,11.9e-3]", side, side);
       sets.push_back(b);
     }
-    run_and_check("packing_liquid", sets, dir, "void_fraction_top", "void_fraction_top (Onoda-Liniger)",
-                  0.43, 0.015);
+    run_and_check("packing_liquid", sets, dir, "void_fraction_top",
+                  "void_fraction_top (Onoda-Liniger)", 0.43, 0.015);
     return failures ? 1 : 0;
   }
   std::fprintf(stderr, "usage: validate_packing run MU DIR | trend DIR | liquid DIR [N]\n");

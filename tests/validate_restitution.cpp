@@ -20,7 +20,10 @@ using namespace cakeflow;
 
 namespace {
 
-double key(const std::string& json, const std::string& k) { return cftest::summary_number(json, k); }
+double key(const std::string& json, const std::string& k)
+{
+  return cftest::summary_number(json, k);
+}
 
 }  // namespace
 
@@ -31,9 +34,9 @@ int main(int argc, char** argv)
   struct Run {
     const char* liquid;
     double d, v;  // v = 0: released from rest 5 mm above the wall
-  } runs[] = {{"ethanol", 120e-6, 0.0}, {"ethanol", 200e-6, 0.0}, {"water", 200e-6, 0.0}, {"ethanol", 300e-6, 0.3},
-              {"ethanol", 500e-6, 0.0}, {"water", 500e-6, 0.5},   {"ethanol", 800e-6, 0.0},
-              {"ethanol", 800e-6, 1.0}, {"ethanol", 800e-6, 2.0}};
+  } runs[] = {{"ethanol", 120e-6, 0.0}, {"ethanol", 200e-6, 0.0}, {"water", 200e-6, 0.0},
+              {"ethanol", 300e-6, 0.3}, {"ethanol", 500e-6, 0.0}, {"water", 500e-6, 0.5},
+              {"ethanol", 800e-6, 0.0}, {"ethanol", 800e-6, 1.0}, {"ethanol", 800e-6, 2.0}};
   std::ofstream t(out + "/restitution.md");
   t << "| liquid | d [um] | impact [m/s] | St (Eq. 3.1) | e (cakeflow) | e (Eq. 3.7) | difference |\n"
        "|---|---|---|---|---|---|---|\n";
@@ -68,13 +71,15 @@ int main(int argc, char** argv)
       sets.push_back(b);
       sets.push_back("experiment.release_height=0");
     }
-    const Case c = load_case(std::string(CAKEFLOW_SOURCE_DIR) + "/cases/collision_liquid.toml", sets);
+    const Case c =
+        load_case(std::string(CAKEFLOW_SOURCE_DIR) + "/cases/collision_liquid.toml", sets);
     RunOptions o;
     o.quiet = true;
     o.threads = 1;  // one sphere: a second thread only adds a barrier to every kernel
     o.out_dir = out + "/restitution_" + std::to_string(k++);
     const std::string s = run_case(c, o);
-    const double e = key(s, "restitution"), st = key(s, "stokes_number"), e37 = key(s, "stokes_restitution");
+    const double e = key(s, "restitution"), st = key(s, "stokes_number"),
+                 e37 = key(s, "stokes_restitution");
     bool ok = true;
     if (st < 7.0) ok = e < 0.05;
     else if (st >= 10.0 && st <= 1000.0) ok = std::fabs(e - e37) <= 0.1;
@@ -85,8 +90,8 @@ int main(int argc, char** argv)
     std::printf("%-7s d %3.0f um, impact %.3f m/s: St %7.1f, e %.3f, Eq. 3.7 %.3f %s\n", r.liquid,
                 r.d * 1e6, key(s, "impact_velocity"), st, e, e37, ok ? "" : " OUT OF BOUNDS");
     char line[256];
-    std::snprintf(line, sizeof line, "| %s | %.0f | %.3f | %.1f | %.3f | %.3f | %+.3f |\n", r.liquid,
-                  r.d * 1e6, key(s, "impact_velocity"), st, e, e37, e - e37);
+    std::snprintf(line, sizeof line, "| %s | %.0f | %.3f | %.1f | %.3f | %.3f | %+.3f |\n",
+                  r.liquid, r.d * 1e6, key(s, "impact_velocity"), st, e, e37, e - e37);
     t << line;
   }
   // Eq. 3.7, e = e_dry exp(-34.8 / St) with the case's dry e_n 0.846, and the +-0.1 band.
@@ -112,7 +117,8 @@ int main(int argc, char** argv)
   eq.line = lo.line = hi.line = true;
   fig.series = {eq, lo, hi, eth, wat};
   plot::write_png(fig, out + "/restitution.png");
-  std::printf("table written to %s/restitution.md, figure to %s/restitution.png; %d out of bounds\n",
-              out.c_str(), out.c_str(), failures);
+  std::printf(
+      "table written to %s/restitution.md, figure to %s/restitution.png; %d out of bounds\n",
+      out.c_str(), out.c_str(), failures);
   return failures == 0 ? 0 : 1;
 }

@@ -30,7 +30,10 @@ using namespace cakeflow;
 
 namespace {
 
-double key(const std::string& json, const std::string& k) { return cftest::summary_number(json, k); }
+double key(const std::string& json, const std::string& k)
+{
+  return cftest::summary_number(json, k);
+}
 
 struct Run {
   double terminal, turton_clark, ratio, wall;
@@ -68,28 +71,33 @@ double terminal_of(F force, double d, double rho_p, double rho_f)
 void print_isolated(double d, double rho_p, double rho_f, double mu)
 {
   const double vp = M_PI / 6.0 * d * d * d;
-  const double vb = terminal_of([&](double v) { return drag::beetstra_mono(1.0, d, mu, rho_f, v) * vp * v; },
-                                d, rho_p, rho_f);
-  const double vg = terminal_of([&](double v) { return drag::gidaspow(1.0, d, mu, rho_f, v) * vp * v; },
-                                d, rho_p, rho_f);
+  const double vb =
+      terminal_of([&](double v) { return drag::beetstra_mono(1.0, d, mu, rho_f, v) * vp * v; }, d,
+                  rho_p, rho_f);
+  const double vg = terminal_of(
+      [&](double v) { return drag::gidaspow(1.0, d, mu, rho_f, v) * vp * v; }, d, rho_p, rho_f);
   const double vs = terminal_of(
       [&](double v) {
         const double re = rho_f * v * d / mu;
-        const double cd = 24.0 / re * (1.0 + 0.173 * std::pow(re, 0.657)) + 0.413 / (1.0 + 16300.0 * std::pow(re, -1.09));
+        const double cd = 24.0 / re * (1.0 + 0.173 * std::pow(re, 0.657)) +
+                          0.413 / (1.0 + 16300.0 * std::pow(re, -1.09));
         return cd * 0.5 * rho_f * v * v * M_PI / 4.0 * d * d;
       },
       d, rho_p, rho_f);
-  std::printf("isolated sphere, eps = 1, no coupling: Beetstra %.5f m/s, Gidaspow (Wen-Yu) %.5f m/s, "
-              "standard drag curve %.5f m/s\n", vb, vg, vs);
+  std::printf(
+      "isolated sphere, eps = 1, no coupling: Beetstra %.5f m/s, Gidaspow (Wen-Yu) %.5f m/s, "
+      "standard drag curve %.5f m/s\n",
+      vb, vg, vs);
 }
 
 int check(const char* name, const Run& r, double expected)
 {
   const double err = r.terminal / expected - 1.0;
-  std::printf("%s: terminal velocity %.5f m/s (h/d_p %.2f, plateau %s), Turton-Clark %.5f m/s, "
-              "reference %.4f m/s: %+.2f %% (bound 3 %%), %.1f s\n",
-              name, r.terminal, r.ratio, r.reached ? "yes" : "no", r.turton_clark, expected,
-              100.0 * err, r.wall);
+  std::printf(
+      "%s: terminal velocity %.5f m/s (h/d_p %.2f, plateau %s), Turton-Clark %.5f m/s, "
+      "reference %.4f m/s: %+.2f %% (bound 3 %%), %.1f s\n",
+      name, r.terminal, r.ratio, r.reached ? "yes" : "no", r.turton_clark, expected, 100.0 * err,
+      r.wall);
   return (std::fabs(err) <= 0.03 && r.reached) ? 0 : 1;
 }
 
@@ -116,9 +124,12 @@ int main(int argc, char** argv)
       return std::string(b);
     };
     const std::vector<std::string> sets = {
-        "species.particle.diameter=" + num(d), "fluid.density=1000", "fluid.viscosity=1e-3",
+        "species.particle.diameter=" + num(d),
+        "fluid.density=1000",
+        "fluid.viscosity=1e-3",
         "domain.size=[" + num(30 * d) + "," + num(30 * d) + "," + num(90 * d) + "]",
-        "domain.cell_size=" + num(3 * d), "experiment.release_height=" + num(80 * d)};
+        "domain.cell_size=" + num(3 * d),
+        "experiment.release_height=" + num(80 * d)};
     print_isolated(d, 6060.0, 1000.0, 1e-3);
     return check(what.c_str(), run(sets, out + "/zro2_water"), 0.1537);
   }
@@ -136,7 +147,8 @@ int main(int argc, char** argv)
     for (int i = 0; i < 5; ++i) {
       char h[32];
       std::snprintf(h, sizeof h, "%.9g", h_over_d[i] * 250e-6);
-      const Run r = run({std::string("domain.cell_size=") + h}, out + "/sweep_" + std::to_string(i));
+      const Run r =
+          run({std::string("domain.cell_size=") + h}, out + "/sweep_" + std::to_string(i));
       plot::Series curve;
       curve.x = io::read_series(out + "/sweep_" + std::to_string(i) + "/result.h5", "time");
       curve.y = io::read_series(out + "/sweep_" + std::to_string(i) + "/result.h5", "velocity_z");
@@ -165,7 +177,8 @@ int main(int argc, char** argv)
     tc.line = true;
     fig.series.push_back(tc);
     plot::write_png(fig, out + "/settling_sweep.png");
-    std::printf("table written to %s/settling_sweep.md, figure to %s/settling_sweep.png\n", out.c_str(), out.c_str());
+    std::printf("table written to %s/settling_sweep.md, figure to %s/settling_sweep.png\n",
+                out.c_str(), out.c_str());
     return 0;
   }
   std::fprintf(stderr, "validate_settling: unknown study '%s'\n", what.c_str());

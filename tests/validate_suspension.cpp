@@ -17,7 +17,10 @@ using namespace cakeflow;
 
 namespace {
 
-double key(const std::string& json, const std::string& k) { return cftest::summary_number(json, k); }
+double key(const std::string& json, const std::string& k)
+{
+  return cftest::summary_number(json, k);
+}
 
 }  // namespace
 
@@ -39,10 +42,12 @@ int main(int argc, char** argv)
     const double e = key(s, "void_fraction"), err = us / rz - 1.0;
     const bool ok = std::fabs(err) <= 0.10;
     if (!ok) ++failures;
-    std::printf("eps %.3f: suspension velocity %.4e m/s, Richardson-Zaki %.4e m/s (n %.2f): %+.1f %%%s\n",
-                e, us, rz, key(s, "richardson_zaki_exponent"), 100 * err, ok ? "" : "  OUT OF BOUNDS");
+    std::printf(
+        "eps %.3f: suspension velocity %.4e m/s, Richardson-Zaki %.4e m/s (n %.2f): %+.1f %%%s\n",
+        e, us, rz, key(s, "richardson_zaki_exponent"), 100 * err, ok ? "" : "  OUT OF BOUNDS");
     char line[160];
-    std::snprintf(line, sizeof line, "| %.3f | %.4f | %.4f | %+.1f %% |\n", e, 1e3 * us, 1e3 * rz, 100 * err);
+    std::snprintf(line, sizeof line, "| %.3f | %.4f | %.4f | %+.1f %% |\n", e, 1e3 * us, 1e3 * rz,
+                  100 * err);
     t << line;
   }
   std::printf("table written to %s/suspension.md; %d out of bounds\n", out.c_str(), failures);

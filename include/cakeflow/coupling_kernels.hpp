@@ -32,10 +32,10 @@ struct ParticleFluidView {
   double* __restrict uz = nullptr;
   double* __restrict eps = nullptr;    // void fraction at the particle
   double* __restrict dmean = nullptr;  // mass-weighted mean diameter <d> at the particle (Eq. 2.15)
-  double* __restrict fx = nullptr;     // pressure-gradient + viscous-stress force (Eqs. 2.8, 2.9) [N]
+  double* __restrict fx = nullptr;  // pressure-gradient + viscous-stress force (Eqs. 2.8, 2.9) [N]
   double* __restrict fy = nullptr;
   double* __restrict fz = nullptr;
-  double* __restrict beta = nullptr;   // drag coefficient: f_d = beta (u - v) [kg/s]
+  double* __restrict beta = nullptr;  // drag coefficient: f_d = beta (u - v) [kg/s]
 };
 
 CAKEFLOW_KERNEL_BEGIN

@@ -21,7 +21,7 @@ struct FluidProps {
   double mu = 1e-3;               // dynamic viscosity [Pa s]
   double g[3] = {0.0, 0.0, 0.0};  // gravity [m/s^2]
   double inlet_velocity = 0.0;    // superficial velocity entering through an inlet face [m/s]
-  double upwind = 1.0;            // 0: central advection; 1: hybrid (upwind where the cell Peclet > 2)
+  double upwind = 1.0;  // 0: central advection; 1: hybrid (upwind where the cell Peclet > 2)
 };
 
 // A symmetric 7-point operator  (A x)_c = diag_c x_c - sum_faces a_f x_nb  on one grid level.
@@ -117,11 +117,11 @@ void smooth_jacobi(const StencilView& a, const double* b, double* x, double* tmp
 void coarsen_stencil(const StencilView& fine, const FluidGrid& coarse, const int f[3], double* ax,
                      double* ay, double* az, double* diag);
 // Coarse b = mean of the fine residual over each coarse cell's children.
-void restrict_mean(const FluidGrid& fine, const FluidGrid& coarse, const int f[3],
-                   const double* r, double* b);
+void restrict_mean(const FluidGrid& fine, const FluidGrid& coarse, const int f[3], const double* r,
+                   double* b);
 // Fine x += coarse x (piecewise-constant prolongation).
-void prolong_add(const FluidGrid& fine, const FluidGrid& coarse, const int f[3],
-                 const double* xc, double* x);
+void prolong_add(const FluidGrid& fine, const FluidGrid& coarse, const int f[3], const double* xc,
+                 double* x);
 
 }  // namespace kernels
 }  // namespace cakeflow

@@ -25,7 +25,10 @@ struct FluidGrid {
 
   Index ncell() const { return static_cast<Index>(nx) * ny * nz; }
   Index nzface() const { return static_cast<Index>(nx) * ny * (nz + 1); }
-  Index cell(int i, int j, int k) const { return i + static_cast<Index>(nx) * (j + static_cast<Index>(ny) * k); }
+  Index cell(int i, int j, int k) const
+  {
+    return i + static_cast<Index>(nx) * (j + static_cast<Index>(ny) * k);
+  }
   bool periodic_z() const { return bottom == ZBoundary::Periodic; }
   double volume() const { return h[0] * h[1] * h[2]; }
 };
@@ -33,17 +36,17 @@ struct FluidGrid {
 // Raw pointers to the cell and face arrays of one grid level; what the kernels see.
 struct FluidView {
   FluidGrid g;
-  double* __restrict u = nullptr;  // x-face velocity [m/s]
-  double* __restrict v = nullptr;  // y-face velocity
-  double* __restrict w = nullptr;  // z-face velocity
-  double* __restrict p = nullptr;  // pressure [Pa]
+  double* __restrict u = nullptr;              // x-face velocity [m/s]
+  double* __restrict v = nullptr;              // y-face velocity
+  double* __restrict w = nullptr;              // z-face velocity
+  double* __restrict p = nullptr;              // pressure [Pa]
   const double* __restrict eps = nullptr;      // void fraction at t^{n+1}
   const double* __restrict eps_old = nullptr;  // void fraction at t^n
   const double* __restrict beta = nullptr;     // implicit drag coefficient [kg/(m^3 s)], Eq. 2.75
   const double* __restrict upx = nullptr;      // mean particle velocity of the cell, Eq. 2.75
   const double* __restrict upy = nullptr;
   const double* __restrict upz = nullptr;
-  const double* __restrict fx = nullptr;       // explicit force density on the fluid [N/m^3]
+  const double* __restrict fx = nullptr;  // explicit force density on the fluid [N/m^3]
   const double* __restrict fy = nullptr;
   const double* __restrict fz = nullptr;
 };

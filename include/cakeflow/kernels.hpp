@@ -75,7 +75,19 @@ inline constexpr int kHaloRecord = 8;  // fx, fy, fz, tx, ty, tz, stamp, pad: on
 // partner then costs the contact pass two adjacent cache lines instead of one line in each of
 // eleven arrays, and a block streams one record array instead of eleven.
 inline constexpr int kHotRecord = 12;
-enum HotField : int { kHotX = 0, kHotY, kHotZ, kHotR, kHotVx, kHotVy, kHotVz, kHotM, kHotWx, kHotWy, kHotWz };
+enum HotField : int {
+  kHotX = 0,
+  kHotY,
+  kHotZ,
+  kHotR,
+  kHotVx,
+  kHotVy,
+  kHotVz,
+  kHotM,
+  kHotWx,
+  kHotWy,
+  kHotWz
+};
 
 struct PairView {
   Index n = 0;
@@ -94,8 +106,8 @@ struct PairView {
   std::int32_t* __restrict near = nullptr;    // per block: its near entries, from offset[first]
   std::int32_t* __restrict near_i = nullptr;  // ... their owners and partners, alongside (read in
   std::int32_t* __restrict near_j = nullptr;  //     order, not gathered by entry)
-  double* __restrict nsx = nullptr;            // ... their history, interaction flag and halo
-  double* __restrict nsy = nullptr;            //     slot (the live copy, see above)
+  double* __restrict nsx = nullptr;           // ... their history, interaction flag and halo
+  double* __restrict nsy = nullptr;           //     slot (the live copy, see above)
   double* __restrict nsz = nullptr;
   std::uint8_t* __restrict ntouch = nullptr;
   std::int32_t* __restrict nhalo = nullptr;
@@ -104,7 +116,8 @@ struct PairView {
   const Index* __restrict halo_offset = nullptr;
   double* __restrict halo_rec = nullptr;
   const double* __restrict hot = nullptr;  // the particles' hot records (kHotRecord)
-  double stamp = 1.0;  // this contact pass's stamp (above every earlier one since the list was built)
+  double stamp =
+      1.0;  // this contact pass's stamp (above every earlier one since the list was built)
 };
 
 // Tangential displacement of particle i's wall contacts: [w * stride + i] (stride = n), so a

@@ -66,7 +66,8 @@ struct LoopSplit {
     bool any = false;
     for (int q = 0; q < phases; ++q) {
       // How often the phase runs per step (the last step of a batch has no fused pass).
-      weight[q] = seen[q] ? (1.0 - kWeight) * weight[q] + (ran[q] ? kWeight : 0.0) : (ran[q] ? 1.0 : 0.0);
+      weight[q] =
+          seen[q] ? (1.0 - kWeight) * weight[q] + (ran[q] ? kWeight : 0.0) : (ran[q] ? 1.0 : 0.0);
       if (!ran[q]) continue;
       const double w = seen[q] ? kWeight : 1.0;
       double* c = cost.data() + q * n;

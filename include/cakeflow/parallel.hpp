@@ -78,8 +78,8 @@ namespace cakeflow {
 
 CAKEFLOW_KERNEL_BEGIN
 // Stores v0 .. v7 to the 64-byte aligned line r (streamed where CAKEFLOW_STREAM_STORES).
-inline void stream_line(double* r, double v0, double v1, double v2, double v3, double v4,
-                        double v5, double v6, double v7)
+inline void stream_line(double* r, double v0, double v1, double v2, double v3, double v4, double v5,
+                        double v6, double v7)
 {
 #if CAKEFLOW_STREAM_STORES
   _mm_stream_pd(r, _mm_set_pd(v1, v0));
@@ -87,8 +87,14 @@ inline void stream_line(double* r, double v0, double v1, double v2, double v3, d
   _mm_stream_pd(r + 4, _mm_set_pd(v5, v4));
   _mm_stream_pd(r + 6, _mm_set_pd(v7, v6));
 #else
-  r[0] = v0; r[1] = v1; r[2] = v2; r[3] = v3;
-  r[4] = v4; r[5] = v5; r[6] = v6; r[7] = v7;
+  r[0] = v0;
+  r[1] = v1;
+  r[2] = v2;
+  r[3] = v3;
+  r[4] = v4;
+  r[5] = v5;
+  r[6] = v6;
+  r[7] = v7;
 #endif
 }
 // Makes the streamed stores of this thread visible before what follows (a no-op without them).
@@ -143,7 +149,7 @@ inline void enter(T* p, Index n)
 {
 #if CAKEFLOW_OFFLOAD
   if (n > 0 && present()) {
-    CAKEFLOW_PRAGMA(omp target enter data map(to : p[0:n]))
+    CAKEFLOW_PRAGMA(omp target enter data map(to : p [0:n]))
   }
 #else
   (void)p;
@@ -156,7 +162,7 @@ inline void exit(T* p, Index n)
 {
 #if CAKEFLOW_OFFLOAD
   if (n > 0 && present()) {
-    CAKEFLOW_PRAGMA(omp target exit data map(delete : p[0:n]))
+    CAKEFLOW_PRAGMA(omp target exit data map(delete : p [0:n]))
   }
 #else
   (void)p;
@@ -169,7 +175,7 @@ inline void to_device(T* p, Index n)
 {
 #if CAKEFLOW_OFFLOAD
   if (n > 0 && present()) {
-    CAKEFLOW_PRAGMA(omp target update to(p[0:n]))
+    CAKEFLOW_PRAGMA(omp target update to(p [0:n]))
   }
 #else
   (void)p;
@@ -182,7 +188,7 @@ inline void to_host(T* p, Index n)
 {
 #if CAKEFLOW_OFFLOAD
   if (n > 0 && present()) {
-    CAKEFLOW_PRAGMA(omp target update from(p[0:n]))
+    CAKEFLOW_PRAGMA(omp target update from(p [0:n]))
   }
 #else
   (void)p;
@@ -199,10 +205,7 @@ inline T* device_ptr(T* p)
 #if CAKEFLOW_OFFLOAD
   T* d = p;
   if (p && active()) {
-    CAKEFLOW_PRAGMA(omp target data use_device_ptr(d))
-    {
-      p = d;
-    }
+    CAKEFLOW_PRAGMA(omp target data use_device_ptr(d)) { p = d; }
   }
   return p;
 #else

@@ -14,18 +14,19 @@ inline constexpr int kMaxWalls = 8;
 
 // One species pair (or species-wall pair) of the contact law.
 struct PairLaw {
-  double e_star = 0.0;   // effective Young's modulus E*, Eq. 2.40 [Pa]
-  double g_star = 0.0;   // effective shear modulus G*, Eq. 2.47 [Pa]
-  double beta = 0.0;     // ln(e_n) / sqrt(ln(e_n)^2 + pi^2) <= 0, damping factor of Eqs. 2.43, 2.49
-  double mu_s = 0.0;     // sliding friction, Eq. 2.45
-  double mu_r = 0.0;     // rolling friction, Eq. 2.51
-  double w_adh = 0.0;    // work of adhesion W_a, Eq. 2.54 [J/m^2]
+  double e_star = 0.0;  // effective Young's modulus E*, Eq. 2.40 [Pa]
+  double g_star = 0.0;  // effective shear modulus G*, Eq. 2.47 [Pa]
+  double beta = 0.0;    // ln(e_n) / sqrt(ln(e_n)^2 + pi^2) <= 0, damping factor of Eqs. 2.43, 2.49
+  double mu_s = 0.0;    // sliding friction, Eq. 2.45
+  double mu_r = 0.0;    // rolling friction, Eq. 2.51
+  double w_adh = 0.0;   // work of adhesion W_a, Eq. 2.54 [J/m^2]
   // Derived once on the host (mix_pair), so the kernel multiplies instead of re-deriving:
-  double k_n = 0.0;      // 4/3 E*                           (Eq. 2.39: f = k_n sqrt(R*) delta^3/2)
-  double k_t = 0.0;      // 8 G*                             (Eq. 2.46: k = k_t sqrt(R* delta))
-  double c_n = 0.0;      // -2 sqrt(5/6) beta sqrt(2 E*)     (Eq. 2.43: gamma = c_n sqrt(m*) (R* delta)^1/4)
-  double c_t = 0.0;      // -2 sqrt(5/6) beta sqrt(8 G*)     (Eq. 2.49, with G*: see laws/contact.hpp)
-  double f_adh = 0.0;    // 3/2 pi W_a                       (Eq. 2.54: F_JKR = f_adh R*)
+  double k_n = 0.0;  // 4/3 E*                           (Eq. 2.39: f = k_n sqrt(R*) delta^3/2)
+  double k_t = 0.0;  // 8 G*                             (Eq. 2.46: k = k_t sqrt(R* delta))
+  double c_n =
+      0.0;  // -2 sqrt(5/6) beta sqrt(2 E*)     (Eq. 2.43: gamma = c_n sqrt(m*) (R* delta)^1/4)
+  double c_t = 0.0;    // -2 sqrt(5/6) beta sqrt(8 G*)     (Eq. 2.49, with G*: see laws/contact.hpp)
+  double f_adh = 0.0;  // 3/2 pi W_a                       (Eq. 2.54: F_JKR = f_adh R*)
 };
 
 struct ContactTable {

@@ -26,9 +26,9 @@ namespace cakeflow {
 CAKEFLOW_KERNEL_BEGIN
 
 struct PairForce {
-  double fx, fy, fz;        // force on a
-  double tax, tay, taz;     // torque on a (tangential Eq. 2.50 + rolling Eq. 2.51)
-  double tbx, tby, tbz;     // torque on b
+  double fx, fy, fz;     // force on a
+  double tax, tay, taz;  // torque on a (tangential Eq. 2.50 + rolling Eq. 2.51)
+  double tbx, tby, tbz;  // torque on b
 };
 
 // Hertz-Mindlin with Di Renzo history, Coulomb limit, rolling resistance and JKR (Eqs. 2.36-2.56).
@@ -36,8 +36,8 @@ struct PairForce {
 // m_eff: the effective mass (Eq. 2.44).
 inline PairForce hertz_mindlin(const PairLaw& law, double nx, double ny, double nz, double delta,
                                double r_eff, double m_eff, double ra, double rb, double vrx,
-                               double vry, double vrz, double wrx, double wry, double wrz, double dt,
-                               double& sx, double& sy, double& sz)
+                               double vry, double vrz, double wrx, double wry, double wrz,
+                               double dt, double& sx, double& sy, double& sz)
 {
   PairForce out;
   const double sqrt_rd = std::sqrt(r_eff * delta);

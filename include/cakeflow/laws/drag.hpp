@@ -79,13 +79,15 @@ inline double beetstra_mono(double eps, double d, double mu, double rho, double 
 // Di Felice (1994): per particle 1/8 C_D rho pi d^2 eps^2 slip (u - V) eps^-chi, with
 // C_D = (0.63 + 4.8 / sqrt(Re))^2 and chi = 3.7 - 0.65 exp(-(1.5 - log10 Re)^2 / 2).
 // chi_fixed > 0 replaces chi by a fixed voidage exponent (a hindered-settling exponent to calibrate).
-inline double di_felice(double eps, double d, double mu, double rho, double slip, double chi_fixed = 0.0)
+inline double di_felice(double eps, double d, double mu, double rho, double slip,
+                        double chi_fixed = 0.0)
 {
   const double re = reynolds(eps, rho, slip, d, mu);
   if (re <= 0.0) {
     // Stokes limit of C_D slip: (4.8)^2 mu / (eps rho d); chi -> 3.7 - 0.65 exp(-large) = 3.7.
     const double cd_slip = 4.8 * 4.8 * mu / (eps * rho * d);
-    return 0.75 * cd_slip * rho * eps * eps * std::pow(eps, chi_fixed > 0.0 ? -chi_fixed : -3.7) / d;
+    return 0.75 * cd_slip * rho * eps * eps * std::pow(eps, chi_fixed > 0.0 ? -chi_fixed : -3.7) /
+           d;
   }
   const double a = 0.63 + 4.8 / std::sqrt(re);
   const double cd = a * a;

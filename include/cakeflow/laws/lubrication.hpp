@@ -85,12 +85,13 @@ CAKEFLOW_KERNEL_END
 // (see header). The DEM's contact passes (DemSystem::lubrication) apply it between surfaces in a
 // liquid when `enabled`: off unless a liquid case enables it.
 struct LubricationParams {
-  double mu = 0.0;                                   // fluid dynamic viscosity eta_f [Pa s]
-  double cutoff = lubrication::kDefaultCutoff;       // h_c / R_j, below which A is frozen
-  double roughness = lubrication::kDefaultRoughness;  // average roughness / R_j: the overlap where F ends
-  bool amplification = true;                         // Eq. 2.35 (true) or classical A = R*/h (false)
-  double range = lubrication::kDefaultRange;         // largest gap / R_j with a force (2 R_j sphere)
-  bool enabled = false;                              // the contact passes apply the law
+  double mu = 0.0;                              // fluid dynamic viscosity eta_f [Pa s]
+  double cutoff = lubrication::kDefaultCutoff;  // h_c / R_j, below which A is frozen
+  double roughness =
+      lubrication::kDefaultRoughness;         // average roughness / R_j: the overlap where F ends
+  bool amplification = true;                  // Eq. 2.35 (true) or classical A = R*/h (false)
+  double range = lubrication::kDefaultRange;  // largest gap / R_j with a force (2 R_j sphere)
+  bool enabled = false;                       // the contact passes apply the law
 };
 
 namespace lubrication {
