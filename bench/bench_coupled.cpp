@@ -111,12 +111,10 @@ void BM_CoupledSedimentation(benchmark::State& state)
   state.counters["sim_time"] = dem.time();
   state.counters["threads"] = omp_get_max_threads();
 }
-BENCHMARK(BM_CoupledSedimentation)
-    ->Arg(10000)
-    ->Arg(100000)
-    ->Unit(benchmark::kMillisecond)
-    ->MinTime(2.0)
-    ->UseRealTime();
+// The two bed sizes of every benchmark here (box_width).
+void bed_sizes(benchmark::internal::Benchmark* b) { b->Arg(10000)->Arg(100000)->UseRealTime(); }
+
+BENCHMARK(BM_CoupledSedimentation)->Apply(bed_sizes)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
 void BM_Deposition(benchmark::State& state)
 {
@@ -156,12 +154,7 @@ void BM_Deposition(benchmark::State& state)
   state.counters["linear_weights"] = lin ? 1 : 0;
   state.counters["threads"] = omp_get_max_threads();
 }
-BENCHMARK(BM_Deposition)
-    ->Arg(10000)
-    ->Arg(100000)
-    ->Unit(benchmark::kMicrosecond)
-    ->MinTime(1.0)
-    ->UseRealTime();
+BENCHMARK(BM_Deposition)->Apply(bed_sizes)->Unit(benchmark::kMicrosecond)->MinTime(1.0);
 
 // The inserted positions (same seed and case as the benchmark) as an OpenFOAM vectorField.
 int export_positions(long n, const std::string& file)

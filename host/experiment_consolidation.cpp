@@ -267,22 +267,23 @@ ExperimentResult summarize(Simulation& sim, const PouredBed& poured, const Froze
   r.steps = bed.steps + flow_steps;
   r.sim_time = dem.time() - t_flow0;
   r.particle_steps = bed.particle_steps + flow_steps * n;
+  // The bed's measures, after (no suffix) and before the liquid moved it ("_before").
+  auto bed_keys = [&](const BedMetrics& b, const std::string& suffix) {
+    r.summary.set("void_fraction_top" + suffix, b.void_fraction_top)
+        .set("void_fraction_bulk" + suffix, b.void_fraction_bulk)
+        .set("bed_height" + suffix, b.bed_height)
+        .set("coordination_mean" + suffix, b.coordination_mean);
+  };
   r.summary.set("pressure_drop_per_height", dpdz)
       .set("pressure_drop_per_height_ergun",
-           ergun_41(after.void_fraction_top, poured.d_mean, pr.mu, pr.rho, U))
-      .set("void_fraction_top", after.void_fraction_top)
-      .set("void_fraction_bulk", after.void_fraction_bulk)
-      .set("bed_height", after.bed_height)
-      .set("coordination_mean", after.coordination_mean)
-      .set("max_overlap_ratio", after.max_overlap_ratio)
+           ergun_41(after.void_fraction_top, poured.d_mean, pr.mu, pr.rho, U));
+  bed_keys(after, "");
+  r.summary.set("max_overlap_ratio", after.max_overlap_ratio)
       .set("pressure_drop_per_height_before", frozen.dpdz)
       .set("pressure_drop_per_height_ergun_before",
-           ergun_41(before.void_fraction_top, poured.d_mean, pr.mu, pr.rho, U))
-      .set("void_fraction_top_before", before.void_fraction_top)
-      .set("void_fraction_bulk_before", before.void_fraction_bulk)
-      .set("bed_height_before", before.bed_height)
-      .set("coordination_mean_before", before.coordination_mean)
-      .set("fluid_force_on_particles", -(f[2] - buoyancy))
+           ergun_41(before.void_fraction_top, poured.d_mean, pr.mu, pr.rho, U));
+  bed_keys(before, "_before");
+  r.summary.set("fluid_force_on_particles", -(f[2] - buoyancy))
       .set("fluid_force_on_particles_before", -(frozen.force[2] - buoyancy))
       .set("pressure_force", modified_pressure_at(fs, c.domain.size[2]) * area)
       .set("pressure_drop", modified_pressure_at(fs, c.domain.size[2]))

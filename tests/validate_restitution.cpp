@@ -18,15 +18,6 @@
 
 using namespace cakeflow;
 
-namespace {
-
-double key(const std::string& json, const std::string& k)
-{
-  return cftest::summary_number(json, k);
-}
-
-}  // namespace
-
 int main(int argc, char** argv)
 {
   const std::string out = argc > 1 ? argv[1] : "out";
@@ -78,8 +69,9 @@ int main(int argc, char** argv)
     o.threads = 1;  // one sphere: a second thread only adds a barrier to every kernel
     o.out_dir = out + "/restitution_" + std::to_string(k++);
     const std::string s = run_case(c, o);
-    const double e = key(s, "restitution"), st = key(s, "stokes_number"),
-                 e37 = key(s, "stokes_restitution");
+    const double e = cftest::summary_number(s, "restitution"),
+                 st = cftest::summary_number(s, "stokes_number"),
+                 e37 = cftest::summary_number(s, "stokes_restitution");
     bool ok = true;
     if (st < 7.0) ok = e < 0.05;
     else if (st >= 10.0 && st <= 1000.0) ok = std::fabs(e - e37) <= 0.1;
@@ -88,10 +80,12 @@ int main(int argc, char** argv)
     pts.x.push_back(st);
     pts.y.push_back(e);
     std::printf("%-7s d %3.0f um, impact %.3f m/s: St %7.1f, e %.3f, Eq. 3.7 %.3f %s\n", r.liquid,
-                r.d * 1e6, key(s, "impact_velocity"), st, e, e37, ok ? "" : " OUT OF BOUNDS");
+                r.d * 1e6, cftest::summary_number(s, "impact_velocity"), st, e, e37,
+                ok ? "" : " OUT OF BOUNDS");
     char line[256];
     std::snprintf(line, sizeof line, "| %s | %.0f | %.3f | %.1f | %.3f | %.3f | %+.3f |\n",
-                  r.liquid, r.d * 1e6, key(s, "impact_velocity"), st, e, e37, e - e37);
+                  r.liquid, r.d * 1e6, cftest::summary_number(s, "impact_velocity"), st, e, e37,
+                  e - e37);
     t << line;
   }
   // Eq. 3.7, e = e_dry exp(-34.8 / St) with the case's dry e_n 0.846, and the +-0.1 band.

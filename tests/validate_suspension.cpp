@@ -15,15 +15,6 @@
 
 using namespace cakeflow;
 
-namespace {
-
-double key(const std::string& json, const std::string& k)
-{
-  return cftest::summary_number(json, k);
-}
-
-}  // namespace
-
 int main(int argc, char** argv)
 {
   const std::string out = argc > 1 ? argv[1] : "out";
@@ -38,13 +29,15 @@ int main(int argc, char** argv)
     o.quiet = true;
     o.out_dir = out + "/suspension_" + std::to_string(count);
     const std::string s = run_case(c, o);
-    const double us = key(s, "suspension_velocity"), rz = key(s, "richardson_zaki_velocity");
-    const double e = key(s, "void_fraction"), err = us / rz - 1.0;
+    const double us = cftest::summary_number(s, "suspension_velocity"),
+                 rz = cftest::summary_number(s, "richardson_zaki_velocity");
+    const double e = cftest::summary_number(s, "void_fraction"), err = us / rz - 1.0;
     const bool ok = std::fabs(err) <= 0.10;
     if (!ok) ++failures;
     std::printf(
         "eps %.3f: suspension velocity %.4e m/s, Richardson-Zaki %.4e m/s (n %.2f): %+.1f %%%s\n",
-        e, us, rz, key(s, "richardson_zaki_exponent"), 100 * err, ok ? "" : "  OUT OF BOUNDS");
+        e, us, rz, cftest::summary_number(s, "richardson_zaki_exponent"), 100 * err,
+        ok ? "" : "  OUT OF BOUNDS");
     char line[160];
     std::snprintf(line, sizeof line, "| %.3f | %.4f | %.4f | %+.1f %% |\n", e, 1e3 * us, 1e3 * rz,
                   100 * err);
