@@ -124,9 +124,8 @@ ExperimentResult run_fixed_bed(const Case& c, const RunOptions& opt)
   // Fluid step: time.fluid_dt, or half the stability limit (Eq. 2.66) at the bed's interstitial
   // velocity (u_bed on every axis).
   const double u_bed = c.fluid.inlet_velocity / c.bed.void_fraction;
-  const double dt = c.time.fluid_dt > 0.0 ? c.time.fluid_dt
-                                          : 0.5 * fs.stable_dt_at(c.fluid.courant, u_bed, 1.0, 1.0);
-  check_fluid_step(c, fs, dt, u_bed, 1.0, 1.0, "the bed's interstitial speed", opt.force);
+  const double dt =
+      frozen_bed_fluid_dt(c, fs, u_bed, 1.0, 1.0, "the bed's interstitial speed", opt.force);
 
   io::ResultWriter out(opt.out_dir);
   out.attribute("case", c.file);
@@ -264,11 +263,9 @@ ExperimentResult run_fixed_bed_packed(const Case& c, const RunOptions& opt)
   for (double e : fs.eps) emin = std::min(emin, e);
   // Fluid step: time.fluid_dt, or half the stability limit (Eq. 2.66) at twice the interstitial
   // speed in the densest cell. The bed is frozen: the fluid alone steps (no DEM sub-steps).
-  const double dt = c.time.fluid_dt > 0.0
-                        ? c.time.fluid_dt
-                        : 0.5 * fs.stable_dt_at(c.fluid.courant, c.fluid.inlet_velocity, emin, 2.0);
-  check_fluid_step(c, fs, dt, c.fluid.inlet_velocity, emin, 2.0,
-                   "twice the interstitial speed in the densest cell", opt.force);
+  const double dt =
+      frozen_bed_fluid_dt(c, fs, c.fluid.inlet_velocity, emin, 2.0,
+                          "twice the interstitial speed in the densest cell", opt.force);
   sim.schedule.fluid_dt = dt;
 
   io::ResultWriter out(opt.out_dir);

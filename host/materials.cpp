@@ -7,7 +7,6 @@
 
 #include "cakeflow/laws/lubrication.hpp"
 #include "cakeflow/laws/settling.hpp"
-#include "run.hpp"
 
 namespace cakeflow {
 

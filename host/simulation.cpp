@@ -163,6 +163,17 @@ void check_fluid_step(const Case& c, const FluidSolver& fluid, double dt_f,
   throw CaseError(c.file, "time.fluid_dt", m);
 }
 
+double frozen_bed_fluid_dt(const Case& c, const FluidSolver& fluid, double superficial_speed,
+                           double void_fraction, double margin, const char* speed_what, bool force)
+{
+  const double dt =
+      c.time.fluid_dt > 0.0
+          ? c.time.fluid_dt
+          : 0.5 * fluid.stable_dt_at(c.fluid.courant, superficial_speed, void_fraction, margin);
+  check_fluid_step(c, fluid, dt, superficial_speed, void_fraction, margin, speed_what, force);
+  return dt;
+}
+
 void check_fluid_field(const FluidSolver& fluid, double dt_f, double courant, double t, bool force)
 {
   const double limit = fluid.stable_dt(courant);

@@ -55,6 +55,11 @@ void check_fluid_step(const Case& c, const FluidSolver& fluid, double dt_f,
                       double superficial_speed, double void_fraction, double margin,
                       const char* speed_what, bool force);
 
+// The step of a fluid marched alone through a frozen bed (fixed_bed, no DEM sub-steps):
+// time.fluid_dt, or half the Eq. 2.66 limit of check_fluid_step at the speed given; checked by it.
+double frozen_bed_fluid_dt(const Case& c, const FluidSolver& fluid, double superficial_speed,
+                           double void_fraction, double margin, const char* speed_what, bool force);
+
 // Eq. 2.66 during a run, on the velocity field the last fluid step produced: throws
 // std::runtime_error naming the time t unless forced.
 void check_fluid_field(const FluidSolver& fluid, double dt_f, double courant, double t, bool force);
