@@ -139,6 +139,7 @@ set_tests_properties(long.calibrate_adhesion PROPERTIES LABELS long TIMEOUT 3600
 
 # Issue 4: restitution_model = "stokes" (Eq. 3.7, sec. 4.3.3.3) and the consolidation kind (sec. 4.3.3.6).
 cakeflow_test(test_restitution_model unit test_restitution_model.cpp)
+cakeflow_test(test_impact_energy validation test_impact_energy.cpp)
 cakeflow_test(test_consolidation unit test_consolidation.cpp)
 cakeflow_driver(validate_consolidation validate_consolidation.cpp)
 add_test(NAME validation.consolidation_live_bed COMMAND validate_consolidation ${CMAKE_CURRENT_BINARY_DIR}/out)

@@ -115,13 +115,14 @@ TEST(StokesRestitution, DefaultImpactSpeedIsTheTerminalVelocity)
 }
 
 // The sphere launched at the wall at its terminal velocity, lubrication off, the coupled liquid on:
-// the measured restitution (Eq. 4.2: rebound speed over the speed on entering the gap-R region)
-// equals the Eq. 3.7 value the contact used (0.663 at St 142.6, V_t = 0.291 m/s). Tolerance 0.03:
-// at the terminal velocity gravity, buoyancy and drag balance, so between entering the region and
-// touching the wall the speed changes only through the co-moving liquid of the sphere's own cells
-// (measured: +0.011); 0.03 is the change gravity alone could make over the gap R at that speed,
-// g' R / V^2 = 4 % of e. The dry value 0.846 lies 0.18 away, so a contact that ignored the model
-// fails. The same at an explicit stokes_impact_velocity of 0.3 m/s (St 146.9, e 0.668).
+// the measured restitution (Eq. 4.2 as host/impact.hpp takes it: the speed on parting over the
+// largest approach speed inside the gap-R region) equals the Eq. 3.7 value the contact used (0.663
+// at St 142.6, V_t = 0.291 m/s). Tolerance 0.03: at the terminal velocity gravity, buoyancy and
+// drag balance on the way in, and on the way out the drag of the liquid acts only over the contact
+// (measured: -0.010, -0.012 at 0.3 m/s); 0.03 is the change gravity alone could make over the gap
+// R at that speed, g' R / V^2 = 4 % of e. The dry value 0.846 lies 0.18 away, so a contact that
+// ignored the model fails. The same at an explicit stokes_impact_velocity of 0.3 m/s (St 146.9,
+// e 0.668).
 TEST(StokesRestitution, CollisionInLiquidReboundsWithEquation37)
 {
   const double vt = turton_clark_velocity(kD, kRho, kRhoF, kMu, 9.81);
