@@ -56,7 +56,7 @@ const CgStats& FluidSolver::step(double dt)
   FluidView f = view();
   // Predictor: explicit advection and viscous stress, drag implicit in u (Eq. 2.75 split).
   kernels::fluid_predict(f, props, dt, us_.data(), vs_.data(), ws_.data());
-  kernels::fluid_boundary_faces(f, props, ws_.data());
+  kernels::fluid_boundary_faces(f, props, dt, ws_.data());
   // Pressure equation div(K grad p) = div(eps u*) + d eps/dt, solved from the last pressure.
   kernels::poisson_face_coefficients(f, props, dt, kx_.data(), ky_.data(), kz_.data());
   kernels::projection_rhs(f, us_.data(), vs_.data(), ws_.data(), dt, rhs_.data());

@@ -193,7 +193,7 @@ void fluid_predict(const FluidView& f, const FluidProps& pr, double dt, double* 
   });
 }
 
-void fluid_boundary_faces(const FluidView& f, const FluidProps& pr, double* ws)
+void fluid_boundary_faces(const FluidView& f, const FluidProps& pr, double dt, double* ws)
 {
   const FluidGrid g = f.g;
   const Index nlayer = static_cast<Index>(g.nx) * g.ny;
@@ -214,8 +214,18 @@ void fluid_boundary_faces(const FluidView& f, const FluidProps& pr, double* ws)
         ws[fc] = 0.0;
       } else if (b == ZBoundary::Inlet) {
         ws[fc] = (end == 0 ? 1.0 : -1.0) * pr.inlet_velocity / f.eps[cadj];
-      } else {  // outlet: zero gradient from the adjacent interior face; the projection corrects it
-        ws[fc] = ws[fc + (end == 0 ? nlayer : -nlayer)];
+      } else {
+        // Outlet: the face carries the momentum balance of the half cell between it and the
+        // adjacent centre (Model A: Eq. 2.2 with S_pf of Eq. 2.5, split as Eq. 2.75), with that
+        // cell's eps and beta -- the ones its pressure coefficient (fluid_poisson.cpp) and the
+        // particles' sampling (cell_fields) give it. Zero-gradient outflow: the half cell's net
+        // advective and viscous fluxes vanish. With w* copied from the interior face instead, the
+        // drop p_c - 0 across the half cell did not balance its drag wherever beta changes within
+        // the bottom cell: a bed ending inside it lost up to 3/4 of its force (issue 21).
+        ws[fc] =
+            (f.eps_old[cadj] * f.w[fc] +
+             dt * (f.eps[cadj] * pr.g[2] + (f.fz[cadj] + f.beta[cadj] * f.upz[cadj]) / pr.rho)) /
+            (f.eps[cadj] + dt * f.beta[cadj] / pr.rho);
       }
     }
   });

@@ -111,6 +111,7 @@ set_tests_properties(validation.fixed_bed_dem PROPERTIES LABELS validation TIMEO
 add_test(NAME long.fixed_bed_cell_size_sweep COMMAND validate_fixed_bed sweep ${CMAKE_CURRENT_BINARY_DIR}/out)
 set_tests_properties(long.fixed_bed_cell_size_sweep PROPERTIES LABELS long TIMEOUT 7200)
 cakeflow_test(test_coupling unit test_coupling.cpp)
+cakeflow_test(test_thin_cake unit test_thin_cake.cpp)
 
 # Validation (issue 4 (d)): restitution in liquid, lubrication + contact, against Eq. 3.7.
 cakeflow_driver(validate_restitution validate_restitution.cpp)

@@ -43,8 +43,9 @@ namespace kernels {
 // boundary z-faces are set by fluid_boundary_faces afterwards.
 void fluid_predict(const FluidView& f, const FluidProps& pr, double dt, double* us, double* vs,
                    double* ws);
-// Boundary z-faces of w*: wall 0, inlet +-U/eps (superficial U), outlet zero-gradient.
-void fluid_boundary_faces(const FluidView& f, const FluidProps& pr, double* ws);
+// Boundary z-faces of w*: wall 0, inlet +-U/eps (superficial U), outlet the momentum balance of
+// the half cell it closes (zero-gradient outflow).
+void fluid_boundary_faces(const FluidView& f, const FluidProps& pr, double dt, double* ws);
 
 // --- pressure equation (kernels/fluid_poisson.cpp) -------------------------------------------
 // K = eps_f^2 dt / (rho eps_f + dt beta_f) on every face (0 on walls and inlets).
