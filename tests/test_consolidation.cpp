@@ -44,10 +44,9 @@ cftest::CliResult cli(const std::string& args)
 // domain is exact up to the inlet/outlet momentum-flux difference (rho U^2 (1/eps - 1) ~ 1e-4 Pa
 // against a drop of ~200 Pa) and the CG tolerance, so the fluid force on the particles (drag +
 // pressure-gradient force - buoyancy) equals dP A within 1 % (issue 4 (e)'s bound), before and
-// after the release (measured +0.08 %). The bed must span more than one fluid cell: in a bed thinner
-// than the filter cell the cell-centred pressure gradient the particles sample misses the drop
-// across the bed (300 spheres, 0.6 mm: -33 %; docs/validation.md). The bed sits on the filter and
-// cannot expand: void_fraction_top after <= before + 0.002 (the top particle rising by 0.04 d).
+// after the release (measured +0.08 %). Beds thinner than a cell balance too, since the outlet
+// face carries its half cell's momentum (tests/test_thin_cake.cpp sweeps the bed height). The bed
+// sits on the filter and cannot expand: void_fraction_top after <= before + 0.002 (the top particle rising by 0.04 d).
 TEST(Consolidation, SmallBedBalancesForcesAndStaysOnTheFilter)
 {
   const Case c = load_case(consolidation_case(),
