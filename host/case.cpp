@@ -28,6 +28,8 @@ constexpr Named<ExperimentKind> kKinds[] = {{ExperimentKind::Collision, "collisi
                                             {ExperimentKind::Suspension, "suspension"}};
 constexpr Named<RestitutionModel> kRestitutionModels[] = {{RestitutionModel::Constant, "constant"},
                                                           {RestitutionModel::Stokes, "stokes"}};
+constexpr Named<AdhesiveLoad> kAdhesiveLoads[] = {{AdhesiveLoad::Net, "net"},
+                                                  {AdhesiveLoad::ThorntonYin, "thornton_yin"}};
 constexpr Named<FluidBoundary> kFluidBoundaries[] = {
     {FluidBoundary::Sedimentation, "sedimentation"},
     {FluidBoundary::Consolidation, "consolidation"},
@@ -300,6 +302,7 @@ InteractionSpec read_interaction(Reader& r, const std::string& prefix, const Int
   s.sliding_friction = r.nonnegative(prefix + ".sliding_friction", def.sliding_friction);
   s.rolling_friction = r.nonnegative(prefix + ".rolling_friction", def.rolling_friction);
   s.work_of_adhesion = r.nonnegative(prefix + ".work_of_adhesion", def.work_of_adhesion);
+  s.adhesive_load = r.choice(prefix + ".adhesive_load", def.adhesive_load, kAdhesiveLoads);
   s.restitution_model =
       r.choice(prefix + ".restitution_model", def.restitution_model, kRestitutionModels);
   // The impact speed of Eq. 3.1 for the constant equivalent restitution of Eq. 3.7 (sec. 4.3.3.3);
@@ -317,6 +320,7 @@ InteractionSpec read_interaction(Reader& r, const std::string& prefix, const Int
 
 const char* name_of(ExperimentKind k) { return lookup_name(kKinds, k); }
 const char* name_of(RestitutionModel m) { return lookup_name(kRestitutionModels, m); }
+const char* name_of(AdhesiveLoad a) { return lookup_name(kAdhesiveLoads, a); }
 const char* name_of(FluidBoundary b) { return lookup_name(kFluidBoundaries, b); }
 const char* name_of(VoidFractionMethod m) { return lookup_name(kVoidFractionMethods, m); }
 const char* name_of(CollisionTarget t) { return lookup_name(kTargets, t); }

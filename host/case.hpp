@@ -31,6 +31,9 @@ class CaseError : public std::runtime_error {
 // the name back for outputs); nothing else compares their names.
 enum class ExperimentKind { Collision, Settling, Packing, FixedBed, Consolidation, Suspension };
 enum class RestitutionModel { Constant, Stokes };  // Stokes: Eq. 3.7 (sec. 4.3.3.3)
+// The load of the Coulomb limit and the rolling torque with JKR adhesion: the net normal force
+// |f_el - F_JKR| of Eqs. 2.45, 2.53, 2.56 (the seed's), or Thornton-Yin's f_el + F_JKR.
+enum class AdhesiveLoad { Net, ThorntonYin };
 enum class FluidBoundary { Sedimentation, Consolidation, Periodic };  // Table 4.1
 enum class VoidFractionMethod {
   Divided,
@@ -43,6 +46,7 @@ enum class BedSource { Prescribed, Packing };
 
 const char* name_of(ExperimentKind k);
 const char* name_of(RestitutionModel m);
+const char* name_of(AdhesiveLoad a);
 const char* name_of(FluidBoundary b);
 const char* name_of(VoidFractionMethod m);
 const char* name_of(CollisionTarget t);
@@ -68,6 +72,7 @@ struct InteractionSpec {
   double sliding_friction = 0.6;
   double rolling_friction = 0.002;
   double work_of_adhesion = 0.0;
+  AdhesiveLoad adhesive_load = AdhesiveLoad::Net;  // sliding/rolling load with adhesion
   RestitutionModel restitution_model = RestitutionModel::Constant;
   double stokes_impact_velocity =
       0.0;  // m/s, impact speed of Eq. 3.1 for "stokes"; 0: terminal velocity

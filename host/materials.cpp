@@ -26,6 +26,9 @@ PairLaw mix_pair(double e1, double nu1, double e2, double nu2, const Interaction
   p.c_n = -2.0 * std::sqrt(5.0 / 6.0) * p.beta * std::sqrt(2.0 * p.e_star);
   p.c_t = -2.0 * std::sqrt(5.0 / 6.0) * p.beta * std::sqrt(8.0 * p.g_star);
   p.f_adh = 1.5 * M_PI * p.w_adh;
+  // The JKR term of the sliding/rolling load: -F_JKR in the seed's net force (Eqs. 2.45, 2.53,
+  // 2.56), +F_JKR in Thornton-Yin's.
+  p.f_adh_load = s.adhesive_load == AdhesiveLoad::Net ? -p.f_adh : p.f_adh;
   return p;
 }
 

@@ -1,5 +1,7 @@
 // tests/test_adhesion.cpp -- the JKR pull-off force of Eqs. 2.53-2.54: F_JKR = 3/2 pi R* W_a,
-// acting while the surfaces overlap.
+// acting while the surfaces overlap; and the adhesive load of the Coulomb limit and the rolling
+// torque (Eqs. 2.45, 2.56; interaction.adhesive_load): the seed's net |f_el - F_JKR| or
+// Thornton-Yin's f_el + F_JKR.
 //
 // A sphere hangs from a ceiling (the top wall, inward normal -z) with gravity pulling it away.
 // It stays attached when m g < F_JKR and falls freely when m g > F_JKR.
@@ -21,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "cakeflow/laws/contact.hpp"
 #include "test_support.hpp"
 
 using namespace cakeflow;
@@ -199,5 +202,166 @@ TEST_F(Adhesion, AdhesivePairAtRestStaysTogether)
       // Control: without adhesion the start overlap's elastic force separates them.
       EXPECT_GT(gap, 0.0);
     }
+  }
+}
+
+// ---- the adhesive load (Eqs. 2.45, 2.53-2.56) ------------------------------------------------
+
+namespace {
+
+InteractionSpec adhesive(double mu_s, double mu_r, double w_adh, AdhesiveLoad form)
+{
+  InteractionSpec s = cftest::interaction(0.5, mu_s, mu_r, w_adh);
+  s.adhesive_load = form;
+  return s;
+}
+
+struct LoadProbe {
+  double ft;  // |f_t| on the Coulomb limit
+  double mr;  // |M_r|, the rolling torque on a
+};
+
+// One evaluation of the point law for a sphere pair (R* = R/2) at overlap `delta`, sliding (a
+// tangential displacement far beyond the Coulomb limit) and rolling (w_r along y, normal along z),
+// with normal relative velocity vn (the dashpot, which the load leaves out).
+LoadProbe probe(const PairLaw& law, double delta, double vn)
+{
+  double sx = kRadius, sy = 0.0, sz = 0.0;  // a displacement of R: the spring is far past the limit
+  const double r_eff = 0.5 * kRadius;
+  const double m_eff = 0.5 * mass();
+  const PairForce f = hertz_mindlin(law, 0.0, 0.0, 1.0, delta, r_eff, m_eff, kRadius, kRadius, 0.0,
+                                    0.0, vn, 0.0, 10.0, 0.0, kDt, sx, sy, sz);
+  // a's torque about y less its tangential part -R n x f_t = (0, -R f_x, 0): the rolling torque.
+  return {std::sqrt(f.fx * f.fx + f.fy * f.fy), std::fabs(f.tay + kRadius * f.fx)};
+}
+
+}  // namespace
+
+// The point law itself: on the Coulomb limit |f_t| = mu_s |f_el -/+ F_JKR| and the rolling torque
+// |M_r| = mu_r R* |f_el -/+ F_JKR| (net / Thornton-Yin), for a compressive (f_el = 3 F_JKR) and a
+// tensile (f_el = F_JKR / 2: the net force pulls, the seed's modulus of Eqs. 2.45, 2.56 makes it a
+// load) contact, with and without a normal dashpot velocity. Analytic reference; 1e-12 relative
+// is the round-off of the few products and the square root between them.
+TEST_F(Adhesion, LoadIsNetOrThorntonYinOnCoulombLimitAndRollingTorque)
+{
+  const double w_adh = 0.01, mu_s = 0.3, mu_r = 0.05;
+  const double r_eff = 0.5 * kRadius;
+  const double es = cftest::e_star_same(kYoungs, kPoisson);
+  const double f_jkr = 1.5 * cftest::kPi * r_eff * w_adh;  // Eq. 2.54
+  for (const AdhesiveLoad form : {AdhesiveLoad::Net, AdhesiveLoad::ThorntonYin}) {
+    const PairLaw law =
+        mix_pair(kYoungs, kPoisson, kYoungs, kPoisson, adhesive(mu_s, mu_r, w_adh, form));
+    for (const double ratio : {3.0, 0.5}) {
+      const double f_el = ratio * f_jkr;
+      const double delta = std::pow(f_el / (4.0 / 3.0 * es * std::sqrt(r_eff)), 2.0 / 3.0);  // 2.39
+      const double load =
+          form == AdhesiveLoad::Net ? std::fabs(f_el - f_jkr) : f_el + f_jkr;  // 2.45, 2.53
+      for (const double vn : {0.0, -0.01}) {
+        const LoadProbe p = probe(law, delta, vn);
+        std::printf(
+            "%s f_el/F_JKR %.1f v_n %.2f: |f_t| / (mu_s load) = %.15f, |M_r| / "
+            "(mu_r R* load) = %.15f\n",
+            name_of(form), ratio, vn, p.ft / (mu_s * load), p.mr / (mu_r * r_eff * load));
+        EXPECT_NEAR(p.ft / (mu_s * load), 1.0, 1e-12) << name_of(form) << " " << ratio;
+        EXPECT_NEAR(p.mr / (mu_r * r_eff * load), 1.0, 1e-12) << name_of(form) << " " << ratio;
+      }
+    }
+  }
+  // Without adhesion both forms are the dry law of Eq. 2.45 (load f_el), bit for bit.
+  const PairLaw net =
+      mix_pair(kYoungs, kPoisson, kYoungs, kPoisson, adhesive(mu_s, mu_r, 0.0, AdhesiveLoad::Net));
+  const PairLaw ty = mix_pair(kYoungs, kPoisson, kYoungs, kPoisson,
+                              adhesive(mu_s, mu_r, 0.0, AdhesiveLoad::ThorntonYin));
+  const LoadProbe a = probe(net, 1e-4 * kRadius, -0.01), b = probe(ty, 1e-4 * kRadius, -0.01);
+  EXPECT_EQ(a.ft, b.ft);
+  EXPECT_EQ(a.mr, b.mr);
+}
+
+namespace {
+
+// A sphere (R = 125 um, glass stiffness E = 1e8 Pa) on the bottom wall with gravity tilted by th,
+// F_JKR = 1/2 m g, started at its adhesive static overlap f_el = m g cos th + F_JKR (Eqs. 2.39,
+// 2.54); returns the least-squares dv_x/dt over [t0, t_end].
+double incline_acceleration(double th, double mu_s, double mu_r, AdhesiveLoad form, double vx0,
+                            double t0, double t_end, double* slip_max = nullptr)
+{
+  const double youngs = 1e8, dt = 5e-7;  // dt ~ 1/100 of the tangential contact period
+  const double m = mass();
+  const double w_adh = work_of_adhesion_for(0.5);
+  DemSystem dem;
+  cftest::set_box(dem, 2e-3, 2e-3, 2e-3, 1, 1, 0);
+  cftest::add_wall(dem, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1);
+  // e_n = 0.1: the normal oscillation of the start decays within a few contact periods.
+  InteractionSpec spec = adhesive(mu_s, mu_r, w_adh, form);
+  spec.restitution = 0.1;
+  cftest::single_material_table(dem, youngs, kPoisson, spec);
+  dem.dt = dt;
+  dem.gravity[0] = kG * std::sin(th);
+  dem.gravity[1] = 0.0;
+  dem.gravity[2] = -kG * std::cos(th);
+  const double es = cftest::e_star_same(youngs, kPoisson);
+  const double f_el = m * kG * std::cos(th) + 0.5 * m * kG;
+  const double d0 = std::pow(f_el / (4.0 / 3.0 * es * std::sqrt(kRadius)), 2.0 / 3.0);
+  dem.particles.add(0, 0, 1e-3, 1e-3, kRadius - d0, kRadius, kDensity);
+  dem.particles.vx[0] = vx0;
+  dem.particles.wy[0] = vx0 / kRadius;
+  dem.finalize();
+  std::vector<double> ts, vs;
+  double smax = 0.0;
+  const long n = static_cast<long>(std::lround(t_end / dt));
+  for (long k = 0; k < n; ++k) {
+    dem.step();
+    const ParticleSoA& p = dem.particles;
+    if (dem.time() < t0) continue;
+    ts.push_back(dem.time());
+    vs.push_back(p.vx[0]);
+    smax = std::max(smax, std::fabs(p.vx[0] - kRadius * p.wy[0]) / std::fabs(p.vx[0]));
+  }
+  if (slip_max) *slip_max = smax;
+  return cftest::fit_line(ts, vs).slope;
+}
+
+}  // namespace
+
+// Sliding down an incline (tan th = 1, mu_s = 0.1, F_JKR = m g / 2): the sphere slips (the limit
+// is below 2/7 m g sin th for both forms), a = g sin th - mu_s load / m with the static normal
+// balance f_el = m g cos th + F_JKR, i.e. load = m g cos th for "net" (adhesion leaves the sliding
+// limit of the dry sphere) and m g cos th + 2 F_JKR for "thornton_yin". Analytic reference (the
+// Coulomb limit is met exactly in sliding and the start sits at the normal equilibrium, so only the
+// decaying normal oscillation and the fit's round-off are left; 1e-6 measured): 1e-4 relative; the
+// two forms differ by 16 %.
+TEST_F(Adhesion, SlidingDownInclineFollowsTheAdhesiveLoad)
+{
+  const double th = std::atan(1.0), mu_s = 0.1;
+  for (const AdhesiveLoad form : {AdhesiveLoad::Net, AdhesiveLoad::ThorntonYin}) {
+    const double load_over_m =
+        kG * std::cos(th) + (form == AdhesiveLoad::Net ? 0.0 : 2.0 * 0.5 * kG);
+    const double a_pred = kG * std::sin(th) - mu_s * load_over_m;
+    const double a = incline_acceleration(th, mu_s, 0.0, form, 0.0, 2e-3, 10e-3);
+    std::printf("%s: sliding a = %.6f m/s^2, predicted %.6f, ratio %.8f\n", name_of(form), a,
+                a_pred, a / a_pred);
+    RecordProperty(std::string("sliding_ratio_") + name_of(form), std::to_string(a / a_pred));
+    EXPECT_NEAR(a / a_pred, 1.0, 1e-4) << name_of(form);
+  }
+}
+
+// Rolling on a horizontal wall (v = 0.05 m/s, w = v / R, mu_r = 0.05, F_JKR = m g / 2): the
+// constant rolling torque mu_r R load (Eq. 2.56, R* = R) decelerates it at a = -5/7 mu_r load / m,
+// load = m g ("net") or m g + 2 F_JKR = 2 m g ("thornton_yin"). Analytic reference; 1e-3 (1e-6
+// measured; the dry sphere of tests/test_incline.cpp, started off its Mindlin equilibrium, is held
+// to 1 %): the forms differ by a factor 2.
+TEST_F(Adhesion, RollingResistanceFollowsTheAdhesiveLoad)
+{
+  const double mu_r = 0.05, v0 = 0.05;
+  for (const AdhesiveLoad form : {AdhesiveLoad::Net, AdhesiveLoad::ThorntonYin}) {
+    const double load_over_m = form == AdhesiveLoad::Net ? kG : 2.0 * kG;
+    const double a_pred = -5.0 / 7.0 * mu_r * load_over_m;  // stops after v0/|a| >= 0.07 s
+    double slip = 0.0;
+    const double a = incline_acceleration(0.0, 0.3, mu_r, form, v0, 2e-3, 50e-3, &slip);
+    std::printf("%s: rolling a = %.6f m/s^2, predicted %.6f, ratio %.8f; max |v - R w|/v %.2e\n",
+                name_of(form), a, a_pred, a / a_pred, slip);
+    RecordProperty(std::string("rolling_ratio_") + name_of(form), std::to_string(a / a_pred));
+    EXPECT_NEAR(a / a_pred, 1.0, 1e-3) << name_of(form);
+    EXPECT_LT(slip, 1e-3) << name_of(form);  // it rolls, as the dry sphere does
   }
 }

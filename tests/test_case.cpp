@@ -65,6 +65,36 @@ TEST(Case, DefaultsAndOverridesApply)
   EXPECT_DOUBLE_EQ(c.interaction.restitution, 0.1);
 }
 
+// interaction.adhesive_load: the seed's net load by default, Thornton-Yin's on request, per pair
+// too; carried into the law as the sign of the JKR term of the load (host/materials.cpp).
+TEST(Case, AdhesiveLoadIsParsedIntoTheLaw)
+{
+  const std::string p = write_case("minimal.toml", kMinimal);
+  const Case net = load_case(p, {"interaction.work_of_adhesion=0.005"});
+  EXPECT_EQ(net.interaction.adhesive_load, AdhesiveLoad::Net);
+  const PairLaw ln = mix_pair(1e8, 0.3, 1e8, 0.3, net.interaction);
+  EXPECT_EQ(ln.f_adh_load, -ln.f_adh);
+  const Case ty = load_case(
+      p, {"interaction.work_of_adhesion=0.005", "interaction.adhesive_load=thornton_yin"});
+  EXPECT_EQ(ty.interaction.adhesive_load, AdhesiveLoad::ThorntonYin);
+  const PairLaw lt = mix_pair(1e8, 0.3, 1e8, 0.3, ty.interaction);
+  EXPECT_EQ(lt.f_adh_load, lt.f_adh);
+  EXPECT_GT(lt.f_adh, 0.0);
+  EXPECT_STREQ(name_of(AdhesiveLoad::ThorntonYin), "thornton_yin");
+  const std::string q =
+      write_case("adhesive_pair.toml", std::string(kMinimal) +
+                                           "[interaction.particle-wall]\nadhesive_load = "
+                                           "\"thornton_yin\"\n");
+  const Case pc = load_case(q);
+  EXPECT_EQ(pair_spec(pc, 0, 1).adhesive_load, AdhesiveLoad::ThorntonYin);
+  EXPECT_EQ(pc.interaction.adhesive_load, AdhesiveLoad::Net);
+  const std::string b = write_case("adhesive_bad.toml", std::string(kMinimal) +
+                                                            "[interaction]\nadhesive_load = "
+                                                            "\"thornton\"\n");
+  expect_error(b, {},
+               {b, "interaction.adhesive_load", "'thornton' is not one of: net, thornton_yin"});
+}
+
 TEST(Case, UnknownKeyIsAnErrorNamingFileAndKey)
 {
   const std::string p =

@@ -55,6 +55,8 @@ TEST(Cli, BadInputExitsWithTwoAndOneMessage)
       {"run " + c + " --quiet --set interaction.restitutoin=0.5",
        "interaction.restitutoin: unknown key"},
       {"run " + c + " --quiet --set time.dt=fast", "time.dt: expected a number"},
+      {"run " + c + " --quiet --set interaction.adhesive_load=gross",
+       "interaction.adhesive_load: 'gross' is not one of: net, thornton_yin"},
       {"run " + c + " --quiet --set species.particle.diameter=0",
        "species.particle.diameter: must be a positive"},
       {"run " + c + " --quiet --set species.particle.youngs_modulus=-1e8",

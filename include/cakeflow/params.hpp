@@ -27,6 +27,10 @@ struct PairLaw {
       0.0;  // -2 sqrt(5/6) beta sqrt(2 E*)     (Eq. 2.43: gamma = c_n sqrt(m*) (R* delta)^1/4)
   double c_t = 0.0;    // -2 sqrt(5/6) beta sqrt(8 G*)     (Eq. 2.49, with G*: see laws/contact.hpp)
   double f_adh = 0.0;  // 3/2 pi W_a                       (Eq. 2.54: F_JKR = f_adh R*)
+  // The JKR term of the load that limits sliding and sets the rolling torque, load =
+  // |f_el + f_adh_load R*|: -f_adh for the seed's net normal force (Eqs. 2.45, 2.53, 2.56), +f_adh
+  // for Thornton-Yin's f_el + F_JKR (interaction.adhesive_load; host/materials.cpp).
+  double f_adh_load = 0.0;
 };
 
 struct ContactTable {

@@ -11,7 +11,9 @@
 //  - tangential damping uses G* in Eq. 2.49 (the reference prints E*; LIGGGHTS and Tsuji use the
 //    tangential stiffness 8 G* sqrt(R* delta), see docs/physics.md);
 //  - with adhesion, the load that limits sliding (Eq. 2.45) and sets the rolling torque
-//    (Eq. 2.56) is f_el + F_JKR (Thornton-Yin: the pull-off load adds to the contact load);
+//    (Eq. 2.56) is, by interaction.adhesive_load, the seed's net normal force |f_el - F_JKR|
+//    (Eqs. 2.45, 2.53-2.56; the default) or Thornton-Yin's f_el + F_JKR (the pull-off load adds
+//    to the contact load); without adhesion both are f_el;
 //  - the rolling torque uses the elastic (+ adhesive) normal force, not the dashpot, as LIGGGHTS'
 //    rolling_friction cdt does.
 #pragma once
@@ -49,7 +51,10 @@ inline PairForce hertz_mindlin(const PairLaw& law, double nx, double ny, double 
   const double vn = vrx * nx + vry * ny + vrz * nz;
   const double f_jkr = law.f_adh * r_eff;
   const double f_n = f_el - gamma_n * vn - f_jkr;
-  const double load = f_el + f_jkr;  // f_cnwa^el of Eqs. 2.45, 2.56
+  // The load of the Coulomb limit and the rolling torque, |f_cnwa^el| of Eqs. 2.45, 2.53, 2.56:
+  // the net |f_el - F_JKR| (the seed's; tensile when f_el < F_JKR, taken by its modulus) or
+  // Thornton-Yin's f_el + F_JKR, by the sign of law.f_adh_load; the dashpot is left out (below).
+  const double load = std::fabs(f_el + law.f_adh_load * r_eff);
 
   // Tangential history (Eq. 2.48): project the stored displacement onto the current tangent plane
   // (the normal turns by O(w dt) per step, so the length change is second order, as in LAMMPS'
@@ -107,7 +112,7 @@ inline PairForce hertz_mindlin(const PairLaw& law, double nx, double ny, double 
   // twisting (normal) part is removed, as in LIGGGHTS' rolling_friction cdt.
   const double wr2 = wrx * wrx + wry * wry + wrz * wrz;
   // (mu_r >= 0: with mu_r = 0 the torque is zero either way.)
-  const double m = wr2 > 0.0 ? law.mu_r * r_eff * std::fabs(load) / std::sqrt(wr2) : 0.0;
+  const double m = wr2 > 0.0 ? law.mu_r * r_eff * load / std::sqrt(wr2) : 0.0;
   double mrx = -m * wrx, mry = -m * wry, mrz = -m * wrz;
   const double mn = mrx * nx + mry * ny + mrz * nz;
   mrx -= mn * nx;
