@@ -47,7 +47,7 @@ add_test(NAME ScalingTable.EfficienciesFromKnownRates
                  ${CMAKE_CURRENT_BINARY_DIR}/out/scaling_table)
 set_tests_properties(ScalingTable.EfficienciesFromKnownRates PROPERTIES LABELS unit TIMEOUT 60)
 
-# Validation: dry packings of the reference (sec. 4.3.3.6), one ctest each (see test_packing.cpp).
+# Validation: dry packings of the reference (sec. 4.3.3.6), one ctest each (validate_packing.cpp).
 cakeflow_driver(validate_packing validate_packing.cpp)
 foreach(mu 0.1 0.3 0.6)
   add_test(NAME validation.packing_dry_mu${mu}
@@ -155,3 +155,10 @@ foreach(check include_is_kernel_api_only laws_are_included_from_the_api coupling
            COMMAND ${CAKEFLOW_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_structure.py ${CMAKE_SOURCE_DIR} ${check})
   set_tests_properties(Structure.${check} PROPERTIES LABELS unit)
 endforeach()
+
+# The hand-computed drag values of test_coupling.cpp (DragLaws.MatchHandComputedValues) against the
+# independent Python transcription that produced them (tests/drag_values.py; 1e-12 relative).
+add_test(NAME DragLaws.HandValuesScript
+         COMMAND ${CAKEFLOW_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/drag_values.py --check
+                 ${CMAKE_CURRENT_SOURCE_DIR}/test_coupling.cpp)
+set_tests_properties(DragLaws.HandValuesScript PROPERTIES LABELS unit)

@@ -210,7 +210,8 @@ TEST(Deposition, SingleSphereInsideAndOnACorner)
 }
 
 // Drag laws against values computed by hand (an independent Python transcription of Eqs. 2.10-2.14,
-// 2.31 corrected, Di Felice and Gidaspow) at three (eps, slip) points for 250 um spheres in ethanol:
+// 2.31 corrected, Di Felice and Gidaspow: tests/drag_values.py, which prints them and, as the ctest
+// DragLaws.HandValuesScript, checks this table) at three (eps, slip) points for 250 um spheres in ethanol:
 // Re = 0.072, 2.15, 16.1. Tolerance 1e-12 relative (round-off of pow/exp/log).
 TEST(DragLaws, MatchHandComputedValues)
 {

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -50,15 +52,33 @@ TEST(FixedBed, ErgunDragReproducesEquation41)
   EXPECT_NEAR(dp / 17498.0, 1.0, 0.005) << dp;
 }
 
-// Beetstra drag (what the reference's DEM-CFD used): its low-Re limit 18 mu (1-eps) F U / (eps d^2)
-// with F(0.403) = 37.11 gives 17,416 Pa/m; the reference's DEM-made bed at h/d_p = 3 gave 17,398.92
-// (Table 4.3). Tolerance 1 %: the reference's bed is not exactly uniform.
-TEST(FixedBed, BeetstraDragMatchesTableFourThree)
+// Beetstra drag (what the reference's DEM-CFD used) in the prescribed uniform bed against its
+// analytic value: a particle feels 3 pi mu d eps F (U/eps) (Eq. 2.10, y = 1 so Eq. 2.11's factor is
+// 1), i.e. 18 mu (1-eps) F U / d^2 per bed volume, which the liquid's gradient eps dp/dz carries
+// (Model A, Darcy flow): dP/H = 18 mu (1-eps) F U / (eps d^2), F of Eq. 2.13 at Re = rho U d / mu
+// (Eq. 2.14 with the interstitial slip U/eps), transcribed here from the seed, not from
+// cakeflow/laws/drag.hpp. eps 0.403, ethanol, U = 1e-3 m/s, d = 250 um: F = 37.1100, 17,415.9 Pa/m.
+// Tolerance 1e-4: the bed ends on a cell face (9 mm = 12 cells), so in steady uniform flow the
+// discrete momentum balance is exact; what is left is the steady-state criterion (1e-8 change per
+// step) and the CG tolerance (1e-10). For information, the reference's DEM-made (non-uniform) bed
+// at h/d_p = 3 gave 17,398.92 Pa/m (Table 4.3), 0.1 % below.
+TEST(FixedBed, BeetstraUniformBedMatchesAnalyticDarcyDrop)
 {
+  const double eps = 0.403, mu = 1.1e-3, rho = 789.0, u = 1e-3, d = 250e-6;
+  const double s = 1.0 - eps, re = rho * u * d / mu;
+  const double f = 10.0 * s / (eps * eps) + eps * eps * (1.0 + 1.5 * std::sqrt(s)) +
+                   0.413 * re / (24.0 * eps * eps) *
+                       (1.0 / eps + 3.0 * eps * s + 8.4 * std::pow(re, -0.343)) /
+                       (1.0 + std::pow(10.0, 3.0 * s) * std::pow(re, -0.5 - 2.0 * s));  // 2.13
+  const double analytic = 18.0 * mu * s * f * u / (eps * d * d);
   const double dp = run_key({}, "fixed_bed_beetstra", "pressure_drop_per_height");
-  EXPECT_NEAR(dp / 17398.92, 1.0, 0.01) << dp;
-  const double eps = run_key({}, "fixed_bed_beetstra2", "void_fraction_bulk");
-  EXPECT_NEAR(eps, 0.403, 1e-12);
+  std::printf(
+      "Beetstra uniform bed: dP/H %.3f Pa/m, analytic %.3f Pa/m (F %.5f), %+.2e; Table 4.3 "
+      "DEM bed 17398.92 Pa/m\n",
+      dp, analytic, f, dp / analytic - 1.0);
+  EXPECT_NEAR(dp / analytic, 1.0, 1e-4) << dp;
+  const double bed_eps = run_key({}, "fixed_bed_beetstra2", "void_fraction_bulk");
+  EXPECT_NEAR(bed_eps, 0.403, 1e-12);
 }
 
 // Continuity through the bed: the superficial velocity in the bed equals the inlet's (1e-9 relative:
