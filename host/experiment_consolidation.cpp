@@ -37,37 +37,6 @@ namespace cakeflow {
 
 namespace {
 
-// Inside the bed, away from the filter and the bed top: the least-squares slope of the layer-mean
-// modified pressure over the fluid layers whose centres lie in [lo, hi], and the mean void fraction
-// of those layers. Returns the number of layers (the slope needs 2).
-int interior_gradient(const FluidSolver& fs, double lo, double hi, double& dpdz, double& eps_mean)
-{
-  const FluidGrid& g = fs.grid;
-  const Index nl = static_cast<Index>(g.nx) * g.ny;
-  double sz = 0, sp = 0, szz = 0, szp = 0, se = 0;
-  int n = 0;
-  for (int k = 0; k < g.nz; ++k) {
-    const double z = (k + 0.5) * g.h[2];
-    if (z < lo || z > hi) continue;
-    double pm = 0.0, e = 0.0;
-    for (Index a = 0; a < nl; ++a) {
-      pm += fs.p[a + nl * k];
-      e += fs.eps[a + nl * k];
-    }
-    pm = pm / static_cast<double>(nl) - fs.props.rho * fs.props.g[2] * z;
-    sz += z;
-    sp += pm;
-    szz += z * z;
-    szp += z * pm;
-    se += e / static_cast<double>(nl);
-    ++n;
-  }
-  dpdz =
-      n >= 2 ? (n * szp - sz * sp) / (n * szz - sz * sz) : 0.0;  // P rises upwards (inlet on top)
-  eps_mean = n > 0 ? se / n : 0.0;
-  return n;
-}
-
 // Eq. 4.1 (Ergun with Fand's coefficients 182, 1.92) [Pa/m].
 double ergun_41(double eps, double d, double mu, double rho, double u)
 {

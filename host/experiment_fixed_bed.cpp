@@ -314,6 +314,15 @@ ExperimentResult run_fixed_bed_packed(const Case& c, const RunOptions& opt)
   const double ergun41 =
       182.0 * pr.mu * (1 - e_top) * (1 - e_top) * U / (e_top * e_top * e_top * d * d) +
       1.92 * (1 - e_top) * pr.rho * U * U / (e_top * e_top * e_top * d);
+  // The interior gradient, 3 d above the filter to 3 d below the top particle, and Eq. 4.1 at the
+  // mean void fraction of those fluid layers (the bed's own, away from its loose top and bottom).
+  double dpdz_int = 0.0, eps_int = 0.0;
+  const int n_int = interior_gradient(fs, 3.0 * d, ztop - 3.0 * d, dpdz_int, eps_int);
+  const double ergun41_int =
+      n_int >= 2 ? 182.0 * pr.mu * (1 - eps_int) * (1 - eps_int) * U /
+                           (eps_int * eps_int * eps_int * d * d) +
+                       1.92 * (1 - eps_int) * pr.rho * U * U / (eps_int * eps_int * eps_int * d)
+                 : 0.0;
   ExperimentResult r;
   r.n_particles = p.size();
   r.steps = steps;
@@ -325,6 +334,10 @@ ExperimentResult run_fixed_bed_packed(const Case& c, const RunOptions& opt)
       .set("bed_height", ztop)
       .set("ergun_pressure_drop_per_height", ergun41)
       .set("fluid_force_on_particles", -(f[2] - buoyancy))
+      .set("pressure_drop_per_height_interior", dpdz_int)
+      .set("void_fraction_interior_cells", eps_int)
+      .set("interior_layers", static_cast<long>(n_int))
+      .set("ergun_interior_pressure_drop_per_height", ergun41_int)
       .set("pressure_force", pressure_at(c.domain.size[2]) * area)
       .set("pressure_drop", pressure_at(c.domain.size[2]))
       .set("drag_model", std::string(name_of(c.drag.model)))

@@ -32,4 +32,9 @@ BedMetrics bed_metrics(const ParticleSoA& p, const Box& box, const std::vector<i
 // (Table 4.1). The reference's cake pressure drop is P at the inlet over the bed height.
 double modified_pressure_at(const FluidSolver& fs, double z);
 
+// Inside the bed, away from the filter and the bed top: the least-squares slope dpdz of the
+// layer-mean modified pressure over the fluid layers whose centres lie in [lo, hi], and the mean
+// void fraction of those layers. Returns the number of layers (the slope needs 2).
+int interior_gradient(const FluidSolver& fs, double lo, double hi, double& dpdz, double& eps_mean);
+
 }  // namespace cakeflow

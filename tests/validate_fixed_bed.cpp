@@ -5,7 +5,18 @@
 //     (e) the fluid force on the particles (drag + pressure, less buoyancy) equals dP A within 1 %.
 //   validate_fixed_bed sweep OUT   the h/d_p = 2, 2.5, 3, 5 table (compare Table 4.3) on one bed of
 //     18,750 spheres in a 30 d x 30 d x 60 d box (poured once, then reused with --restart);
-//     writes OUT/fixed_bed_sweep.md; no bound.
+//     writes OUT/fixed_bed_sweep.md. Bounds at every h/d_p:
+//     (1) the interior gradient (least squares over the fluid layers 3 d above the filter to 3 d
+//         below the top particle) within 4 % of Eq. 4.1 at the mean void fraction of those layers:
+//         Beetstra against Eq. 4.1 in a uniform bed at this Re is -0.5 % (tests/test_fixed_bed.cpp:
+//         17,415.9 against 17,498 Pa/m), and the cells of one layer are not equally dense (parallel
+//         paths through looser cells lower the resistance; -2 % in validation.consolidation_live_bed,
+//         whose bound (1) is the same 4 %). The reference's DEM-CFD (Table 4.3) is within 2.8 % of
+//         Eq. 4.1 from h/d_p 2.5 up; its 5.2 % at h/d_p = 2 is the one reason to allow more there:
+//         6 % at h/d_p = 2.
+//     (2) the fluid force on the particles equals dP A within 1 % (issue 4 (e)).
+//     dP(H)/H on the top particle is printed, not bounded: on this wide bed the top particle stands
+//     above the mean surface (docs/validation.md), so Eq. 4.1 at eps_top is not the bed's.
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -68,12 +79,15 @@ int main(int argc, char** argv)
                                           "species.particle.count=18750",
                                           "insertion.region_max=[7.5e-3,7.5e-3,14.9e-3]"};
     std::ofstream t(out + "/fixed_bed_sweep.md");
-    t << "| h/d_p | dp/H [Pa/m] | Eq. 4.1 at eps_top [Pa/m] | error | reference DEM-CFD (Table 4.3) |\n"
-         "|---|---|---|---|---|\n";
+    t << "| h/d_p | dp/H [Pa/m] | Eq. 4.1 at eps_top [Pa/m] | error | interior dP/dz [Pa/m] (eps of "
+         "its cells) | vs Eq. 4.1 there | force balance | reference DEM-CFD (Table 4.3) |\n"
+         "|---|---|---|---|---|---|---|---|\n";
     const double ratios[] = {2.0, 2.5, 3.0, 5.0};
     const char* ref[] = {"16526.22 (5.23 %)", "16945.18 (2.82 %)", "17398.92 (0.22 %)",
                          "17405.09 (0.18 %)"};
+    const double bound_interior[] = {0.06, 0.04, 0.04, 0.04};
     std::string bed;
+    int failed = 0;
     for (int i = 0; i < 4; ++i) {
       std::vector<std::string> sets = box;
       char h[64];
@@ -84,15 +98,29 @@ int main(int argc, char** argv)
       if (bed.empty()) bed = dir + "/bed/checkpoint.h5";
       const double dp = key(s, "pressure_drop_per_height"),
                    ergun = key(s, "ergun_pressure_drop_per_height");
-      std::printf("h/d_p %.1f: dp/H %.1f Pa/m, Eq. 4.1 %.1f Pa/m (%+.2f %%)\n", ratios[i], dp,
-                  ergun, 100 * (dp / ergun - 1));
-      char line[256];
-      std::snprintf(line, sizeof line, "| %.1f | %.1f | %.1f | %+.2f %% | %s |\n", ratios[i], dp,
-                    ergun, 100 * (dp / ergun - 1), ref[i]);
+      const double di = key(s, "pressure_drop_per_height_interior"),
+                   ei = key(s, "ergun_interior_pressure_drop_per_height");
+      const double e_int = di / ei - 1.0,
+                   e_f = key(s, "fluid_force_on_particles") / key(s, "pressure_force") - 1.0;
+      const bool ok = key(s, "interior_layers") >= 2 && std::fabs(e_int) <= bound_interior[i] &&
+                      std::fabs(e_f) <= 0.01;
+      failed += ok ? 0 : 1;
+      std::printf(
+          "h/d_p %.1f: dp/H %.1f Pa/m, Eq. 4.1 at eps_top %.1f Pa/m (%+.2f %%); interior "
+          "%.1f Pa/m (%.0f layers, eps %.4f), Eq. 4.1 %.1f Pa/m: %+.2f %% (bound %.0f %%); "
+          "force balance %+.3f %% (bound 1 %%): %s\n",
+          ratios[i], dp, ergun, 100 * (dp / ergun - 1), di, key(s, "interior_layers"),
+          key(s, "void_fraction_interior_cells"), ei, 100 * e_int, 100 * bound_interior[i],
+          100 * e_f, ok ? "ok" : "FAILED");
+      char line[320];
+      std::snprintf(line, sizeof line,
+                    "| %.1f | %.1f | %.1f | %+.2f %% | %.1f (%.4f) | %+.2f %% | %+.2f %% | %s |\n",
+                    ratios[i], dp, ergun, 100 * (dp / ergun - 1), di,
+                    key(s, "void_fraction_interior_cells"), 100 * e_int, 100 * e_f, ref[i]);
       t << line;
     }
     std::printf("table written to %s/fixed_bed_sweep.md\n", out.c_str());
-    return 0;
+    return failed == 0 ? 0 : 1;
   }
   std::fprintf(stderr, "validate_fixed_bed: unknown study '%s'\n", what.c_str());
   return 2;

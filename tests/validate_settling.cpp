@@ -5,7 +5,8 @@
 //   validate_settling zro2_water OUT     442.37 um ZrO2 in water, h/d_p = 3: within 3 % of 15.37 cm/s
 //   validate_settling sweep OUT          250 um in ethanol at h/d_p = 1, 2, 2.5, 3, 5: writes
 //                                        OUT/settling_sweep.md and OUT/settling_sweep.png (the
-//                                        particle velocity against time, compare Fig. 4.2); no bound
+//                                        particle velocity against time, compare Fig. 4.2), with
+//                                        the bounds of sweep_bound() below
 // The 3 % bound is the issue's; Turton-Clark itself fits measured data within a few per cent.
 // Each study also prints the terminal velocity that the case's drag closure gives an isolated
 // sphere in unbounded fluid (eps = 1, no coupling), and that of the standard drag curve
@@ -90,6 +91,30 @@ void print_isolated(double d, double rho_p, double rho_f, double mu)
       vb, vg, vs);
 }
 
+// The bounds of the cell-size sweep against Turton-Clark's 8.19 cm/s, as [lo, hi] on v / v_TC - 1.
+//  - h/d_p >= 2.5: 3 %, the bound of the h/d_p = 3 validation (zro2_ethanol): the reference's own
+//    plateaus (Fig. 4.2) are 8.38 / 8.17 / 8.38 cm/s at h/d_p 2.5 / 3 / 5, within +2.3 %, and
+//    Turton-Clark fits measured data within a few per cent. The ceiling is also the closure's:
+//    Beetstra's isolated sphere (eps = 1, no grid) settles at 8.57 cm/s, +4.7 % (print_isolated), and
+//    the sphere's own void fraction in its cells only adds drag, so a coupled run above it is a defect.
+//    At h/d_p = 5 the sweep measured +3.3 % (docs/validation.md); the sphere is then nearly isolated
+//    and approaches Beetstra's +4.7 %, so its bound is [-3 %, +4.7 %]: below the closure's limit.
+//  - h/d_p = 2: the reference ripples there (no plateau quoted); [-5 %, +3 %], -2.5 % measured.
+//  - h/d_p = 1: the sphere is 52 % of a cell, the reference's curve still rises; a regression guard
+//    on our own -10.6 % (docs/validation.md), [-15 %, -5 %]: its drag must stay raised by its own
+//    void fraction (a run at the isolated limit would mean the deposition lost the sphere).
+// And the plateau must rise with h/d_p from 2 up (the sphere's own void fraction drops with the
+// cell), to within 0.5 % (the ripple of the h/d_p = 2 plateau).
+struct SweepBound {
+  double lo, hi;
+  bool plateau;  // a plateau must be reached (smooth from h/d_p 2.5 up, as in Fig. 4.2)
+};
+constexpr SweepBound kSweepBounds[] = {{-0.15, -0.05, false},
+                                       {-0.05, 0.03, false},
+                                       {-0.03, 0.03, true},
+                                       {-0.03, 0.03, true},
+                                       {-0.03, 0.047, true}};
+
 int check(const char* name, const Run& r, double expected)
 {
   const double err = r.terminal / expected - 1.0;
@@ -144,6 +169,8 @@ int main(int argc, char** argv)
     fig.title = "Settling 250 um ZrO2 in ethanol: cell size (compare Fig. 4.2)";
     fig.xlabel = "time [s]";
     fig.ylabel = "particle velocity [cm/s]";
+    int failed = 0;
+    double prev = 0.0;
     for (int i = 0; i < 5; ++i) {
       char h[32];
       std::snprintf(h, sizeof h, "%.9g", h_over_d[i] * 250e-6);
@@ -159,8 +186,15 @@ int main(int argc, char** argv)
       curve.rgb = colour[i];
       curve.line = true;
       fig.series.push_back(curve);
-      std::printf("h/d_p %.1f: %.5f m/s (%+.2f %%), %.1f s\n", h_over_d[i], r.terminal,
-                  100.0 * (r.terminal / 0.0819 - 1.0), r.wall);
+      const double err = r.terminal / 0.0819 - 1.0;
+      const SweepBound& b = kSweepBounds[i];
+      const bool ok = err >= b.lo && err <= b.hi && (r.reached || !b.plateau) &&
+                      (i < 2 || r.terminal >= prev * (1.0 - 0.005));
+      failed += ok ? 0 : 1;
+      prev = r.terminal;
+      std::printf("h/d_p %.1f: %.5f m/s (%+.2f %%, bound [%+.1f %%, %+.1f %%]%s), %.1f s: %s\n",
+                  h_over_d[i], r.terminal, 100.0 * err, 100.0 * b.lo, 100.0 * b.hi,
+                  b.plateau ? ", plateau" : "", r.wall, ok ? "ok" : "FAILED");
       char line[256];
       std::snprintf(line, sizeof line, "| %.1f | %.3f%s | %+.1f %% | %s |\n", h_over_d[i],
                     100.0 * r.terminal, r.reached ? "" : " (no plateau)",
@@ -179,7 +213,7 @@ int main(int argc, char** argv)
     plot::write_png(fig, out + "/settling_sweep.png");
     std::printf("table written to %s/settling_sweep.md, figure to %s/settling_sweep.png\n",
                 out.c_str(), out.c_str());
-    return 0;
+    return failed == 0 ? 0 : 1;
   }
   std::fprintf(stderr, "validate_settling: unknown study '%s'\n", what.c_str());
   return 2;
