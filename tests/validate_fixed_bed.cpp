@@ -13,7 +13,8 @@
 //         paths through looser cells lower the resistance; -2 % in validation.consolidation_live_bed,
 //         whose bound (1) is the same 4 %). The reference's DEM-CFD (Table 4.3) is within 2.8 % of
 //         Eq. 4.1 from h/d_p 2.5 up; its 5.2 % at h/d_p = 2 is the one reason to allow more there:
-//         6 % at h/d_p = 2.
+//         6 % at h/d_p = 2. Measured on the 12 d x 12 d bed of `dem` (h/d_p = 3, summary of
+//         validation.fixed_bed_dem): -1.42 % (4 layers, eps 0.4039; 2026-12-22).
 //     (2) the fluid force on the particles equals dP A within 1 % (issue 4 (e)).
 //     dP(H)/H on the top particle is printed, not bounded: on this wide bed the top particle stands
 //     above the mean surface (docs/validation.md), so Eq. 4.1 at eps_top is not the bed's.
