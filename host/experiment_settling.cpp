@@ -49,7 +49,11 @@ ExperimentResult run_settling(const Case& c, const RunOptions& opt)
   // few 0.1 % as the sphere crosses cell faces); reached when two consecutive window means agree
   // within 0.1 %. u_tc only sets the window length.
   const double window = std::max(2.0 * g.h[2] / u_tc, 10.0 * dt_f);
+  // The void fraction and the vertical liquid velocity the sphere samples at its 29 points (its own
+  // volume in its cells, sec. 2.6, and the liquid its own drag sets moving there) are averaged over
+  // the same windows: what separates the coupled velocity from the closure's isolated limit.
   double t = 0.0, vmax = 0.0, terminal = 0.0, prev_mean = -1.0, wsum = 0.0, next_check = window;
+  double esum = 0.0, eps_seen = 1.0, usum = 0.0, u_seen = 0.0;
   long wn = 0;
   bool plateau = false;
   Observer obs;  // once per coupling interval
@@ -59,6 +63,8 @@ ExperimentResult run_settling(const Case& c, const RunOptions& opt)
     const double vz = dem.particles.vz[0], z = dem.particles.z[0];
     vmax = std::max(vmax, -vz);
     wsum += -vz;
+    esum += sim.coupling->eps[dem.particles.id[0]];
+    usum += sim.coupling->uz[dem.particles.id[0]];
     ++wn;
     out.series_row(
         t, {{"velocity_z", vz}, {"z", z}, {"cg_iterations", double(fluid.last_cg().iterations)}});
@@ -68,7 +74,11 @@ ExperimentResult run_settling(const Case& c, const RunOptions& opt)
     if (t >= next_check) {
       next_check += window;
       const double mean = wsum / static_cast<double>(wn);
+      eps_seen = esum / static_cast<double>(wn);
+      u_seen = usum / static_cast<double>(wn);
       wsum = 0.0;
+      esum = 0.0;
+      usum = 0.0;
       wn = 0;
       terminal = mean;
       if (prev_mean > 0.0 && std::fabs(mean - prev_mean) < 1e-3 * mean) {
@@ -98,6 +108,8 @@ ExperimentResult run_settling(const Case& c, const RunOptions& opt)
       .set("turton_clark_velocity", u_tc)
       .set("reynolds_number", re)
       .set("cell_size_ratio", g.h[2] / sp.diameter)
+      .set("particle_void_fraction", eps_seen)
+      .set("particle_fluid_velocity", u_seen)
       .set("fluid_dt", dt_f)
       .set("fluid_steps", fluid_steps)
       .set("coupling_interval", sim.schedule.n_c)

@@ -103,6 +103,14 @@ set_tests_properties(long.settling_zro2_water PROPERTIES LABELS long TIMEOUT 400
 add_test(NAME long.settling_cell_size_sweep
          COMMAND validate_settling sweep ${CMAKE_CURRENT_BINARY_DIR}/out)
 set_tests_properties(long.settling_cell_size_sweep PROPERTIES LABELS long TIMEOUT 3600)
+# Issue 21 (4a): every drag law against its own isolated-sphere limit (2 %), Re 0.1-1000, h/d_p 3, 5.
+cakeflow_driver(validate_settling_laws validate_settling_laws.cpp)
+add_test(NAME validation.settling_drag_laws
+         COMMAND validate_settling_laws quick ${CMAKE_CURRENT_BINARY_DIR}/out/laws_quick)
+set_tests_properties(validation.settling_drag_laws PROPERTIES LABELS validation TIMEOUT 400)
+add_test(NAME long.settling_drag_laws_range
+         COMMAND validate_settling_laws full ${CMAKE_CURRENT_BINARY_DIR}/out/laws_full)
+set_tests_properties(long.settling_drag_laws_range PROPERTIES LABELS long TIMEOUT 3600)
 
 # Validation (issue 4 (c), (e)): flow through a DEM-made bed; the h/d_p table is `long`.
 cakeflow_driver(validate_fixed_bed validate_fixed_bed.cpp)
@@ -125,6 +133,10 @@ set_tests_properties(long.quiescent_bed_stays_at_rest PROPERTIES LABELS long TIM
 cakeflow_driver(validate_suspension validate_suspension.cpp)
 add_test(NAME validation.suspension_richardson_zaki COMMAND validate_suspension ${CMAKE_CURRENT_BINARY_DIR}/out)
 set_tests_properties(validation.suspension_richardson_zaki PROPERTIES LABELS validation TIMEOUT 400)
+# Issue 21 (6): the same suspensions with Beetstra against Beetstra's own Model-A prediction (5 %).
+add_test(NAME validation.suspension_beetstra_model_a
+         COMMAND validate_suspension ${CMAKE_CURRENT_BINARY_DIR}/out/beetstra beetstra)
+set_tests_properties(validation.suspension_beetstra_model_a PROPERTIES LABELS validation TIMEOUT 400)
 
 # Validation (issue 5): the closed loop on synthetic data made with an undeclared effect + noise.
 cakeflow_driver(validate_calibrate validate_calibrate.cpp)

@@ -2,11 +2,20 @@
 // Fig. 4.2), run through cases/settling.toml exactly as a user would:
 //   validate_settling zro2_ethanol OUT   250 um ZrO2 in ethanol, h/d_p = 3: within 3 % of
 //                                        Turton-Clark (Eq. 3.4), 8.19 cm/s
-//   validate_settling zro2_water OUT     442.37 um ZrO2 in water, h/d_p = 3: within 3 % of 15.37 cm/s
+//   validate_settling zro2_water OUT     442.37 um ZrO2 in water, h/d_p = 3, Gidaspow drag: within
+//                                        3 % of the reference's MEASURED 15.17 cm/s (sec. 3.2.3)
 //   validate_settling sweep OUT          250 um in ethanol at h/d_p = 1, 2, 2.5, 3, 5: writes
 //                                        OUT/settling_sweep.md and OUT/settling_sweep.png (the
 //                                        particle velocity against time, compare Fig. 4.2); no bound
+//   validate_settling laws OUT           issue 21 (4a): every drag law, Re 0.1-1000, h/d_p = 3 and 5:
+//                                        the coupled sphere against the law's own isolated limit;
+//                                        writes OUT/settling_laws.md and OUT/settling_laws.csv
+//   validate_settling laws_quick OUT     the same bounds on a subset (the validation label)
 // The 3 % bound is the issue's; Turton-Clark itself fits measured data within a few per cent.
+// zro2_water (issue 21, 4 (b)) runs drag.model = "gidaspow": at eps > 0.8 it is Wen-Yu (1966),
+// C_D = 24/Re (1 + 0.15 Re^0.687) eps^-2.65 (Schiller-Naumann), whose dilute limit is the standard
+// drag curve (within 1 % of Turton-Levenspiel's C_D at this Re 65); Beetstra's isolated limit is
+// 6.7 % above that curve here and cannot meet it (docs/validation.md).
 // Each study also prints the terminal velocity that the case's drag closure gives an isolated
 // sphere in unbounded fluid (eps = 1, no coupling), and that of the standard drag curve
 // (Turton-Levenspiel's C_D(Re)), so a miss can be traced to the closure or to the
@@ -36,7 +45,7 @@ double key(const std::string& json, const std::string& k)
 }
 
 struct Run {
-  double terminal, turton_clark, ratio, wall;
+  double terminal, turton_clark, ratio, wall, eps;
   bool reached;
 };
 
@@ -48,8 +57,10 @@ Run run(const std::vector<std::string>& sets, const std::string& out)
   o.threads = 1;  // one sphere: a second thread only adds a barrier to every kernel
   o.out_dir = out;
   const std::string s = run_case(c, o);
-  return {key(s, "terminal_velocity"), key(s, "turton_clark_velocity"), key(s, "cell_size_ratio"),
-          key(s, "wall_time"), s.find("\"terminal_reached\": true") != std::string::npos};
+  return {
+      key(s, "terminal_velocity"),      key(s, "turton_clark_velocity"),
+      key(s, "cell_size_ratio"),        key(s, "wall_time"),
+      key(s, "particle_void_fraction"), s.find("\"terminal_reached\": true") != std::string::npos};
 }
 
 // Terminal velocity of an isolated sphere under a drag force f(v) [N]: bisection on the balance
@@ -129,9 +140,10 @@ int main(int argc, char** argv)
         "fluid.viscosity=1e-3",
         "domain.size=[" + num(30 * d) + "," + num(30 * d) + "," + num(90 * d) + "]",
         "domain.cell_size=" + num(3 * d),
-        "experiment.release_height=" + num(80 * d)};
+        "experiment.release_height=" + num(80 * d),
+        "drag.model=\"gidaspow\""};
     print_isolated(d, 6060.0, 1000.0, 1e-3);
-    return check(what.c_str(), run(sets, out + "/zro2_water"), 0.1537);
+    return check(what.c_str(), run(sets, out + "/zro2_water"), 0.1517);
   }
   if (what == "sweep") {
     std::ofstream t(out + "/settling_sweep.md");
