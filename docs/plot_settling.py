@@ -3,7 +3,7 @@
 
     python3 docs/plot_settling.py laws OUT/settling_laws.csv docs/img/validation/settling_laws.png
     python3 docs/plot_settling.py suspension OUT/beetstra/suspension_beetstra.csv \
-        OUT/suspension.csv docs/img/validation/suspension_beetstra.png
+        [OUT/suspension.csv] docs/img/validation/suspension_beetstra.png
 
 `laws`: the terminal velocity of an isolated sphere (eps = 1, unbounded fluid) under each drag law
 of cakeflow, divided by that on the standard drag curve (Turton and Levenspiel 1986,
@@ -115,7 +115,7 @@ def plot_laws(src, dst):
 
 def plot_suspension(beetstra_csv, di_felice_csv, dst):
     b = list(csv.DictReader(open(beetstra_csv)))
-    f = list(csv.DictReader(open(di_felice_csv)))
+    f = list(csv.DictReader(open(di_felice_csv))) if di_felice_csv else []
     ut = float(b[0]["terminal_velocity"])
     # the case: 50 um glass (2500) in water (1000, 1e-3 Pa s)
     d, mu, rho, drho = 50e-6, 1e-3, 1000.0, 1500.0
@@ -130,15 +130,16 @@ def plot_suspension(beetstra_csv, di_felice_csv, dst):
     n = math.log(float(b[0]["richardson_zaki"]) / ut) / math.log(float(b[0]["eps"]))
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     ax.plot(eps, [e**n for e in eps], "k-", label="Richardson-Zaki eps^%.2f" % n)
-    ax.plot(eps, model_a, "C0-", label="Beetstra, Model A: eps / F(eps, Re)")
+    ax.plot(eps, model_a, "C0-", label="Beetstra, Model A: u_Stokes eps / F(eps, Re)")
     ax.plot(eps, [0.95 * m for m in model_a], "C0:", lw=0.8, label="Beetstra Model A +-5 %")
     ax.plot(eps, [1.05 * m for m in model_a], "C0:", lw=0.8)
     ax.plot([float(r["eps"]) for r in b], [float(r["suspension_velocity"]) / ut for r in b], "C0o",
             label="cakeflow, beetstra")
-    ax.plot([float(r["eps"]) for r in f], [float(r["suspension_velocity"]) / ut for r in f], "C2s",
-            label="cakeflow, di_felice")
+    if f:
+        ax.plot([float(r["eps"]) for r in f], [float(r["suspension_velocity"]) / ut for r in f],
+                "C2s", label="cakeflow, di_felice")
     ax.set_xlabel("mean void fraction eps")
-    ax.set_ylabel("v_s / u_t")
+    ax.set_ylabel("v_s / u_t (u_t on the standard drag curve, %.2f mm/s)" % (1e3 * ut))
     ax.set_title("Hindered settling, 50 um glass in water (Re_t 0.1)")
     ax.legend(fontsize=8)
     ax.grid(True, lw=0.3)
@@ -149,7 +150,7 @@ def plot_suspension(beetstra_csv, di_felice_csv, dst):
 if __name__ == "__main__":
     if len(sys.argv) == 4 and sys.argv[1] == "laws":
         plot_laws(sys.argv[2], sys.argv[3])
-    elif len(sys.argv) == 5 and sys.argv[1] == "suspension":
-        plot_suspension(sys.argv[2], sys.argv[3], sys.argv[4])
+    elif len(sys.argv) in (4, 5) and sys.argv[1] == "suspension":  # the Di Felice CSV optional
+        plot_suspension(sys.argv[2], sys.argv[3] if len(sys.argv) == 5 else None, sys.argv[-1])
     else:
         sys.exit(__doc__)

@@ -96,10 +96,11 @@ cakeflow_driver(validate_settling validate_settling.cpp)
 add_test(NAME validation.settling_zro2_ethanol
          COMMAND validate_settling zro2_ethanol ${CMAKE_CURRENT_BINARY_DIR}/out)
 set_tests_properties(validation.settling_zro2_ethanol PROPERTIES LABELS validation TIMEOUT 400)
-# Issue 4 (b) is NOT met yet (docs/validation.md: Beetstra gives -11 % at Re 60); kept out of CI.
-add_test(NAME long.settling_zro2_water
+# Issue 21 (4b): 442.37 um ZrO2 in water on Gidaspow (Wen-Yu; dilute limit = the standard drag
+# curve) within 3 % of the reference's measured 15.17 cm/s (15 s on 1 thread).
+add_test(NAME validation.settling_zro2_water
          COMMAND validate_settling zro2_water ${CMAKE_CURRENT_BINARY_DIR}/out)
-set_tests_properties(long.settling_zro2_water PROPERTIES LABELS long TIMEOUT 400)
+set_tests_properties(validation.settling_zro2_water PROPERTIES LABELS validation TIMEOUT 400)
 add_test(NAME long.settling_cell_size_sweep
          COMMAND validate_settling sweep ${CMAKE_CURRENT_BINARY_DIR}/out)
 set_tests_properties(long.settling_cell_size_sweep PROPERTIES LABELS long TIMEOUT 3600)

@@ -22,8 +22,11 @@
 // (F of Eq. 2.13), solved by fixed point. At eps = 1 (*) is the isolated sphere, u_t = u_Stokes /
 // F(1, Re_t), so v_s / u_t = eps F(1, Re_t) / F(eps, Re) ~ eps / F(eps) at this Re (F(1, 0.1) =
 // 1.008). The 5 % bound (the issue's) covers what (*) leaves out: the particles sample their own
-// local void fraction at their 29 points (sec. 2.6), which fluctuates about the box mean, and F is
-// convex in eps (10 (1 - eps) / eps^2), so the mean drag exceeds F at the mean eps by a few per cent.
+// local void fraction at their 29 points (sec. 2.6), which fluctuates about the box mean (F is
+// convex in eps: more drag), and the liquid their own drag sets moving in their cells (the
+// self-induced velocity, +10 % for one sphere at Re 0.1, h/d_p 3 in validate_settling_laws: less
+// slip), which grows towards dilute suspensions. Measured (docs/validation.md): -0.1, +0.1, +3.0,
+// +3.6 % at eps 0.667, 0.8, 0.9, 0.95.
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -73,6 +76,7 @@ int main(int argc, char** argv)
     const Case c = load_case(std::string(CAKEFLOW_SOURCE_DIR) + "/cases/suspension.toml", sets);
     RunOptions o;
     o.quiet = true;
+    o.threads = 1;  // bitwise the same on any thread count; one thread does not wait at barriers
     o.out_dir = out + (beetstra ? "/suspension_beetstra_" : "/suspension_") + std::to_string(count);
     const std::string s = run_case(c, o);
     const double us = cftest::summary_number(s, "suspension_velocity"),
@@ -81,12 +85,15 @@ int main(int argc, char** argv)
     const double ref = beetstra ? beetstra_model_a(c, e) : rz, err = us / ref - 1.0;
     const bool ok = std::fabs(err) <= (beetstra ? 0.05 : 0.10);
     if (!ok) ++failures;
-    std::printf(
-        "eps %.3f: suspension velocity %.4e m/s, %s %.4e m/s: %+.1f %%%s; Richardson-Zaki %.4e m/s "
-        "(n %.2f): %+.1f %%; %.1f s\n",
-        e, us, beetstra ? "Beetstra Model A" : "Richardson-Zaki", ref, 100 * err,
-        ok ? "" : "  OUT OF BOUNDS", rz, cftest::summary_number(s, "richardson_zaki_exponent"),
-        100 * (us / rz - 1.0), cftest::summary_number(s, "wall_time"));
+    char label[64], rz_part[96] = "";
+    std::snprintf(label, sizeof label, "Richardson-Zaki (n %.2f)",
+                  cftest::summary_number(s, "richardson_zaki_exponent"));
+    if (beetstra)
+      std::snprintf(rz_part, sizeof rz_part, "; %s %.4e m/s: %+.1f %%", label, rz,
+                    100 * (us / rz - 1.0));
+    std::printf("eps %.3f: suspension velocity %.4e m/s, %s %.4e m/s: %+.1f %%%s%s; %.1f s\n", e,
+                us, beetstra ? "Beetstra Model A" : label, ref, 100 * err,
+                ok ? "" : "  OUT OF BOUNDS", rz_part, cftest::summary_number(s, "wall_time"));
     std::fflush(stdout);
     char line[200];
     if (beetstra)
