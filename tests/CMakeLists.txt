@@ -96,13 +96,22 @@ cakeflow_driver(validate_settling validate_settling.cpp)
 add_test(NAME validation.settling_zro2_ethanol
          COMMAND validate_settling zro2_ethanol ${CMAKE_CURRENT_BINARY_DIR}/out)
 set_tests_properties(validation.settling_zro2_ethanol PROPERTIES LABELS validation TIMEOUT 400)
-# Issue 4 (b) is NOT met yet (docs/validation.md: Beetstra gives -11 % at Re 60); kept out of CI.
-add_test(NAME long.settling_zro2_water
+# Issue 21 (4b): 442.37 um ZrO2 in water on Gidaspow (Wen-Yu; dilute limit = the standard drag
+# curve) within 3 % of the reference's measured 15.17 cm/s (15 s on 1 thread).
+add_test(NAME validation.settling_zro2_water
          COMMAND validate_settling zro2_water ${CMAKE_CURRENT_BINARY_DIR}/out)
-set_tests_properties(long.settling_zro2_water PROPERTIES LABELS long TIMEOUT 400)
+set_tests_properties(validation.settling_zro2_water PROPERTIES LABELS validation TIMEOUT 400)
 add_test(NAME long.settling_cell_size_sweep
          COMMAND validate_settling sweep ${CMAKE_CURRENT_BINARY_DIR}/out)
 set_tests_properties(long.settling_cell_size_sweep PROPERTIES LABELS long TIMEOUT 3600)
+# Issue 21 (4a): every drag law against its own isolated-sphere limit (2 %), Re 0.1-1000, h/d_p 3, 5.
+cakeflow_driver(validate_settling_laws validate_settling_laws.cpp)
+add_test(NAME validation.settling_drag_laws
+         COMMAND validate_settling_laws quick ${CMAKE_CURRENT_BINARY_DIR}/out/laws_quick)
+set_tests_properties(validation.settling_drag_laws PROPERTIES LABELS validation TIMEOUT 400)
+add_test(NAME long.settling_drag_laws_range
+         COMMAND validate_settling_laws full ${CMAKE_CURRENT_BINARY_DIR}/out/laws_full)
+set_tests_properties(long.settling_drag_laws_range PROPERTIES LABELS long TIMEOUT 3600)
 
 # Validation (issue 4 (c), (e)): flow through a DEM-made bed; the h/d_p table is `long`.
 cakeflow_driver(validate_fixed_bed validate_fixed_bed.cpp)
@@ -126,6 +135,10 @@ set_tests_properties(long.quiescent_bed_stays_at_rest PROPERTIES LABELS long TIM
 cakeflow_driver(validate_suspension validate_suspension.cpp)
 add_test(NAME validation.suspension_richardson_zaki COMMAND validate_suspension ${CMAKE_CURRENT_BINARY_DIR}/out)
 set_tests_properties(validation.suspension_richardson_zaki PROPERTIES LABELS validation TIMEOUT 400)
+# Issue 21 (6): the same suspensions with Beetstra against Beetstra's own Model-A prediction (5 %).
+add_test(NAME validation.suspension_beetstra_model_a
+         COMMAND validate_suspension ${CMAKE_CURRENT_BINARY_DIR}/out/beetstra beetstra)
+set_tests_properties(validation.suspension_beetstra_model_a PROPERTIES LABELS validation TIMEOUT 400)
 
 # Validation (issue 5): the closed loop on synthetic data made with an undeclared effect + noise.
 cakeflow_driver(validate_calibrate validate_calibrate.cpp)
