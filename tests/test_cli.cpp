@@ -80,7 +80,7 @@ TEST(Cli, MissingSpeciesFileNamesTheKey)
 {
   const std::string p = out("nospecies.toml");
   std::ofstream(p) << "[experiment]\nkind = \"packing\"\n";
-  const Result r = run("run " + p + " --quiet --out " + out("cli_bad"));
+  const Result r = run("run " + p + " --quiet --out " + out("cli_bad_species_file"));
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find(p + ": species: no species defined"), std::string::npos) << r.err;
 }

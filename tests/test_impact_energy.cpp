@@ -1,7 +1,7 @@
 // The energy of one impact in liquid without lubrication (issue 21 point 1; sec. 4.3.2, Eq. 4.2):
 // a sphere launched at the wall, or two spheres launched at each other, through the two-way coupled
 // liquid of cases/collision_liquid.toml (ZrO2, dry e_n 0.846, ethanol or water, h = 3 d), from
-// St 1 to 2000.
+// St 1.5 to 2000.
 //
 // Checked for each impact:
 //  - the effective restitution (host/impact.hpp: separation speed when the surfaces part over the
@@ -25,6 +25,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -44,6 +45,9 @@ struct Impact {
   double d, v;  // diameter [m], launch speed (pair: relative) [m/s]
   bool water, gravity;
 };
+
+// Named in test listings (ctest shows the parameter) by its name.
+void PrintTo(const Impact& k, std::ostream* os) { *os << k.name; }
 
 std::vector<std::string> impact_sets(const Impact& k)
 {
@@ -220,7 +224,8 @@ TEST_P(ImpactEnergy, LiquidWithoutLubricationTakesEnergyAndTheBudgetCloses)
   EXPECT_LT(std::fabs(b.imbalance), 0.01 * b.impact_energy) << k.name;
 }
 
-// Sphere-wall from St 1 (no gravity: drag slows the sphere over the gap) to 1000, and
+// Sphere-wall from St 1.5 (no gravity: drag slows the sphere over the gap; a slower or smaller
+// sphere stops short of the wall) to 1000, and
 // sphere-sphere (zero total momentum, St of the reduced pair) from 2 to 2000.
 INSTANTIATE_TEST_SUITE_P(
     StOneToThousand, ImpactEnergy,

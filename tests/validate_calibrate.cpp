@@ -95,9 +95,10 @@ struct Expectation {
 // The synthetic data of scenario `which` and what calibrating it must find; false if unknown.
 bool build_scenario(const std::string& which, const std::string& src, Scenario& s, Expectation& w)
 {
-  const std::vector<double> speeds = {0.3, 0.4, 0.55, 0.7, 0.9, 1.1, 1.4, 1.8};
+  const std::vector<double> speeds = {0.1, 0.15, 0.2, 0.3, 0.45, 0.7, 1.1, 1.8};
   if (which == "lubrication" || which == "noise" || which == "extra_variable") {
-    // Restitution in ethanol of a 500 um ZrO2 sphere launched at the wall (St 90-600), template
+    // Restitution in ethanol of a 500 um ZrO2 sphere launched at the wall (St 31-550; below St ~90
+    // the amplification, which fades at low Re, tells amplified from classical lubrication), template
     // without lubrication; sigma 0.02 is the scatter of Fig. 4.3's measurements.
     s.template_case = src + "/cases/calibrate/restitution/collision_without_lubrication.toml";
     s.experiment = "collision";
