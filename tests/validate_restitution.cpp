@@ -86,13 +86,8 @@ int main(int argc, char** argv)
   wat.label = "cakeflow, water";
   wat.rgb = 0xd62728;
   for (const Run& r : kRuns) {
-    const Case c =
-        load_case(std::string(CAKEFLOW_SOURCE_DIR) + "/cases/collision_liquid.toml", run_sets(r));
-    RunOptions o;
-    o.quiet = true;
-    o.threads = 1;  // one sphere: a second thread only adds a barrier to every kernel
-    o.out_dir = out + "/restitution_" + std::to_string(k++);
-    const std::string s = run_case(c, o);
+    const std::string s = cftest::run_shipped_case("collision_liquid", run_sets(r),
+                                                   out + "/restitution_" + std::to_string(k++));
     const double e = cftest::summary_number(s, "restitution"),
                  st = cftest::summary_number(s, "stokes_number"),
                  e37 = cftest::summary_number(s, "stokes_restitution"),

@@ -49,12 +49,7 @@ struct Run {
 
 Run run(const std::vector<std::string>& sets, const std::string& out)
 {
-  const Case c = load_case(std::string(CAKEFLOW_SOURCE_DIR) + "/cases/settling.toml", sets);
-  RunOptions o;
-  o.quiet = true;
-  o.threads = 1;  // one sphere: a second thread only adds a barrier to every kernel
-  o.out_dir = out;
-  const std::string s = run_case(c, o);
+  const std::string s = cftest::run_shipped_case("settling", sets, out);
   return {
       key(s, "terminal_velocity"),      key(s, "turton_clark_velocity"),
       key(s, "cell_size_ratio"),        key(s, "wall_time"),

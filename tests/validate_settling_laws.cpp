@@ -134,12 +134,7 @@ Result run_one(const std::string& law, const Point& pt, double h_over_d, double 
       "time.dt=" + num(dt),
       "time.end=" + num(100.0 * tall * d / v_expected),
       "drag.model=\"" + law + "\""};
-  const Case c = load_case(std::string(CAKEFLOW_SOURCE_DIR) + "/cases/settling.toml", sets);
-  RunOptions o;
-  o.quiet = true;
-  o.threads = 1;  // one sphere: a second thread only adds a barrier to every kernel
-  o.out_dir = out;
-  const std::string s = run_case(c, o);
+  const std::string s = cftest::run_shipped_case("settling", sets, out);
   return {cftest::summary_number(s, "terminal_velocity"),
           cftest::summary_number(s, "particle_void_fraction"),
           cftest::summary_number(s, "particle_fluid_velocity"),
