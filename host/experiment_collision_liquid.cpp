@@ -10,10 +10,10 @@
 //  - approach: the largest normal approach speed inside the lubrication region (gap < range x R)
 //    before the surfaces touch. For a sphere that enters the region at its terminal speed and is
 //    slowed by lubrication this is the speed on entering it (Eq. 4.2's u_bl); a sphere released
-//    below its terminal speed keeps accelerating over the region (by 30 % over a gap of R for
+//    below its terminal speed keeps accelerating over the region (by 25 % over a gap of R for
 //    500 um ZrO2 in ethanol released 0.6 mm up), and its entry speed would then overstate e.
 //  - rebound: the largest normal separation speed after the surfaces have parted (gap > 0 again).
-//    Inside the contact the speed peaks before the surfaces part (the undamped dashpot pulls at the
+//    Inside the contact the speed peaks before the surfaces part (the unclamped dashpot pulls at the
 //    end of the contact, Eq. 2.43), so a maximum taken there would read e_dry x 1.005 for a dry
 //    contact. Under gravity a sphere of St < ~100 does not climb back through a gap of R (a 500 um
 //    ZrO2 sphere leaving the wall at 0.06 m/s rises 0.2 mm < R), so the rebound speed is not taken
