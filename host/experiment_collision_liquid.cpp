@@ -111,7 +111,10 @@ ExperimentResult run_collision_liquid(const Case& c, const RunOptions& opt)
     }
     return done;
   };
+  out.snapshot(dem.time(), dem.steps_done(), dem.particles);  // the start and the end state
   sim.run(0.0, c.time.end, obs);
+  dem.sync_host();
+  out.snapshot(dem.time(), dem.steps_done(), dem.particles);
   const long steps = dem.steps_done();
   bar.finish(track.phase == 3 ? "rebounded" : "no rebound");
   out.close();

@@ -300,6 +300,7 @@ ExperimentResult run_fixed_bed_packed(const Case& c, const RunOptions& opt)
   }
   bar.finish(steady ? "steady" : "time.end reached before steady state");
   write_fluid_output(opt.out_dir, t, fs);
+  out.snapshot(t, 0, p);  // the frozen bed the fluid went through
   out.close();
 
   // (e) the fluid force on the particles against the pressure drop across the domain: in steady flow

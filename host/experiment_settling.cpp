@@ -89,7 +89,9 @@ ExperimentResult run_settling(const Case& c, const RunOptions& opt)
     }
     return z < 10.0 * sp.diameter;  // the wall would start to slow it down
   };
+  out.snapshot(dem.time(), dem.steps_done(), dem.particles);  // the start and the end state
   sim.run(0.0, c.time.end, obs);
+  out.snapshot(dem.time(), dem.steps_done(), dem.particles);
   const long steps = dem.steps_done(), fluid_steps = sim.fluid_steps;
   if (terminal <= 0.0) terminal = -dem.particles.vz[0];
   bar.finish(plateau ? "terminal velocity reached" : "stopped before a plateau");

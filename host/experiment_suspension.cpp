@@ -124,7 +124,9 @@ ExperimentResult run_suspension(const Case& c, const RunOptions& opt)
     bar.update(t, extra);
     return false;
   };
+  out.snapshot(dem.time(), dem.steps_done(), p);  // the start and the end state
   sim.run(0.0, c.time.end, obs);
+  out.snapshot(dem.time(), dem.steps_done(), p);
   const long steps = dem.steps_done();
   bar.finish();
   write_fluid_output(opt.out_dir, t, fluid);

@@ -394,6 +394,9 @@ void ResultWriter::snapshot(double time, long step, const ParticleSoA& p,
                             const std::vector<int>* coordination)
 {
   require_open("snapshot()");
+  // The state at a step is written once: a run that ends on a snapshot step would otherwise give
+  // two frames with one time, and ParaView's XDMF readers show the second of them empty.
+  if (!snapshots_.empty() && snapshots_.back().step == step) return;
   quiet_hdf5();
   const std::string& file = part_path_;
   check_sizes(p, file);
@@ -443,7 +446,7 @@ void ResultWriter::snapshot(double time, long step, const ParticleSoA& p,
 
   // A crash later in the run still leaves every snapshot so far readable in the .part file.
   check(H5Fflush(file_, H5F_SCOPE_LOCAL), file, "cannot flush");
-  snapshots_.push_back({time, n, coordination != nullptr});
+  snapshots_.push_back({time, step, n, coordination != nullptr});
 }
 
 void ResultWriter::series_row(double time,
@@ -528,7 +531,10 @@ void ResultWriter::close()
   // Only a complete file replaces an older result.h5.
   fsync_file(part_path_);
   rename_over(part_path_, final_path_);
-  write_text_atomic(xdmf_path_, xdmf());
+  // No snapshots, no XDMF: an empty temporal collection shows nothing in the Xdmf3 readers and
+  // crashes the legacy XDMF reader; a result.xdmf of an earlier run would describe another file.
+  if (snapshots_.empty()) std::filesystem::remove(xdmf_path_);
+  else write_text_atomic(xdmf_path_, xdmf());
   closed_ = true;
 }
 
@@ -798,8 +804,11 @@ void write_fluid_fields(const std::string& dir, double time, const int n[3], con
     throw;
   }
   // XDMF: node counts and spacing in z, y, x order (XDMF's ORIGIN_DXDYDZ convention).
+  // A temporal collection of one grid: the Xdmf3 readers ignore the time of a lone grid.
   std::string x =
-      "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n  <Grid Name=\"fluid\">\n";
+      "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n"
+      "  <Grid Name=\"fluid_series\" GridType=\"Collection\" CollectionType=\"Temporal\">\n"
+      "  <Grid Name=\"fluid\" GridType=\"Uniform\">\n";
   x += "   <Time Value=\"" + fmt_double(time) + "\"/>\n";
   const std::string dims =
       std::to_string(n[2] + 1) + " " + std::to_string(n[1] + 1) + " " + std::to_string(n[0] + 1);
@@ -816,7 +825,7 @@ void write_fluid_fields(const std::string& dir, double time, const int n[3], con
          "\" Center=\"Cell\" AttributeType=\"Scalar\">\n"
          "    <DataItem Format=\"HDF\" NumberType=\"Float\" Precision=\"8\" Dimensions=\"" +
          cdims + "\">fluid.h5:/" + fld.name + "</DataItem>\n   </Attribute>\n";
-  x += "  </Grid>\n </Domain>\n</Xdmf>\n";
+  x += "  </Grid>\n  </Grid>\n </Domain>\n</Xdmf>\n";
   write_text_atomic(dir + "/fluid.xdmf", x);
 }
 

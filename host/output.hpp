@@ -18,7 +18,8 @@ namespace cakeflow::io {
 // throws std::runtime_error("<path>: <why>") and leaves an existing `path` untouched, removes the tmp.
 void write_text_atomic(const std::string& path, const std::string& text);
 
-// Time-resolved results of one run: DIR/result.h5 plus DIR/result.xdmf for ParaView.
+// Time-resolved results of one run: DIR/result.h5 plus DIR/result.xdmf for ParaView (one frame
+// per snapshot).
 // While the run is going the HDF5 file is DIR/result.h5.part; close() finishes it and renames it to
 // DIR/result.h5 (an older result.h5 stays intact until then), and writes result.xdmf atomically.
 // DIR is created if it does not exist.
@@ -37,6 +38,7 @@ class ResultWriter {
   // order like every other field); attributes time (double) and step (int64) on the group.
   // Rows are in order of increasing id, so snapshots are comparable across the run.
   // Written and flushed immediately; only a few numbers per snapshot stay in memory (for the XDMF).
+  // A second call for the step of the last snapshot does nothing (one frame per step and time).
   void snapshot(double time, long step, const ParticleSoA& p,
                 const std::vector<int>* coordination = nullptr);
   // One row of scalar time series; the names must be the same (same order) every call, the first
@@ -46,7 +48,8 @@ class ResultWriter {
   // Setting the same name again replaces the value.
   void attribute(const std::string& name, const std::string& value);
   // Writes /series/time and /series/<name> (1-D double datasets), closes the file, renames
-  // .part -> result.h5, writes DIR/result.xdmf. Throws std::runtime_error on failure.
+  // .part -> result.h5, writes DIR/result.xdmf (removes it when there was no snapshot). Throws
+  // std::runtime_error on failure.
   // A second call after a successful one does nothing.
   void close();
 
@@ -57,6 +60,7 @@ class ResultWriter {
   // What the XDMF needs to know about each snapshot already written.
   struct SnapshotInfo {
     double time;
+    long step;
     Index n;
     bool coordination;
   };

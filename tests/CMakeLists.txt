@@ -41,6 +41,7 @@ cakeflow_test(test_metrics unit test_metrics.cpp)
 cakeflow_test(test_insertion unit test_insertion.cpp)
 cakeflow_test(test_json unit test_json.cpp)
 cakeflow_test(test_plot unit test_plot.cpp)
+cakeflow_test(test_result_writer unit test_result_writer.cpp)
 # bench/scaling.sh: its efficiency columns from a stand-in benchmark with known rates.
 add_test(NAME ScalingTable.EfficienciesFromKnownRates
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench/scaling_table.sh ${CMAKE_SOURCE_DIR}/bench/scaling.sh
@@ -177,3 +178,17 @@ add_test(NAME DragLaws.HandValuesScript
          COMMAND ${CAKEFLOW_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/drag_values.py --check
                  ${CMAKE_CURRENT_SOURCE_DIR}/test_coupling.cpp)
 set_tests_properties(DragLaws.HandValuesScript PROPERTIES LABELS unit)
+
+# The result files through their real consumers: h5py and ParaView's Xdmf3ReaderS, Xdmf3ReaderT and
+# legacy XDMFReader at every time step (tests/test_output_readers.py). Skipped (exit 77) where
+# Debian's paraview is not installed (./setup --viewers).
+find_program(CAKEFLOW_PVPYTHON pvpython PATHS /usr/bin)
+if(NOT CAKEFLOW_PVPYTHON)
+  set(CAKEFLOW_PVPYTHON /usr/bin/pvpython)
+endif()
+add_test(NAME validation.paraview_readers
+         COMMAND ${CAKEFLOW_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_output_readers.py
+                 $<TARGET_FILE:cakeflow> ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/out/paraview_readers
+                 ${CAKEFLOW_PVPYTHON})
+set_tests_properties(validation.paraview_readers PROPERTIES LABELS validation TIMEOUT 300
+                     SKIP_RETURN_CODE 77)
