@@ -88,6 +88,7 @@ add_library(cakeflow_host OBJECT
   host/case.cpp
   host/materials.cpp
   host/insertion.cpp
+  host/preflight.cpp
   host/output.cpp
   host/progress.cpp
   host/experiment_collision.cpp

@@ -10,6 +10,8 @@
 
 #include <toml.hpp>
 
+#include "cakeflow/laws/lubrication.hpp"  // kDefaultRange (the DEM skin)
+
 namespace cakeflow {
 
 namespace {
@@ -127,9 +129,12 @@ class Reader {
   {
     const toml::value* v = find(path);
     if (!v) return def;
-    if (v->is_floating()) return v->as_floating();
     if (v->is_integer()) return static_cast<double>(v->as_integer());
-    fail(path, "expected a number, got " + type_name(*v));
+    if (!v->is_floating()) fail(path, "expected a number, got " + type_name(*v));
+    // TOML allows nan and inf; no key takes them (a NaN would reach the outputs).
+    if (!std::isfinite(v->as_floating()))
+      fail(path, "must be a finite number (got " + fmt(v->as_floating()) + ")");
+    return v->as_floating();
   }
   double positive(const std::string& path, double def)
   {
@@ -158,7 +163,8 @@ class Reader {
     const toml::value* v = find(path);
     if (!v) return def;
     if (v->is_integer()) return static_cast<long>(v->as_integer());
-    if (v->is_floating() && std::floor(v->as_floating()) == v->as_floating())
+    if (v->is_floating() && std::floor(v->as_floating()) == v->as_floating() &&
+        std::fabs(v->as_floating()) < 9.007199254740992e15)  // 2^53: exact, and fits a long
       return static_cast<long>(v->as_floating());
     fail(path, "expected an integer, got " + type_name(*v));
   }
@@ -207,11 +213,17 @@ class Reader {
   }
   std::array<double, 3> vec3(const std::string& path, std::array<double, 3> def)
   {
-    return triple<double>(path, def, [this](const toml::value& e, const std::string& p) {
-      if (e.is_floating()) return e.as_floating();
-      if (e.is_integer()) return static_cast<double>(e.as_integer());
-      fail(p, "array elements must be numbers, got " + type_name(e));
-    });
+    const std::array<double, 3> out =
+        triple<double>(path, def, [this](const toml::value& e, const std::string& p) {
+          if (e.is_floating()) return e.as_floating();
+          if (e.is_integer()) return static_cast<double>(e.as_integer());
+          fail(p, "array elements must be numbers, got " + type_name(e));
+        });
+    for (int k = 0; k < 3; ++k)
+      if (!std::isfinite(out[k]))
+        fail(path, "component " + std::to_string(k) + " must be a finite number (got " +
+                       fmt(out[k]) + ")");
+    return out;
   }
   std::array<bool, 3> bool3(const std::string& path, std::array<bool, 3> def)
   {
@@ -233,6 +245,24 @@ class Reader {
     return keys;
   }
 
+  // The value at `path` without marking it read (nullptr when absent).
+  const toml::value* peek(const std::string& path)
+  {
+    const bool was_used = used_.count(path) > 0;
+    const toml::value* v = find(path);
+    if (!was_used) used_.erase(path);
+    return v;
+  }
+
+  // Every leaf of the file (tables expanded, arrays are leaves), sorted.
+  std::vector<std::string> leaves()
+  {
+    std::vector<std::string> out;
+    collect_all(root_, "", out);
+    std::sort(out.begin(), out.end());
+    return out;
+  }
+
   // Every leaf that nobody read is an error: misspelt or unsupported keys never pass silently.
   void check_unused()
   {
@@ -244,6 +274,17 @@ class Reader {
   }
 
  private:
+  static void collect_all(const toml::value& v, const std::string& prefix,
+                          std::vector<std::string>& out)
+  {
+    if (v.is_table()) {
+      for (const auto& kv : v.as_table())
+        collect_all(kv.second, prefix.empty() ? kv.first : prefix + "." + kv.first, out);
+      return;
+    }
+    out.push_back(prefix);
+  }
+
   void collect(const toml::value& v, const std::string& prefix, std::vector<std::string>& out)
   {
     if (v.is_table() && !used_.count(prefix)) {
@@ -293,6 +334,97 @@ void apply_override(toml::value& root, const std::string& file, const std::strin
     start = dot + 1;
   }
   keys.insert(key);
+}
+
+// Which experiment kinds use which keys: one table, checked before anything else is read, so that a
+// key of another kind is refused with the kinds that use it (never ignored, never "unknown"). A
+// key is looked up exactly, else by its block (`bed` covers `bed.*`); keys in no entry (species,
+// interaction, particles, wall, output, random, the rest of domain and time) are used by every
+// kind. `liquid`: used only with fluid.enabled = true (collision and packing may also be dry; the
+// other kinds need the liquid, which check_media demands).
+constexpr unsigned kind_bit(ExperimentKind k) { return 1u << static_cast<unsigned>(k); }
+constexpr unsigned kCollision = kind_bit(ExperimentKind::Collision);
+constexpr unsigned kSettling = kind_bit(ExperimentKind::Settling);
+constexpr unsigned kPacking = kind_bit(ExperimentKind::Packing);
+constexpr unsigned kFixedBed = kind_bit(ExperimentKind::FixedBed);
+constexpr unsigned kConsolidation = kind_bit(ExperimentKind::Consolidation);
+constexpr unsigned kSuspension = kind_bit(ExperimentKind::Suspension);
+constexpr unsigned kAllKinds =
+    kCollision | kSettling | kPacking | kFixedBed | kConsolidation | kSuspension;
+constexpr unsigned kPours =
+    kPacking | kFixedBed | kConsolidation;  // a dry pour (fixed_bed: packing)
+struct KeyUse {
+  const char* key;  // a key, or a block
+  unsigned kinds;
+  bool liquid;
+};
+constexpr KeyUse kKeyUses[] = {
+    {"experiment.kind", kAllKinds, false},
+    {"experiment.target", kCollision, false},
+    {"experiment.impact_velocity", kCollision, false},
+    {"experiment.impact_angle", kCollision, false},
+    {"experiment.initial_gap", kCollision, false},
+    {"experiment.release_height", kCollision | kSettling, false},
+    {"experiment.settle_velocity", kPours, false},
+    {"experiment.settle_rotation", kPours, false},
+    {"experiment.check_interval", kPours, false},
+    {"experiment.min_time", kPours, false},
+    {"experiment.min_flow_time", kConsolidation, false},
+    {"experiment.steady_tolerance", kFixedBed | kConsolidation, false},
+    {"bed", kFixedBed, false},
+    {"insertion", kPours | kSuspension, false},
+    {"fluid.enabled", kAllKinds, false},
+    {"fluid", kAllKinds, true},
+    {"drag", kAllKinds, true},
+    {"lubrication.enabled", kAllKinds, false},  // true in a dry run: check_media says why not
+    {"lubrication", kAllKinds, true},
+    {"time.fluid_dt", kAllKinds, true},
+    {"domain.cell_size", kAllKinds, true},
+};
+
+const KeyUse* key_use(const std::string& key)
+{
+  for (const auto& u : kKeyUses)
+    if (key == u.key) return &u;
+  const KeyUse* best = nullptr;
+  for (const auto& u : kKeyUses) {
+    const std::string block = std::string(u.key) + ".";
+    if (key.compare(0, block.size(), block) == 0 &&
+        (!best || std::string(best->key).size() < std::string(u.key).size()))
+      best = &u;
+  }
+  return best;
+}
+
+std::string kind_list(unsigned kinds)
+{
+  std::string s;
+  for (const auto& k : kKinds)
+    if (kinds & kind_bit(k.value)) s += (s.empty() ? "" : ", ") + std::string(k.name);
+  return s;
+}
+
+// Refuses every key of the file that the case's kind (or its dry medium) does not use.
+void check_key_kinds(Reader& r, ExperimentKind kind)
+{
+  const toml::value* f = r.peek("fluid.enabled");
+  const bool liquid = f && f->is_boolean() && f->as_boolean();
+  const bool may_be_dry = kind == ExperimentKind::Collision || kind == ExperimentKind::Packing;
+  for (const auto& key : r.leaves()) {
+    const KeyUse* u = key_use(key);
+    if (!u) continue;
+    if (!(u->kinds & kind_bit(kind))) {
+      const bool one = (u->kinds & (u->kinds - 1)) == 0;
+      r.fail(key, "is used by experiment kind" + std::string(one ? " " : "s ") +
+                      kind_list(u->kinds) + ", not by " + name_of(kind) +
+                      " (docs/cases.md); remove it");
+    }
+    if (u->liquid && !liquid && may_be_dry)
+      r.fail(key,
+             "is used only in a liquid (fluid.enabled = true: collision and packing in a "
+             "liquid, settling, fixed_bed, consolidation, suspension), not by a dry " +
+                 std::string(name_of(kind)) + " case; remove it or set fluid.enabled = true");
+  }
 }
 
 InteractionSpec read_interaction(Reader& r, const std::string& prefix, const InteractionSpec& def)
@@ -671,6 +803,30 @@ void read_experiment(Reader& r, Case& c, bool in_diameters)
     r.fail("experiment.impact_velocity", "must be > 0, or give experiment.release_height > 0");
 }
 
+// A periodic extent must hold two interaction ranges: the neighbour search takes the minimum image
+// of a centre difference (kernels/geometry.hpp), which is the only interacting image only when the
+// range d_max + skin is at most half the extent. Narrower, a pair touches through two images at once
+// or a particle through none (a 200 um wide box of 250 um spheres packs to a void fraction of 0.22).
+// The skin is the DEM's (host/simulation.cpp setup_dem): particles.skin x d_max, plus half the
+// lubrication range x d_max in a lubricated liquid.
+void check_periodic_extents(Reader& r, const Case& c)
+{
+  double dmax = 0.0;
+  for (const auto& s : c.species) dmax = std::max(dmax, s.diameter);
+  double skin = c.particles.skin * dmax;
+  if (c.lubrication.enabled) skin += lubrication::kDefaultRange * 0.5 * dmax;
+  const double need = 2.0 * (dmax + skin);
+  const char* axis[3] = {"x", "y", "z"};
+  for (int d = 0; d < 3; ++d)
+    if (c.domain.periodic[d] && c.domain.size[d] < need)
+      r.fail("domain.size",
+             std::string("the periodic ") + axis[d] + " extent " + fmt(c.domain.size[d]) +
+                 " m is below the minimum 2 (d_max + skin) = " + fmt(need) +
+                 " m (d_max = " + fmt(dmax) + " m, skin = " + fmt(skin) +
+                 " m): the minimum image would miss or double contacts; enlarge it, or make the "
+                 "axis non-periodic in domain.periodic");
+}
+
 // What the fluid kinds, lubrication and the Stokes restitution need of the rest of the case.
 void check_media(Reader& r, Case& c,
                  const std::map<std::pair<int, int>, std::string>& interaction_key)
@@ -751,6 +907,7 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
     r.fail("experiment.kind",
            "missing (one of collision, settling, packing, fixed_bed, consolidation, suspension)");
   c.kind = r.choice("experiment.kind", ExperimentKind::Packing, kKinds);
+  check_key_kinds(r, c.kind);
   const bool in_diameters = read_domain(r, c);
   read_time_and_fluid(r, c);
   read_species(r, c, in_diameters);
@@ -759,6 +916,7 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
   read_experiment(r, c, in_diameters);
   r.check_unused();
   check_media(r, c, interaction_key);
+  check_periodic_extents(r, c);
   return c;
 }
 

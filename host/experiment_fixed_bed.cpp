@@ -151,17 +151,10 @@ ExperimentResult run_fixed_bed(const Case& c, const RunOptions& opt)
     try {
       fs.step(dt);
     } catch (const CgNotConverged& e) {
-      std::ostringstream h;
-      h << "# pressure CG residual history (relative), fluid step " << steps + 1 << ", t = " << t
-        << "\n";
-      for (std::size_t it = 0; it < e.stats.history.size(); ++it)
-        h << it + 1 << " " << e.stats.history[it] << "\n";
-      const std::string path =
-          (std::filesystem::path(opt.out_dir) / "cg_residual_history.txt").string();
-      io::write_text_atomic(path, h.str());
-      throw std::runtime_error(std::string(e.what()) + " at t = " + std::to_string(t) +
-                               " s; residual history in " + path +
-                               " (raise fluid.cg_max_iterations or loosen fluid.cg_tolerance)");
+      // run_case writes the residual history (DIR/cg_residual_history.txt).
+      std::ostringstream m;
+      m << e.what() << " in fluid step " << steps + 1 << ", t = " << t << " s";
+      throw CgNotConverged(m.str(), e.stats);
     }
     t += dt;
     ++steps;

@@ -28,9 +28,20 @@ void insert_particles(const Case& c, const Box& box, ParticleSoA& p)
   }
   p.reserve(p.size() + total);
 
-  // Hash grid of cell size d_max: a new sphere can only overlap spheres in the 27 cells around it.
+  // Hash grid of cells at least d_max wide: a new sphere can only overlap spheres in the 27 cells
+  // around it. Empty space must not cost memory (a 10 cm box of 250 um spheres would have 6.4e7
+  // cells): the widest axis is halved until there are at most max(2^20, 8 n) cells. Wider cells
+  // only add candidates to the exact overlap test, so the placements do not change.
   int n[3];
-  for (int d = 0; d < 3; ++d) n[d] = std::max(1, static_cast<int>(box.len[d] / dmax));
+  for (int d = 0; d < 3; ++d)
+    n[d] = static_cast<int>(std::clamp(std::floor(box.len[d] / dmax), 1.0, double(1 << 20)));
+  const double max_cells = std::max(double(1 << 20), 8.0 * double(p.size() + total));
+  while (double(n[0]) * n[1] * n[2] > max_cells) {
+    int widest = 0;
+    for (int d = 1; d < 3; ++d)
+      if (n[d] > n[widest]) widest = d;
+    n[widest] = std::max(1, n[widest] / 2);
+  }
   std::vector<std::vector<Index>> cells(static_cast<std::size_t>(n[0]) * n[1] * n[2]);
   auto cell_of = [&](double x, int d) {
     return std::clamp(static_cast<int>((x - box.lo[d]) / box.len[d] * n[d]), 0, n[d] - 1);

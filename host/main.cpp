@@ -3,6 +3,7 @@
 //   cakeflow run CASE.toml [--out DIR] [--set key.path=value ...] [--threads N] [--quiet] [--force]
 //   cakeflow calibrate --data FILE.csv [--meta FILE.meta.toml] [--out DIR] [--jobs N]
 //   cakeflow info
+//   cakeflow --version
 //   cakeflow measure CASE.toml --liggghts-dump FILE   (a peer's bed, measured like ours)
 //
 // Exit codes: 0 success, 2 bad input (case file, CLI), 1 any other failure.
@@ -35,12 +36,31 @@ void print_info()
       "kinds:    collision, settling, packing, fixed_bed, consolidation, suspension; calibrate\n");
 }
 
+// A count option (--threads, --jobs): a whole number >= 1, said in a few words.
+const CLI::Validator kAtLeastOne(
+    [](std::string& s) -> std::string {
+      try {
+        std::size_t end = 0;
+        const long v = std::stol(s, &end);
+        if (end == s.size() && v >= 1) return "";
+      } catch (const std::exception&) {
+      }
+      return "must be a whole number >= 1 (got '" + s + "')";
+    },
+    "N >= 1");
+
+constexpr const char* kUsage =
+    "usage: cakeflow run CASE.toml [--out DIR] [--set key.path=value]... | cakeflow calibrate "
+    "--data FILE.csv | cakeflow info | cakeflow measure CASE.toml --liggghts-dump FILE | cakeflow "
+    "--version (cakeflow --help, cakeflow run --help for the options)";
+
 }  // namespace
 
 int main(int argc, char** argv)
 {
   CLI::App app{"cakeflow: filter-cake formation by DEM(-CFD)"};
   app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("cakeflow ") + CAKEFLOW_VERSION);
 
   cakeflow::RunOptions opt;
   std::string case_file;
@@ -48,9 +68,13 @@ int main(int argc, char** argv)
   auto* run = app.add_subcommand("run", "run a case file");
   run->add_option("case", case_file, "case file (TOML)")->required();
   run->add_option("--out", opt.out_dir, "output folder (default: out/<case name>)");
-  run->add_option("--set", sets, "override a case key: key.path=value (TOML literal)")->take_all();
+  // One key.path=value per --set (repeat it), so that a case path after it stays the case.
+  run->add_option("--set", sets, "override a case key: key.path=value (TOML literal); repeatable")
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)
+      ->allow_extra_args(false);
   run->add_option("--threads", opt.threads, "OpenMP threads (default: OMP_NUM_THREADS)")
-      ->check(CLI::PositiveNumber);
+      ->check(kAtLeastOne);
   run->add_flag("--quiet", opt.quiet, "no progress bar");
   run->add_flag("--force", opt.force, "run even when dt violates the stability criterion");
   run->add_option("--restart", opt.restart, "resume a packing from DIR/checkpoint.h5");
@@ -60,7 +84,10 @@ int main(int argc, char** argv)
   measure->add_option("case", case_file, "case file giving the box (TOML)")->required();
   measure->add_option("--liggghts-dump", dump_file, "LIGGGHTS 'dump custom' file (id x y z radius)")
       ->required();
-  measure->add_option("--set", sets, "override a case key: key.path=value")->take_all();
+  measure->add_option("--set", sets, "override a case key: key.path=value; repeatable")
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)
+      ->allow_extra_args(false);
 
   cakeflow::calib::CalibrateOptions cal;
   auto* calibrate =
@@ -70,7 +97,7 @@ int main(int argc, char** argv)
   calibrate->add_option("--out", cal.out_dir, "output folder (default: out/calibrate_<data name>)");
   calibrate
       ->add_option("--jobs", cal.jobs, "virtual experiments run at once (default: OMP_NUM_THREADS)")
-      ->check(CLI::PositiveNumber);
+      ->check(kAtLeastOne);
   calibrate->add_option("--folds", cal.folds, "k of the k-fold cross-validation (default 5)")
       ->check(CLI::Range(2, 100));
   calibrate->add_option("--max-effects", cal.max_effects, "most effects added (default 3)")
@@ -84,7 +111,13 @@ int main(int argc, char** argv)
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
   } catch (const CLI::ParseError& e) {
+    if (app.get_subcommands().empty()) {  // no (known) subcommand: say how to call it
+      std::fprintf(stderr, "cakeflow: command line: %s; %s\n", e.what(), kUsage);
+      return 2;
+    }
     std::fprintf(stderr, "cakeflow: command line: %s\n", e.what());
     return 2;
   }

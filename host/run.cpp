@@ -6,9 +6,13 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <sstream>
+#include <stdexcept>
 
 #include "materials.hpp"
 #include "output.hpp"
+#include "preflight.hpp"
+#include "projection.hpp"
 
 namespace cakeflow {
 
@@ -67,10 +71,26 @@ ExperimentFn experiment_for(const Case& c)
 std::string run_case(const Case& c, const RunOptions& opt)
 {
   if (opt.threads > 0) omp_set_num_threads(opt.threads);
-  std::filesystem::create_directories(opt.out_dir);
+  // Before anything is allocated or written: the output folder, and the memory the case needs.
+  check_out_dir(opt.out_dir);
+  check_memory(c, available_memory());
   const auto t0 = std::chrono::steady_clock::now();
   const ExperimentFn run = experiment_for(c);
-  ExperimentResult r = run(c, opt);
+  ExperimentResult r;
+  try {
+    r = run(c, opt);
+  } catch (const CgNotConverged& e) {
+    // Any experiment's pressure solve: the residual history beside the results (docs/cases.md).
+    std::ostringstream h;
+    h << "# pressure CG residual history (relative): " << e.what() << "\n";
+    for (std::size_t it = 0; it < e.stats.history.size(); ++it)
+      h << it + 1 << " " << e.stats.history[it] << "\n";
+    const std::string path =
+        (std::filesystem::path(opt.out_dir) / "cg_residual_history.txt").string();
+    io::write_text_atomic(path, h.str());
+    throw std::runtime_error(std::string(e.what()) + "; residual history in " + path +
+                             " (raise fluid.cg_max_iterations or loosen fluid.cg_tolerance)");
+  }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   JsonObject s;

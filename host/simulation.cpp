@@ -218,7 +218,14 @@ void Simulation::fluid_step()
 {
   coupling->deposit();
   if (fluid_source) fluid_source();
-  fluid->step(schedule.fluid_dt);
+  try {
+    fluid->step(schedule.fluid_dt);
+  } catch (const CgNotConverged& e) {  // with the time; run_case writes the residual history
+    throw CgNotConverged(std::string(e.what()) + " in fluid step " +
+                             std::to_string(fluid_steps + 1) +
+                             ", t = " + std::to_string(dem.time()) + " s",
+                         e.stats);
+  }
   coupling->sample();
   if (particle_source) particle_source();
   ++fluid_steps;

@@ -56,8 +56,9 @@ TEST(Case, ShippedCasesLoad)
 TEST(Case, DefaultsAndOverridesApply)
 {
   const std::string p = write_case("minimal.toml", kMinimal);
-  const Case c = load_case(p, {"interaction.sliding_friction=0.3", "species.particle.count=20",
-                               "domain.size=[1e-3,1e-3,2e-3]", "drag.model=di_felice"});
+  const Case c =
+      load_case(p, {"interaction.sliding_friction=0.3", "species.particle.count=20",
+                    "domain.size=[1e-3,1e-3,2e-3]", "fluid.enabled=true", "drag.model=di_felice"});
   EXPECT_DOUBLE_EQ(c.interaction.sliding_friction, 0.3);
   EXPECT_EQ(c.species[0].count, 20);
   EXPECT_DOUBLE_EQ(c.domain.size[2], 2e-3);
@@ -156,4 +157,123 @@ TEST(Case, TimeStepAboveStabilityLimitIsRefused)
   const StepLimits s = step_limits(c, 0.5);
   EXPECT_NEAR(s.t_rayleigh, 3.4218e-6, 1e-3 * 3.4218e-6);  // Eq. 2.69 by hand, 4 digits
   EXPECT_GT(c.time.dt, s.allowed());
+}
+
+// Issue 24.2: TOML's nan and inf never pass, in a scalar or in any component of a vector key.
+TEST(Case, NonFiniteNumbersAreRefused)
+{
+  const std::string p = write_case("minimal.toml", kMinimal);
+  expect_error(p, {"domain.gravity=[0,0,nan]"}, {"--set domain.gravity", "component 2", "nan"});
+  expect_error(p, {"domain.size=[inf,3e-3,6e-3]"}, {"--set domain.size", "component 0", "inf"});
+  expect_error(p, {"domain.size=[3e-3,-inf,6e-3]"}, {"domain.size", "component 1"});
+  expect_error(p, {"insertion.region_min=[0,nan,0]"}, {"insertion.region_min", "component 1"});
+  expect_error(p, {"insertion.region_max=[1e-3,1e-3,inf]"},
+               {"insertion.region_max", "component 2"});
+  expect_error(p, {"experiment.min_time=nan"}, {"experiment.min_time", "must be a finite number"});
+  expect_error(p, {"particles.total_mass=inf"}, {"particles.total_mass", "finite"});
+  expect_error(p, {"species.particle.count=inf"}, {"species.particle.count"});
+  EXPECT_NO_THROW(load_case(p, {"domain.gravity=[0,0,-1e3]"}));
+}
+
+// Issue 24.3: a periodic extent below 2 (d_max + skin) is refused with the minimum. 250 um spheres,
+// skin 0.25 d: 625 um; with lubrication the skin grows by half the range (0.5 d): 875 um -> 1.0 mm.
+TEST(Case, PeriodicExtentBelowTwoInteractionRangesIsRefused)
+{
+  const std::string p = write_case("minimal.toml", kMinimal);
+  expect_error(
+      p, {"domain.size=[2e-4,1.5e-3,6e-3]"},
+      {"--set domain.size", "periodic x extent 0.0002 m", "2 (d_max + skin) = 0.000625 m"});
+  expect_error(p, {"domain.size=[1.5e-3,6.2e-4,6e-3]"}, {"periodic y extent", "0.000625 m"});
+  EXPECT_NO_THROW(load_case(p, {"domain.size=[6.25e-4,6.25e-4,6e-3]"}));  // exactly the minimum
+  // Not periodic: side walls, no images (count 1 so that it fits).
+  EXPECT_NO_THROW(
+      load_case(p, {"domain.size=[3e-4,3e-4,6e-3]", "domain.periodic=[false,false,false]",
+                    "species.particle.count=1"}));
+  expect_error(p, {"particles.skin=2", "domain.size=[1e-3,1e-3,6e-3]"},
+               {"periodic x extent", "0.0015 m", "skin = 0.0005 m"});
+  expect_error(p,
+               {"fluid.enabled=true", "lubrication.enabled=true", "domain.size=[8e-4,1.5e-3,6e-3]",
+                "domain.cell_size=1e-4"},
+               {"periodic x extent", "0.000875 m"});
+}
+
+// Issue 24.5: a key of another experiment kind, or of a liquid in a dry run, is refused with the
+// kinds that use it; never ignored, never "unknown".
+TEST(Case, KeysOfAnotherKindAreRefusedWithTheKindsThatUseThem)
+{
+  const std::string p = write_case("minimal.toml", kMinimal);
+  expect_error(p, {"bed.void_fraction=0.4"},
+               {"--set bed.void_fraction", "used by experiment kind fixed_bed, not by packing"});
+  expect_error(p, {"experiment.min_flow_time=0.1"},
+               {"experiment.min_flow_time", "kind consolidation, not by packing"});
+  expect_error(p, {"experiment.target=wall"},
+               {"experiment.target", "kind collision, not by packing"});
+  expect_error(p, {"experiment.steady_tolerance=1e-3"},
+               {"experiment.steady_tolerance", "kinds fixed_bed, consolidation, not by packing"});
+  for (const char* key : {"fluid.viscosity=2e-3", "drag.model=ergun", "time.fluid_dt=1e-4",
+                          "lubrication.cutoff=0.01", "domain.cell_size=7.5e-4"})
+    expect_error(p, {key}, {"used only in a liquid", "not by a dry packing"});
+  // In a liquid the same keys are used.
+  EXPECT_NO_THROW(load_case(p, {"fluid.enabled=true", "fluid.viscosity=2e-3", "drag.model=ergun",
+                                "lubrication.cutoff=0.01", "domain.cell_size=5e-4"}));
+  EXPECT_NO_THROW(load_case(p, {"lubrication.enabled=false"}));  // saying "off" is harmless
+  // The fixed_bed and settling cases refuse the packing's insertion region and the consolidation key.
+  const std::string fb = std::string(CAKEFLOW_SOURCE_DIR) + "/cases/fixed_bed.toml";
+  expect_error(fb, {"experiment.min_flow_time=0.1"}, {"kind consolidation, not by fixed_bed"});
+  const std::string st = std::string(CAKEFLOW_SOURCE_DIR) + "/cases/settling.toml";
+  expect_error(st, {"insertion.region_min=[0,0,0]"},
+               {"kinds packing, fixed_bed, consolidation, suspension, not by settling"});
+  expect_error(st, {"experiment.settle_velocity=1e-3"}, {"not by settling"});
+  // A key written in the file (not --set) is named without --set.
+  const std::string f =
+      write_case("packing_with_bed.toml", std::string(kMinimal) + "[bed]\nheight = 1e-3\n");
+  expect_error(f, {}, {"packing_with_bed.toml: bed.height: is used by experiment kind fixed_bed"});
+}
+
+// Issue 24.5: every key that docs/cases.md documents is known to the parser: set in each shipped
+// case kind, it is read, or refused for that kind, but never an "unknown key".
+TEST(Case, EveryDocumentedKeyIsKnown)
+{
+  std::ifstream in(std::string(CAKEFLOW_SOURCE_DIR) + "/docs/cases.md");
+  ASSERT_TRUE(in.good());
+  std::vector<std::string> keys;
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("| `", 0) != 0) continue;
+    const std::string first = line.substr(2, line.find(" |", 2) - 2);  // the key column
+    std::string block;
+    for (std::size_t a = first.find('`'); a != std::string::npos; a = first.find('`', a + 1)) {
+      const std::size_t b = first.find('`', a + 1);
+      std::string k = first.substr(a + 1, b - a - 1);
+      a = b;
+      if (k[0] == '.') k = block + k;  // `lubrication.enabled`, `.cutoff`: the same block
+      block = k.substr(0, k.rfind('.'));
+      if (k.find('*') != std::string::npos) continue;  // interaction.A-B.*: checked elsewhere
+      const auto name = k.find(".NAME.");
+      if (name != std::string::npos) k.replace(name, 6, ".particle.");
+      keys.push_back(k);
+    }
+  }
+  ASSERT_GT(keys.size(), 60u);  // the table has about 70 keys
+  const char* shipped[] = {"collision",      "collision_liquid", "packing",
+                           "packing_liquid", "settling",         "fixed_bed",
+                           "fixed_bed_dem",  "consolidation",    "suspension"};
+  for (const auto& k : keys) {
+    int read = 0;
+    for (const char* name : shipped) {
+      const std::string file = std::string(CAKEFLOW_SOURCE_DIR) + "/cases/" + name + ".toml";
+      try {
+        // A value of the wrong type for most keys: a type or range error also proves the key read.
+        load_case(file, {k + "=1"});
+        ++read;
+      } catch (const CaseError& e) {
+        const std::string msg = e.what();
+        EXPECT_EQ(msg.find("unknown key"), std::string::npos) << k << " in " << name << ": " << msg;
+        if (msg.find("is used by experiment kind") == std::string::npos &&
+            msg.find("used only in a liquid") == std::string::npos)
+          ++read;
+      }
+    }
+    EXPECT_GT(read, 0) << k << " is used by no shipped case kind";
+  }
 }

@@ -92,9 +92,10 @@ double dry_restitution(const Impact& k, double v)
   char b[64];
   std::snprintf(b, sizeof b, "experiment.impact_velocity=%.9g", v);
   sets.push_back(b);
-  sets.push_back("fluid.enabled=false");
   sets.push_back("domain.gravity=[0,0,0]");
-  const Case c = impact_case(sets);
+  // The liquid case with its fluid switched off (a case file may not set fluid keys in a dry run).
+  Case c = impact_case(sets);
+  c.fluid.enabled = false;
   return cftest::summary_number(run_case(c, quiet_options(std::string(k.name) + "_dry")),
                                 "restitution");
 }

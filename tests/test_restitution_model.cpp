@@ -162,9 +162,10 @@ TEST(StokesRestitution, BadInputExitsWithTwo)
        "interaction.restitution_model: 'stokes' (Eq. 3.7) and lubrication.enabled = true are alternatives"},
       {liquid, "--set interaction.particle-wall.restitution_model=stokes",
        "interaction.particle-wall.restitution_model: 'stokes' (Eq. 3.7) and lubrication.enabled = true"},
+      // the liquid case with its fluid off: its liquid keys are refused first (issue 24.5)
       {liquid,
        "--set lubrication.enabled=false --set interaction.restitution_model=stokes --set fluid.enabled=false",
-       "it needs fluid.enabled = true"},
+       "domain.cell_size: is used only in a liquid"},
       {liquid, "--set interaction.stokes_impact_velocity=0.3",
        "interaction.stokes_impact_velocity: only used by restitution_model = \"stokes\""},
       {liquid,
