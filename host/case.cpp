@@ -163,6 +163,8 @@ class Reader {
     const toml::value* v = find(path);
     if (!v) return def;
     if (v->is_integer()) return static_cast<long>(v->as_integer());
+    if (v->is_floating() && !std::isfinite(v->as_floating()))
+      fail(path, "must be a finite whole number (got " + fmt(v->as_floating()) + ")");
     if (v->is_floating() && std::floor(v->as_floating()) == v->as_floating() &&
         std::fabs(v->as_floating()) < 9.007199254740992e15)  // 2^53: exact, and fits a long
       return static_cast<long>(v->as_floating());

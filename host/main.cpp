@@ -18,6 +18,7 @@
 #include "calibrate.hpp"
 #include "case.hpp"
 #include "cakeflow/config.hpp"
+#include "preflight.hpp"
 #include "run.hpp"
 
 namespace {
@@ -132,6 +133,7 @@ int main(int argc, char** argv)
         cal.out_dir = (std::filesystem::path("out") /
                        ("calibrate_" + std::filesystem::path(cal.data).stem().string()))
                           .string();
+      cakeflow::check_out_dir(cal.out_dir);  // exit 2 "--out DIR: problem" before any run
       cal.exe = std::filesystem::read_symlink("/proc/self/exe").string();
       return cakeflow::calib::calibrate(cal);
     }

@@ -110,6 +110,12 @@ void check_out_dir(const std::string& dir)
                       (fs::path(dir) / f).string() +
                           " is a folder where the run writes a file; "
                           "remove it or choose another --out");
+  const fs::path bed = fs::path(dir) / "bed";  // the dry pour of fixed_bed and consolidation
+  if (fs::exists(bed, ec) && !fs::is_directory(bed, ec))
+    throw CaseError(who, "",
+                    bed.string() +
+                        " is a file where a poured bed's folder goes; remove it or "
+                        "choose another --out");
   const fs::path probe = fs::path(dir) / ".cakeflow_write_test";
   {
     std::ofstream o(probe);

@@ -6,6 +6,7 @@
 
 #include "case.hpp"
 #include "materials.hpp"
+#include "preflight.hpp"
 
 using namespace cakeflow;
 
@@ -171,7 +172,8 @@ TEST(Case, NonFiniteNumbersAreRefused)
                {"insertion.region_max", "component 2"});
   expect_error(p, {"experiment.min_time=nan"}, {"experiment.min_time", "must be a finite number"});
   expect_error(p, {"particles.total_mass=inf"}, {"particles.total_mass", "finite"});
-  expect_error(p, {"species.particle.count=inf"}, {"species.particle.count"});
+  expect_error(p, {"species.particle.count=inf"},
+               {"species.particle.count", "finite whole number"});
   EXPECT_NO_THROW(load_case(p, {"domain.gravity=[0,0,-1e3]"}));
 }
 
@@ -276,4 +278,40 @@ TEST(Case, EveryDocumentedKeyIsKnown)
     }
     EXPECT_GT(read, 0) << k << " is used by no shipped case kind";
   }
+}
+
+// Issue 24.10: the memory estimate names the key that drives it; against a fixed 1 GB here, so the
+// test does not depend on the machine. fixed_bed.toml (3 x 3 x 12 mm, no particles): h = 50 um
+// gives 60 x 60 x 240 cells, 0.55 GB at 640 B a cell; h = 25 um 6.9e6 cells, 4.4 GB.
+TEST(Case, MemoryEstimateRefusesNamingTheKey)
+{
+  const std::string fb = std::string(CAKEFLOW_SOURCE_DIR) + "/cases/fixed_bed.toml";
+  const Case fine = load_case(fb, {"domain.cell_size=5e-5"});
+  EXPECT_NEAR(estimate_memory(fine).fluid_cells, 864000.0, 0.5);
+  EXPECT_NO_THROW(check_memory(fine, 1e9));
+  try {
+    check_memory(load_case(fb, {"domain.cell_size=2.5e-5"}), 1e9);
+    FAIL() << "no error";
+  } catch (const CaseError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("--set domain.cell_size: the run needs about 4.42 GB"), std::string::npos)
+        << msg;
+    EXPECT_NE(msg.find("fluid grid 120 x 120 x 480 cells"), std::string::npos) << msg;
+  }
+  // Particles: 1e6 x (3072 + 16 x 32) B = 3.6 GB, named by the species' count (or its mass).
+  const std::string p = write_case("minimal.toml", kMinimal);
+  try {
+    check_memory(load_case(p, {"species.particle.count=1000000"}), 1e9);
+    FAIL() << "no error";
+  } catch (const CaseError& e) {
+    EXPECT_NE(
+        std::string(e.what()).find("--set species.particle.count: the run needs about 3.58 GB"),
+        std::string::npos)
+        << e.what();
+  }
+  const std::string by_mass =
+      write_case("by_mass.toml",
+                 "[experiment]\nkind = \"packing\"\n[species.particle]\ndiameter = 250e-6\n"
+                 "mass = 1e-3\n");
+  EXPECT_EQ(estimate_memory(load_case(by_mass)).key, "species.particle.mass");
 }

@@ -60,6 +60,12 @@ TEST(CliInputs, BadOutFolderIsRefusedBeforeTheRun)
     EXPECT_EQ(r.err.find("filesystem error"), std::string::npos) << r.err;
     EXPECT_EQ(lines(r.err), 1) << r.err;
   }
+  const auto c =
+      cli("calibrate --data " + src("cases/calibrate/restitution/restitution_vs_st.csv") +
+          " --quiet --out " + file);
+  EXPECT_EQ(c.code, 2) << c.err;
+  EXPECT_NE(c.err.find("--out " + file + ": exists and is not a folder"), std::string::npos)
+      << c.err;
   EXPECT_FALSE(std::filesystem::exists(with_dir + "/summary.json"));  // refused before the run
   EXPECT_FALSE(std::filesystem::exists(with_dir + "/result.h5.part"));
 }
