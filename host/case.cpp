@@ -421,7 +421,7 @@ void check_key_kinds(Reader& r, ExperimentKind kind)
                       kind_list(u->kinds) + ", not by " + name_of(kind) +
                       " (docs/cases.md); remove it");
     }
-    if (u->liquid && !liquid && may_be_dry)
+    if (u->liquid && !liquid && may_be_dry && (!f || f->is_boolean()))  // else: its type error
       r.fail(key,
              "is used only in a liquid (fluid.enabled = true: collision and packing in a "
              "liquid, settling, fixed_bed, consolidation, suspension), not by a dry " +
