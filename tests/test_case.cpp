@@ -4,6 +4,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include <unistd.h>
+
 #include "case.hpp"
 #include "materials.hpp"
 #include "preflight.hpp"
@@ -17,7 +19,11 @@ std::string write_case(const std::string& name, const std::string& text)
   const std::string dir = std::string(CAKEFLOW_TEST_OUT) + "/cases";
   std::filesystem::create_directories(dir);
   const std::string path = dir + "/" + name;
-  std::ofstream(path) << text;
+  // Written aside and renamed: ctest runs these tests in parallel processes that write the same
+  // file, and a reader must never see it half-written.
+  const std::string tmp = path + ".tmp" + std::to_string(::getpid());
+  std::ofstream(tmp) << text;
+  std::filesystem::rename(tmp, path);
   return path;
 }
 
