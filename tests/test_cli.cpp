@@ -18,7 +18,9 @@ struct Result {
 
 Result run(const std::string& args)
 {
-  const std::string log = std::string(CAKEFLOW_TEST_OUT) + "/cli_stderr.txt";
+  // A log of the test's own: ctest runs the tests in parallel processes.
+  const std::string log = std::string(CAKEFLOW_TEST_OUT) + "/cli_stderr_" +
+                          ::testing::UnitTest::GetInstance()->current_test_info()->name() + ".txt";
   std::filesystem::create_directories(CAKEFLOW_TEST_OUT);
   const std::string cmd = std::string(CAKEFLOW_BINARY) + " " + args + " >/dev/null 2>" + log;
   const int status = std::system(cmd.c_str());
