@@ -89,6 +89,7 @@ add_library(cakeflow_host OBJECT
   host/materials.cpp
   host/insertion.cpp
   host/output.cpp
+  host/restart.cpp
   host/progress.cpp
   host/experiment_collision.cpp
   host/experiment_packing.cpp

@@ -130,6 +130,12 @@ void DemSystem::pack_history()
   sync_host();
 }
 
+void DemSystem::rebuild_neighbors()
+{
+  hot_sync();  // the re-sort moves the SoA arrays
+  build_neighbors();
+}
+
 void DemSystem::map_to_device(bool enter)
 {
   if (!device::present()) return;

@@ -93,6 +93,10 @@ class DemSystem {
   NeighborView neighbors() const { return {particles.size(), nb_offset_.data(), nb_j_.data()}; }
   // Copies the live contact history into the particles' slots (before a checkpoint is written).
   void pack_history();
+  // Rebuilds the neighbour list now (re-sorting the particles), as after a checkpoint is read:
+  // called before a checkpoint is written, so that a run resumed from it builds the same list from
+  // the same state at the same step and continues bit for bit like the run that wrote it.
+  void rebuild_neighbors();
   // Makes the host copies of the particle arrays current (offload runs keep them on the device
   // between neighbour-list rebuilds); call before reading particles on the host. No-op otherwise.
   void sync_host();
@@ -108,6 +112,17 @@ class DemSystem {
   {
     time_ = time_origin_ = t;
     steps_ = steps_origin_ = steps;
+  }
+  // The clock's origin: time() = time_origin() + (steps_done() - step_origin()) dt. A checkpoint
+  // keeps it, so a run resumed with the same dt has the same clock to the bit.
+  double time_origin() const { return time_origin_; }
+  long step_origin() const { return steps_origin_; }
+  void set_clock(double t_origin, long s_origin, long steps)
+  {
+    time_origin_ = t_origin;
+    steps_origin_ = s_origin;
+    steps_ = steps;
+    time_ = time_origin_ + static_cast<double>(steps_ - steps_origin_) * dt;
   }
   long neighbor_builds() const { return builds_; }
   // The threads' split of the contact blocks and its smoothed block times (performance work).

@@ -153,7 +153,7 @@ ExperimentResult run_collision(const Case& c, const RunOptions& opt)
   };
   sim.run(0.0, c.time.end, obs);
   out.snapshot(dem.time(), dem.steps_done(), p);
-  out.close();
+  out.close(opt.files);
   bar.finish();
   if (t_end < 0)
     throw CaseError(c.file, "time.end",

@@ -114,7 +114,7 @@ ExperimentResult run_collision_liquid(const Case& c, const RunOptions& opt)
   sim.run(0.0, c.time.end, obs);
   const long steps = dem.steps_done();
   bar.finish(track.phase == 3 ? "rebounded" : "no rebound");
-  out.close();
+  out.close(opt.files);
 
   // Eq. 3.1 with the pair's reduced mass and radius (m* / (6 pi mu R*^2) v; for the wall m* = m,
   // R* = R, which is rho_p d v / (9 mu)).

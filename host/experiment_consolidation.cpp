@@ -30,6 +30,7 @@
 #include "output.hpp"
 #include "packing_metrics.hpp"
 #include "progress.hpp"
+#include "restart.hpp"
 #include "run.hpp"
 #include "simulation.hpp"
 
@@ -294,6 +295,8 @@ ExperimentResult run_consolidation(const Case& c, const RunOptions& opt)
   // 1. The dry pour (DIR/bed/; --restart DIR/bed/checkpoint.h5 reuses a poured bed).
   RunOptions bed_opt = opt;
   bed_opt.out_dir = (std::filesystem::path(opt.out_dir) / "bed").string();
+  bed_opt.files = nullptr;  // the bed is its own result set, visible when the pour ends
+  bed_opt.stage = true;
   const ExperimentResult bed = run_packing(dry_pour_case(c), bed_opt);
 
   // 2. The bed, at rest, in the liquid.
@@ -333,11 +336,13 @@ ExperimentResult run_consolidation(const Case& c, const RunOptions& opt)
 
   dem.contact_stats(coord, ovl);
   out.snapshot(dem.time(), dem.steps_done(), p, &coord);
-  write_fluid_output(opt.out_dir, dem.time(), fs);
-  out.close();
+  write_fluid_output(opt.out_dir, dem.time(), fs, opt.files);
+  out.close(opt.files);
   dem.pack_history();
-  io::write_checkpoint((std::filesystem::path(opt.out_dir) / "checkpoint.h5").string(), dem.time(),
-                       dem.steps_done(), p);
+  io::CheckpointMeta meta;
+  meta.identity = restart_identity(c);
+  meta.run_id = new_run_id();
+  write_final_checkpoint(opt, dem.time(), dem.steps_done(), p, meta);
   return summarize(sim, poured, frozen, live, bed, coord, ovl, t_flow0, s_flow0);
 }
 

@@ -188,8 +188,8 @@ ExperimentResult run_fixed_bed(const Case& c, const RunOptions& opt)
   bar.finish(steady ? "steady" : "time.end reached before steady state");
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
-  write_fluid_output(opt.out_dir, t, fs);
-  out.close();
+  write_fluid_output(opt.out_dir, t, fs, opt.files);
+  out.close(opt.files);
 
   // Superficial velocity through the middle of the bed (continuity check).
   double q = 0.0;
@@ -236,6 +236,8 @@ ExperimentResult run_fixed_bed_packed(const Case& c, const RunOptions& opt)
   const Case dry = dry_pour_case(c);
   RunOptions bed_opt = opt;
   bed_opt.out_dir = (std::filesystem::path(opt.out_dir) / "bed").string();
+  bed_opt.files = nullptr;  // the bed is its own result set, visible when the pour ends
+  bed_opt.stage = true;
   const ExperimentResult bed = run_packing(dry, bed_opt);
 
   // Stage 2: the bed frozen (no DEM steps), the fluid marched to a steady state.
@@ -299,8 +301,8 @@ ExperimentResult run_fixed_bed_packed(const Case& c, const RunOptions& opt)
     }
   }
   bar.finish(steady ? "steady" : "time.end reached before steady state");
-  write_fluid_output(opt.out_dir, t, fs);
-  out.close();
+  write_fluid_output(opt.out_dir, t, fs, opt.files);
+  out.close(opt.files);
 
   // (e) the fluid force on the particles against the pressure drop across the domain: in steady flow
   // the drag and pressure forces the particles take, less their buoyancy, balance dP A.

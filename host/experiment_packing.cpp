@@ -13,6 +13,7 @@
 #include "output.hpp"
 #include "packing_metrics.hpp"
 #include "progress.hpp"
+#include "restart.hpp"
 #include "run.hpp"
 #include "simulation.hpp"
 
@@ -20,29 +21,114 @@ namespace cakeflow {
 
 namespace {
 
-// Particles from the case's insertion, or from a checkpoint (--restart) with its time and step.
-void insert_or_restart(const Case& c, const RunOptions& opt, DemSystem& dem, double& t0, long& s0)
+// Where a run starts: inserted particles at t = 0, or a checkpoint (--restart) with its time,
+// step, run id, the series so far and the running values.
+struct Start {
+  double t0 = 0.0;
+  long s0 = 0;
+  io::CheckpointMeta meta;
+  double state(const char* name) const
+  {
+    for (const auto& kv : meta.state)
+      if (kv.first == name) return kv.second;
+    return 0.0;
+  }
+};
+
+// Particles from the case's insertion, or from a checkpoint (--restart) that was written for the
+// same case (restart_identity; else CaseError naming the key) at a time before time.end.
+Start insert_or_restart(const Case& c, const RunOptions& opt, DemSystem& dem)
 {
+  Start st;
   if (!opt.restart.empty()) {
     try {
-      io::read_checkpoint(opt.restart, t0, s0, dem.particles);
+      io::read_checkpoint(opt.restart, st.t0, st.s0, dem.particles, &st.meta);
     } catch (const std::runtime_error& e) {
       // A bad restart file is bad input (exit code 2), like a bad case file.
       throw CaseError(opt.restart, "--restart", e.what());
     }
+    check_restart_identity(c, opt.restart, st.meta.identity);
+    // A bed pour (opt.stage) past its end is reused as it is; a plain run would do nothing.
+    if (!opt.stage && c.time.end - st.t0 < 0.5 * c.time.dt) {
+      char msg[256];
+      std::snprintf(msg, sizeof msg,
+                    "%.9g s is not after the time of the checkpoint %s (%.9g s): nothing to run",
+                    c.time.end, opt.restart.c_str(), st.t0);
+      throw CaseError(c.file, "time.end", msg);
+    }
   } else {
     insert_particles(c, dem.box, dem.particles);
+    st.meta.run_id = new_run_id();
   }
+  st.meta.identity = restart_identity(c);
   if (dem.particles.size() == 0)
     throw CaseError(c.file, "species", "the case inserts no particles");
+  return st;
+}
+
+// A resumed run's result.h5 takes over the run so far: the series rows from the checkpoint and
+// the snapshots before the restart time from the earlier result file of the same run (a killed
+// run's result.h5.part or a finished result.h5; restart.hpp), so that it describes the whole run.
+void take_over_earlier(const RunOptions& opt, const Start& st, const std::string& earlier,
+                       io::ResultWriter& out)
+{
+  out.attribute("run_id", st.meta.run_id);
+  if (opt.restart.empty()) return;
+  char from[512];
+  std::snprintf(from, sizeof from, "%s at t = %.9g s, step %ld", opt.restart.c_str(), st.t0, st.s0);
+  out.attribute("restarted_from", from);
+  out.preload_series(st.meta.series);
+  if (earlier.empty()) {
+    std::fprintf(stderr,
+                 "cakeflow: restart from %s: no result file of this run beside it; result.h5 "
+                 "holds the snapshots from t = %.9g s on\n",
+                 opt.restart.c_str(), st.t0);
+    return;
+  }
+  std::string problem;
+  const std::size_t k = out.copy_snapshots(earlier, st.t0, problem);
+  if (!problem.empty())
+    std::fprintf(stderr, "cakeflow: restart: kept %zu snapshots of %s (%s)\n", k, earlier.c_str(),
+                 problem.c_str());
+  // A killed run's partial file, moved aside by earlier_result, has served.
+  if (std::filesystem::path(earlier).filename() == "result.h5.prev")
+    std::filesystem::remove(earlier);
+}
+
+// The clock at the start; a restart with the dt of the run that wrote the checkpoint takes over
+// that run's clock, so that the times match an uninterrupted run's to the bit.
+void start_clock(DemSystem& dem, const RunOptions& opt, const Start& st)
+{
+  dem.set_time(st.t0, st.s0);
+  if (!opt.restart.empty() && st.state("clock.dt") == dem.dt) {
+    dem.set_clock(st.state("clock.time_origin"), std::lround(st.state("clock.step_origin")), st.s0);
+    if (dem.time() != st.t0) dem.set_time(st.t0, st.s0);  // not that run's clock after all
+  }
+}
+
+// What a checkpoint stores besides the particles (io::CheckpointMeta). The neighbour list is
+// rebuilt first, as a run resumed from the checkpoint does: so it continues bit for bit.
+io::CheckpointMeta checkpoint_state(DemSystem& dem, const Start& st, const io::ResultWriter& out,
+                                    double max_particle_speed, double max_fluid_speed)
+{
+  dem.rebuild_neighbors();
+  dem.pack_history();
+  io::CheckpointMeta m = st.meta;
+  m.state = {{"max_particle_speed", max_particle_speed},
+             {"max_fluid_speed", max_fluid_speed},
+             {"clock.dt", dem.dt},
+             {"clock.time_origin", dem.time_origin()},
+             {"clock.step_origin", static_cast<double>(dem.step_origin())}};
+  m.series = out.series();
+  return m;
 }
 
 // The bed's measures (sec. 4.3.1.2: void fraction from the top-particle height; bulk slab;
 // coordination) and the run's own.
 ExperimentResult packing_summary(Simulation& sim, const std::vector<int>& coord,
-                                 const std::vector<double>& ovl, long s0, bool settled,
-                                 const StepStats& last_e, double max_particle_speed,
-                                 double max_fluid_speed)
+                                 const std::vector<double>& ovl, const RunOptions& opt,
+                                 const Start& st, bool settled, const StepStats& last_e,
+                                 double max_particle_speed, double max_fluid_speed)
 {
   const Case& c = sim.c;
   const DemSystem& dem = sim.dem;
@@ -55,9 +141,16 @@ ExperimentResult packing_summary(Simulation& sim, const std::vector<int>& coord,
 
   ExperimentResult r;
   r.n_particles = n;
-  r.steps = dem.steps_done() - s0;
+  // The whole run's steps (a resumed run's too); the speed from the steps this process ran.
+  r.steps = dem.steps_done();
   r.sim_time = dem.time();
-  r.particle_steps = r.steps * n;
+  r.particle_steps = (dem.steps_done() - st.s0) * n;
+  if (!opt.restart.empty())
+    r.summary.set("restarted_from", JsonObject()
+                                        .set("checkpoint", opt.restart)
+                                        .set("time", st.t0)
+                                        .set("step", st.s0)
+                                        .set("steps_run", dem.steps_done() - st.s0));
   r.summary.set("settled", settled)
       .set("kinetic_energy", last_e.ke_trans)
       .set("rotational_energy", last_e.ke_rot)
@@ -90,9 +183,7 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
   if (!c.domain.bottom_wall)
     throw CaseError(c.file, "domain.bottom_wall", "a packing needs the bottom wall");
   ParticleSoA& p = dem.particles;
-  double t0 = 0.0;
-  long s0 = 0;
-  insert_or_restart(c, opt, dem, t0, s0);
+  const Start st = insert_or_restart(c, opt, dem);
 
   // Largest expected impact speed: free fall over the domain height (Eq. 2.70 needs it).
   const double g = std::sqrt(c.domain.gravity[0] * c.domain.gravity[0] +
@@ -101,7 +192,7 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
   const double v_max =
       c.time.max_velocity > 0 ? c.time.max_velocity : std::sqrt(2.0 * g * c.domain.size[2]);
   check_time_step(c, std::max(v_max, 1e-6), opt.force);
-  dem.set_time(t0, s0);
+  start_clock(dem, opt, st);
   dem.finalize(/*forces_known=*/!opt.restart.empty());
 
   const Index n = p.size();
@@ -118,22 +209,30 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
                               : (g > 0 ? std::sqrt(2.0 * c.domain.size[2] / g) : 0.0);
 
   std::filesystem::create_directories(opt.out_dir);
+  // Before the writer truncates DIR/result.h5.part (a killed run's, the earlier part of this one).
+  const std::string earlier =
+      opt.restart.empty() ? "" : earlier_result(opt.restart, st.meta.run_id, opt.out_dir);
   io::ResultWriter out(opt.out_dir);
   out.attribute("case", c.file);
   out.attribute("kind", name_of(c.kind));
+  take_over_earlier(opt, st, earlier, out);
   std::vector<int> coord;
   std::vector<double> ovl;
   dem.contact_stats(coord, ovl);
   out.snapshot(dem.time(), dem.steps_done(), p, &coord);
 
   const Cadence every(c);
-  const std::string ckpt = (std::filesystem::path(opt.out_dir) / "checkpoint.h5").string();
+  // Mid-run checkpoints go to DIR/checkpoint.partial.h5 (each write atomic); DIR/checkpoint.h5
+  // is replaced only with the rest of the result set at a successful end (docs/cases.md).
+  const std::string partial =
+      (std::filesystem::path(opt.out_dir) / "checkpoint.partial.h5").string();
 
   // Sedimentation in a liquid (Table 4.1: top outlet, bottom wall): the coupled fluid advances one
   // step every N_c DEM steps (Eq. 2.65).
   FluidSolver* fluid =
       c.fluid.enabled ? &sim.add_fluid(ZBoundary::Wall, ZBoundary::Outlet, true) : nullptr;
-  double max_fluid_speed = 0.0, max_particle_speed = 0.0;
+  double max_fluid_speed = st.state("max_fluid_speed");
+  double max_particle_speed = st.state("max_particle_speed");
 
   Progress bar("packing", c.time.end, !opt.quiet);
   bool settled = false;
@@ -177,8 +276,9 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
       out.snapshot(dem.time(), k, p, &coord);
     }
     if (k % every.checkpoint == 0) {
-      dem.pack_history();
-      io::write_checkpoint(ckpt, dem.time(), k, p);
+      const io::CheckpointMeta m =
+          checkpoint_state(dem, st, out, max_particle_speed, max_fluid_speed);
+      io::write_checkpoint(partial, dem.time(), k, p, &m);
     }
     bar.update(dem.time(), info);
     return false;
@@ -188,12 +288,15 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
 
   dem.contact_stats(coord, ovl);
   out.snapshot(dem.time(), dem.steps_done(), p, &coord);
-  if (fluid) write_fluid_output(opt.out_dir, dem.time(), *fluid);
-  out.close();
-  dem.pack_history();
-  io::write_checkpoint(ckpt, dem.time(), dem.steps_done(), p);
+  if (fluid) write_fluid_output(opt.out_dir, dem.time(), *fluid, opt.files);
+  const io::CheckpointMeta m = checkpoint_state(dem, st, out, max_particle_speed, max_fluid_speed);
+  out.close(opt.files);
+  write_final_checkpoint(opt, dem.time(), dem.steps_done(), p, m);
+  // Without a result set (a stage, a test) the mid-run checkpoint is superseded now.
+  if (!opt.files) std::filesystem::remove(partial);
 
-  return packing_summary(sim, coord, ovl, s0, settled, last_e, max_particle_speed, max_fluid_speed);
+  return packing_summary(sim, coord, ovl, opt, st, settled, last_e, max_particle_speed,
+                         max_fluid_speed);
 }
 
 }  // namespace cakeflow

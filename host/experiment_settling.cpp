@@ -93,8 +93,8 @@ ExperimentResult run_settling(const Case& c, const RunOptions& opt)
   const long steps = dem.steps_done(), fluid_steps = sim.fluid_steps;
   if (terminal <= 0.0) terminal = -dem.particles.vz[0];
   bar.finish(plateau ? "terminal velocity reached" : "stopped before a plateau");
-  write_fluid_output(opt.out_dir, t, fluid);
-  out.close();
+  write_fluid_output(opt.out_dir, t, fluid, opt.files);
+  out.close(opt.files);
 
   ExperimentResult r;
   r.n_particles = 1;

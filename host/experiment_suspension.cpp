@@ -127,8 +127,8 @@ ExperimentResult run_suspension(const Case& c, const RunOptions& opt)
   sim.run(0.0, c.time.end, obs);
   const long steps = dem.steps_done();
   bar.finish();
-  write_fluid_output(opt.out_dir, t, fluid);
-  out.close();
+  write_fluid_output(opt.out_dir, t, fluid, opt.files);
+  out.close(opt.files);
 
   const double us = samples > 0 ? -sum_v / samples : 0.0;
   const double u_sn = terminal_velocity_standard(sp.diameter, sp.density, c.fluid.density,

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <numeric>
@@ -305,6 +306,30 @@ T read_scalar_attr(hid_t obj, const std::string& name, const std::string& file)
   return value;
 }
 
+// A fixed- or variable-length string attribute; empty if there is none.
+std::string read_string_attr(hid_t obj, const std::string& name, const std::string& file)
+{
+  if (H5Aexists(obj, name.c_str()) <= 0) {
+    H5Eclear2(H5E_DEFAULT);
+    return "";
+  }
+  Handle attr(check_id(H5Aopen(obj, name.c_str(), H5P_DEFAULT), file, "cannot open " + name),
+              H5Aclose);
+  Handle type(check_id(H5Aget_type(attr.get()), file, "cannot get type of " + name), H5Tclose);
+  if (H5Tget_class(type.get()) != H5T_STRING)
+    throw std::runtime_error(file + ": attribute " + name + " is not a string");
+  if (H5Tis_variable_str(type.get()) > 0) {
+    char* v = nullptr;
+    check(H5Aread(attr.get(), type.get(), &v), file, "cannot read attribute " + name);
+    std::string out = v ? v : "";
+    H5free_memory(v);
+    return out;
+  }
+  std::string buf(H5Tget_size(type.get()), '\0');
+  check(H5Aread(attr.get(), type.get(), buf.data()), file, "cannot read attribute " + name);
+  return buf.substr(0, buf.find('\0'));
+}
+
 void split3(const std::vector<double>& in, std::vector<double>& a, std::vector<double>& b,
             std::vector<double>& c)
 {
@@ -349,6 +374,76 @@ void write_text_atomic(const std::string& path, const std::string& text)
   if (std::rename(tmp.c_str(), path.c_str()) != 0)
     abort_with("cannot rename " + tmp + " to it", errno, false);
   fsync_parent_dir(path);
+}
+
+// ---- FileSet -----------------------------------------------------------------------------------
+
+FileSet::FileSet(const std::string& dir) : dir_(dir.empty() ? "." : dir) {}
+
+FileSet::~FileSet()
+{
+  if (committed_) return;
+  for (const auto& f : files_)
+    if (fs::path(f.first).extension() != ".part") ::unlink((fs::path(dir_) / f.first).c_str());
+}
+
+void FileSet::add(const std::string& staged, const std::string& final_path)
+{
+  const fs::path a(staged), b(final_path);
+  const auto folder = [](const fs::path& f) {
+    return fs::absolute(f).parent_path().lexically_normal();
+  };
+  const fs::path dir = fs::absolute(fs::path(dir_) / "x").parent_path().lexically_normal();
+  if (folder(a) != dir || folder(b) != dir)
+    throw std::runtime_error(staged + ": not in the folder of its file set, " + dir_);
+  files_.emplace_back(a.filename().string(), b.filename().string());
+}
+
+void FileSet::commit()
+{
+  if (committed_) return;
+  const fs::path dir(dir_);
+  // The journal makes the renames one step: if this process dies half-way, finish_commit() of the
+  // next run completes them (every staged file is complete and synced before it is written).
+  std::string journal;
+  for (const auto& f : files_) journal += f.first + "\t" + f.second + "\n";
+  const std::string jpath = (dir / "commit.journal").string();
+  write_text_atomic(jpath, journal);
+  for (const auto& f : files_) {
+    const std::string from = (dir / f.first).string(), to = (dir / f.second).string();
+    if (std::rename(from.c_str(), to.c_str()) != 0)
+      fail_errno(to, "cannot rename " + from + " to it", errno);
+  }
+  fsync_parent_dir(jpath);
+  ::unlink(jpath.c_str());
+  fsync_parent_dir(jpath);
+  committed_ = true;
+}
+
+bool finish_commit(const std::string& dir)
+{
+  const fs::path jpath = fs::path(dir) / "commit.journal";
+  std::FILE* f = std::fopen(jpath.c_str(), "r");
+  if (!f) return false;
+  char line[4096];
+  while (std::fgets(line, sizeof line, f)) {
+    std::string l(line);
+    while (!l.empty() && (l.back() == '\n' || l.back() == '\r')) l.pop_back();
+    const auto tab = l.find('\t');
+    if (tab == std::string::npos) continue;
+    const fs::path from = fs::path(dir) / l.substr(0, tab), to = fs::path(dir) / l.substr(tab + 1);
+    // Renamed already if the staged file is gone.
+    if (fs::exists(from) && std::rename(from.c_str(), to.c_str()) != 0) {
+      const int err = errno;
+      std::fclose(f);
+      fail_errno(to.string(), "cannot finish the interrupted commit, rename " + from.string(), err);
+    }
+  }
+  std::fclose(f);
+  fsync_parent_dir(jpath.string());
+  ::unlink(jpath.c_str());
+  fsync_parent_dir(jpath.string());
+  return true;
 }
 
 // ---- ResultWriter ------------------------------------------------------------------------------
@@ -487,7 +582,7 @@ void ResultWriter::attribute(const std::string& name, const std::string& value)
   write_string_attr(file_, name, value, file);
 }
 
-void ResultWriter::close()
+void ResultWriter::close(FileSet* set)
 {
   if (closed_) return;
   require_open("close()");
@@ -527,9 +622,31 @@ void ResultWriter::close()
   }
   // Only a complete file replaces an older result.h5.
   fsync_file(part_path_);
-  rename_over(part_path_, final_path_);
-  write_text_atomic(xdmf_path_, xdmf());
+  if (set) {
+    const std::string xdmf_staged = FileSet::staged_name(xdmf_path_);
+    write_text_atomic(xdmf_staged, xdmf());
+    set->add(part_path_, final_path_);
+    set->add(xdmf_staged, xdmf_path_);
+  } else {
+    rename_over(part_path_, final_path_);
+    write_text_atomic(xdmf_path_, xdmf());
+  }
   closed_ = true;
+}
+
+void ResultWriter::preload_series(const Series& s)
+{
+  require_open("preload_series()");
+  if (!series_time_.empty() || !series_names_.empty())
+    throw std::runtime_error(part_path_ + ": preload_series() after the first series row");
+  if (s.values.size() != s.names.size())
+    throw std::runtime_error(part_path_ + ": preload_series(): names and columns differ");
+  for (const auto& col : s.values)
+    if (col.size() != s.time.size())
+      throw std::runtime_error(part_path_ + ": preload_series(): columns of unequal length");
+  series_names_ = s.names;
+  series_time_ = s.time;
+  series_values_ = s.values;
 }
 
 std::string ResultWriter::xdmf() const
@@ -596,7 +713,13 @@ std::string ResultWriter::xdmf() const
 
 // ---- checkpoints -------------------------------------------------------------------------------
 
-void write_checkpoint(const std::string& path, double time, long step, const ParticleSoA& p)
+namespace {
+void write_checkpoint_meta(hid_t fid, const std::string& path, const CheckpointMeta& m);
+void read_checkpoint_meta(hid_t fid, const std::string& path, CheckpointMeta& m);
+}  // namespace
+
+void write_checkpoint(const std::string& path, double time, long step, const ParticleSoA& p,
+                      const CheckpointMeta* meta)
 {
   quiet_hdf5();
   check_sizes(p, path);
@@ -649,6 +772,7 @@ void write_checkpoint(const std::string& path, double time, long step, const Par
     write_scalar_attr<std::int64_t>(fid, "step", static_cast<std::int64_t>(step), path);
     write_scalar_attr<int>(fid, "hist_cap", cap, path);
     write_scalar_attr<std::int64_t>(fid, "n", static_cast<std::int64_t>(n), path);
+    if (meta) write_checkpoint_meta(fid, path, *meta);
     check(f.close(), path, "cannot close " + tmp);
     fsync_file(tmp);
     rename_over(tmp, path);
@@ -677,6 +801,71 @@ Handle open_for_reading(const std::string& path, const char* what, const char* w
                 H5Fclose);
 }
 
+// A 1-D double dataset of any length.
+std::vector<double> read_1d(hid_t loc, const std::string& ds, const std::string& path)
+{
+  Handle dset(check_id(H5Dopen2(loc, ds.c_str(), H5P_DEFAULT), path, "missing dataset " + ds),
+              H5Dclose);
+  Handle space(check_id(H5Dget_space(dset.get()), path, "cannot get dataspace of " + ds), H5Sclose);
+  hsize_t n = 0;
+  if (H5Sget_simple_extent_ndims(space.get()) != 1 ||
+      H5Sget_simple_extent_dims(space.get(), &n, nullptr) < 0)
+    throw std::runtime_error(path + ": dataset " + ds + " is not one-dimensional");
+  std::vector<double> out;
+  read_dataset(loc, ds, n, 0, out, path);
+  return out;
+}
+
+std::vector<std::string> split_lines(const std::string& s)
+{
+  std::vector<std::string> out;
+  std::istringstream in(s);
+  for (std::string l; std::getline(in, l);)
+    if (!l.empty()) out.push_back(l);
+  return out;
+}
+
+void write_checkpoint_meta(hid_t fid, const std::string& path, const CheckpointMeta& m)
+{
+  write_string_attr(fid, "identity", m.identity, path);
+  write_string_attr(fid, "run_id", m.run_id, path);
+  std::string state;
+  for (const auto& kv : m.state) state += kv.first + " " + fmt_double(kv.second) + "\n";
+  write_string_attr(fid, "state", state, path);
+  const ResultWriter::Series& s = m.series;
+  Handle g(create_group(fid, "series", path), H5Gclose);
+  std::string names;
+  for (const std::string& n : s.names) names += n + "\n";
+  write_string_attr(g.get(), "names", names, path);
+  const auto rows = static_cast<hsize_t>(s.time.size());
+  write_dataset(g.get(), "time", s.time, rows, 0, path);
+  for (std::size_t i = 0; i < s.names.size() && i < s.values.size(); ++i)
+    write_dataset(g.get(), s.names[i], s.values[i], rows, 0, path);
+}
+
+void read_checkpoint_meta(hid_t fid, const std::string& path, CheckpointMeta& m)
+{
+  m.identity = read_string_attr(fid, "identity", path);
+  m.run_id = read_string_attr(fid, "run_id", path);
+  for (const std::string& l : split_lines(read_string_attr(fid, "state", path))) {
+    const auto sp = l.rfind(' ');
+    if (sp == std::string::npos) throw std::runtime_error(path + ": bad state line '" + l + "'");
+    m.state.emplace_back(l.substr(0, sp), std::strtod(l.c_str() + sp + 1, nullptr));
+  }
+  if (H5Lexists(fid, "series", H5P_DEFAULT) <= 0) {
+    H5Eclear2(H5E_DEFAULT);
+    return;
+  }
+  Handle g(check_id(H5Gopen2(fid, "series", H5P_DEFAULT), path, "cannot open series"), H5Gclose);
+  m.series.names = split_lines(read_string_attr(g.get(), "names", path));
+  m.series.time = read_1d(g.get(), "time", path);
+  for (const std::string& n : m.series.names) {
+    m.series.values.push_back(read_1d(g.get(), n, path));
+    if (m.series.values.back().size() != m.series.time.size())
+      throw std::runtime_error(path + ": series " + n + " has another length than series/time");
+  }
+}
+
 }  // namespace
 
 std::vector<double> read_series(const std::string& path, const std::string& name)
@@ -698,7 +887,85 @@ std::vector<double> read_series(const std::string& path, const std::string& name
   return out;
 }
 
-void read_checkpoint(const std::string& path, double& time, long& step, ParticleSoA& p)
+std::string read_root_string(const std::string& path, const std::string& name)
+{
+  Handle f = open_for_reading(path, "HDF5 file", "");
+  return read_string_attr(f.get(), name, path);
+}
+
+std::size_t snapshot_count(const std::string& path)
+{
+  Handle f = open_for_reading(path, "result file", "");
+  if (H5Lexists(f.get(), "snapshots", H5P_DEFAULT) <= 0) {
+    H5Eclear2(H5E_DEFAULT);
+    return 0;
+  }
+  Handle g(check_id(H5Gopen2(f.get(), "snapshots", H5P_DEFAULT), path, "cannot open snapshots"),
+           H5Gclose);
+  H5G_info_t info;
+  check(H5Gget_info(g.get(), &info), path, "cannot list the snapshots");
+  return static_cast<std::size_t>(info.nlinks);
+}
+
+std::size_t ResultWriter::copy_snapshots(const std::string& src, double before,
+                                         std::string& problem)
+{
+  require_open("copy_snapshots()");
+  if (!snapshots_.empty())
+    throw std::runtime_error(part_path_ + ": copy_snapshots() after the first snapshot");
+  problem.clear();
+  Handle f = open_for_reading(src, "earlier result file", "");
+  if (H5Lexists(f.get(), "snapshots", H5P_DEFAULT) <= 0) {
+    H5Eclear2(H5E_DEFAULT);
+    problem = src + ": no group snapshots";
+    return 0;
+  }
+  Handle g(check_id(H5Gopen2(f.get(), "snapshots", H5P_DEFAULT), src, "cannot open snapshots"),
+           H5Gclose);
+  H5G_info_t info;
+  check(H5Gget_info(g.get(), &info), src, "cannot list the snapshots");
+  for (hsize_t i = 0; i < info.nlinks; ++i) {
+    try {
+      // By name, so in order of time (NNNNNN counts up).
+      char name[64];
+      if (H5Lget_name_by_idx(g.get(), ".", H5_INDEX_NAME, H5_ITER_INC, i, name, sizeof name,
+                             H5P_DEFAULT) < 0)
+        fail(src, "cannot list snapshot " + std::to_string(i));
+      Handle sg(check_id(H5Gopen2(g.get(), name, H5P_DEFAULT), src,
+                         std::string("cannot open snapshot ") + name),
+                H5Gclose);
+      const double t = read_scalar_attr<double>(sg.get(), "time", src);
+      if (!(t < before)) break;
+      for (const char* d :
+           {"position", "velocity", "angular_velocity", "force", "radius", "id", "species"})
+        if (H5Lexists(sg.get(), d, H5P_DEFAULT) <= 0)
+          throw std::runtime_error(src + ": snapshot " + name + " has no " + d);
+      Handle d(check_id(H5Dopen2(sg.get(), "position", H5P_DEFAULT), src, "cannot open position"),
+               H5Dclose);
+      Handle sp(check_id(H5Dget_space(d.get()), src, "cannot get dataspace"), H5Sclose);
+      hsize_t dims[2] = {0, 0};
+      if (H5Sget_simple_extent_ndims(sp.get()) != 2 ||
+          H5Sget_simple_extent_dims(sp.get(), dims, nullptr) < 0)
+        throw std::runtime_error(src + ": snapshot " + name + ": position is not n x 3");
+      const bool coordination = H5Lexists(sg.get(), "coordination", H5P_DEFAULT) > 0;
+      const std::string to = "snapshots/" + snapshot_name(snapshots_.size());
+      if (H5Ocopy(g.get(), name, file_, to.c_str(), H5P_DEFAULT, H5P_DEFAULT) < 0) {
+        H5Ldelete(file_, to.c_str(), H5P_DEFAULT);  // no half copy stays
+        fail(src, std::string("cannot copy snapshot ") + name);
+      }
+      snapshots_.push_back({t, static_cast<Index>(dims[0]), coordination});
+    } catch (const std::runtime_error& e) {
+      problem = e.what();
+      H5Eclear2(H5E_DEFAULT);
+      break;
+    }
+  }
+  check(H5Fflush(file_, H5F_SCOPE_LOCAL), part_path_, "cannot flush");
+  return snapshots_.size();
+}
+
+void read_checkpoint(const std::string& path, double& time, long& step, ParticleSoA& p,
+                     CheckpointMeta* meta)
 {
   Handle f = open_for_reading(path, "checkpoint", " (corrupt or truncated checkpoint)");
   const hid_t fid = f.get();
@@ -740,6 +1007,8 @@ void read_checkpoint(const std::string& path, double& time, long& step, Particle
   read_dataset(fid, "hist_sx", n, ucap, q.hist_sx[0], path);
   read_dataset(fid, "hist_sy", n, ucap, q.hist_sy[0], path);
   read_dataset(fid, "hist_sz", n, ucap, q.hist_sz[0], path);
+  CheckpointMeta m;
+  if (meta) read_checkpoint_meta(fid, path, m);
   check(f.close(), path, "cannot close checkpoint");
 
   // The other buffer is written by the next force pass before it is read; empty slots as add().
@@ -753,16 +1022,19 @@ void read_checkpoint(const std::string& path, double& time, long& step, Particle
   p = std::move(q);
   time = t;
   step = static_cast<long>(s);
+  if (meta) *meta = std::move(m);
 }
 
 // ---- fluid fields -------------------------------------------------------------------------------
 
 void write_fluid_fields(const std::string& dir, double time, const int n[3], const double h[3],
-                        const double origin[3], const std::vector<FluidField>& fields)
+                        const double origin[3], const std::vector<FluidField>& fields, FileSet* set)
 {
   quiet_hdf5();
   fs::create_directories(dir);
-  const std::string path = dir + "/fluid.h5", tmp = path + ".tmp";
+  const std::string final_path = dir + "/fluid.h5", xdmf_path = dir + "/fluid.xdmf";
+  const std::string path = set ? FileSet::staged_name(final_path) : final_path;
+  const std::string tmp = path + ".tmp";
   const hsize_t count = static_cast<hsize_t>(n[0]) * n[1] * n[2];
   const hid_t fid = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   if (fid < 0) fail(path, "cannot create " + tmp);
@@ -817,7 +1089,13 @@ void write_fluid_fields(const std::string& dir, double time, const int n[3], con
          "    <DataItem Format=\"HDF\" NumberType=\"Float\" Precision=\"8\" Dimensions=\"" +
          cdims + "\">fluid.h5:/" + fld.name + "</DataItem>\n   </Attribute>\n";
   x += "  </Grid>\n </Domain>\n</Xdmf>\n";
-  write_text_atomic(dir + "/fluid.xdmf", x);
+  if (set) {
+    write_text_atomic(FileSet::staged_name(xdmf_path), x);
+    set->add(path, final_path);
+    set->add(FileSet::staged_name(xdmf_path), xdmf_path);
+  } else {
+    write_text_atomic(xdmf_path, x);
+  }
 }
 
 }  // namespace cakeflow::io

@@ -18,6 +18,35 @@ namespace cakeflow::io {
 // throws std::runtime_error("<path>: <why>") and leaves an existing `path` untouched, removes the tmp.
 void write_text_atomic(const std::string& path, const std::string& text);
 
+// Files that become visible together: a run's result set (result.h5, result.xdmf, checkpoint.h5,
+// fluid.h5, fluid.xdmf, summary.json), so that a folder never holds a summary of one run beside
+// the checkpoint of another. Each file is first written complete and synced under a staged name
+// (add() records it); commit() writes DIR/commit.journal (the renames to do, atomically), renames
+// every staged file over its final name in the order added, syncs the folder and removes the
+// journal. A process killed inside those renames leaves the journal; finish_commit(DIR), run at
+// the start of the next run into DIR, completes them. Destroyed without commit(): removes the
+// staged files, except a result.h5.part (kept for inspection, as ResultWriter does).
+class FileSet {
+ public:
+  explicit FileSet(const std::string& dir);
+  ~FileSet();
+  FileSet(const FileSet&) = delete;
+  FileSet& operator=(const FileSet&) = delete;
+  // `staged` and `final_path` must be in DIR. The staged name of FINAL for writers: FINAL + ".new".
+  void add(const std::string& staged, const std::string& final_path);
+  static std::string staged_name(const std::string& final_path) { return final_path + ".new"; }
+  // Throws std::runtime_error("<path>: <why>"); a second call does nothing.
+  void commit();
+
+ private:
+  std::string dir_;
+  std::vector<std::pair<std::string, std::string>> files_;  // names inside dir_
+  bool committed_ = false;
+};
+// Completes a commit that a killed process left half done (DIR/commit.journal): renames the staged
+// files still there and removes the journal. Returns whether there was one.
+bool finish_commit(const std::string& dir);
+
 // Time-resolved results of one run: DIR/result.h5 plus DIR/result.xdmf for ParaView.
 // While the run is going the HDF5 file is DIR/result.h5.part; close() finishes it and renames it to
 // DIR/result.h5 (an older result.h5 stays intact until then), and writes result.xdmf atomically.
@@ -47,8 +76,24 @@ class ResultWriter {
   void attribute(const std::string& name, const std::string& value);
   // Writes /series/time and /series/<name> (1-D double datasets), closes the file, renames
   // .part -> result.h5, writes DIR/result.xdmf. Throws std::runtime_error on failure.
-  // A second call after a successful one does nothing.
-  void close();
+  // A second call after a successful one does nothing. With a FileSet the finished .part and the
+  // XDMF (as result.xdmf.new) are added to it instead and become visible at its commit().
+  void close(FileSet* set = nullptr);
+
+  // A resumed run: copies the snapshots of an earlier result file `src` (result.h5 or a killed
+  // run's result.h5.part) whose time is below `before`, in order, as this file's first snapshots.
+  // Returns how many. Stops at the first one it cannot read (a snapshot a kill cut short) and
+  // reports why in `problem`; what was copied stays. Throws std::runtime_error if `src` cannot be
+  // opened at all. Call before the first snapshot().
+  std::size_t copy_snapshots(const std::string& src, double before, std::string& problem);
+  // The series rows so far, and a resumed run's earlier rows (call before the first series_row()).
+  struct Series {
+    std::vector<std::string> names;
+    std::vector<double> time;
+    std::vector<std::vector<double>> values;  // one column per name
+  };
+  Series series() const { return {series_names_, series_time_, series_values_}; }
+  void preload_series(const Series& s);
 
   const std::string& result_path() const { return final_path_; }
   const std::string& xdmf_path() const { return xdmf_path_; }
@@ -79,12 +124,31 @@ class ResultWriter {
 // inv_inertia (n double), id (n int64), species, body, hist_overflow, hist_n (n int32),
 // hist_id (n x cap int64), hist_sx, hist_sy, hist_sz (n x cap double) -- the CURRENT history
 // buffer only; attributes time (double), step (int64), hist_cap (int32), n (int64).
-void write_checkpoint(const std::string& path, double time, long step, const ParticleSoA& p);
+// With `meta` also: the string attributes `identity` (the case keys a restart must keep,
+// "key = value" lines) and `run_id`, the group /series (the run's time series so far, names in the
+// attribute `names`) and the attribute `state` ("name value" lines: an experiment's running values,
+// e.g. the largest speed so far), so that a resumed run can describe the whole run.
+struct CheckpointMeta {
+  std::string identity, run_id;
+  std::vector<std::pair<std::string, double>> state;
+  ResultWriter::Series series;
+};
+void write_checkpoint(const std::string& path, double time, long step, const ParticleSoA& p,
+                      const CheckpointMeta* meta = nullptr);
 // Reads it back into p: every per-particle vector, hist_cur = 0, history buffer 0 from the file,
 // buffer 1 sized the same and empty (counts and displacements 0, partner ids -1 as in add()).
 // Throws std::runtime_error("<path>: <why>") on a missing/corrupt file or a hist_cap mismatch with
 // p.hist_cap(); p is left unchanged then.
-void read_checkpoint(const std::string& path, double& time, long& step, ParticleSoA& p);
+// With `meta`: fills it from the file (empty strings and no series for a checkpoint without them).
+void read_checkpoint(const std::string& path, double& time, long& step, ParticleSoA& p,
+                     CheckpointMeta* meta = nullptr);
+
+// A string attribute of the root group of an HDF5 file (e.g. result.h5's "run_id"); empty if the
+// file has none. Throws std::runtime_error if the file cannot be opened.
+std::string read_root_string(const std::string& path, const std::string& name);
+// The number of groups in /snapshots of a result file (0 if it has none). Throws
+// std::runtime_error if the file cannot be opened.
+std::size_t snapshot_count(const std::string& path);
 
 // One time series of a finished result.h5: /series/<name> (1-D double), e.g. "time" or
 // "velocity_z". Throws std::runtime_error("<path>: <why>") on a missing file or dataset.
@@ -97,7 +161,9 @@ struct FluidField {
   std::string name;
   std::vector<double> values;  // nx ny nz values, x fastest
 };
+// With a FileSet both are staged (fluid.h5.new, fluid.xdmf.new) and added to it.
 void write_fluid_fields(const std::string& dir, double time, const int n[3], const double h[3],
-                        const double origin[3], const std::vector<FluidField>& fields);
+                        const double origin[3], const std::vector<FluidField>& fields,
+                        FileSet* set = nullptr);
 
 }  // namespace cakeflow::io

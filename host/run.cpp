@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 
 #include "materials.hpp"
@@ -12,7 +13,7 @@
 
 namespace cakeflow {
 
-void write_fluid_output(const std::string& dir, double time, FluidSolver& fs)
+void write_fluid_output(const std::string& dir, double time, FluidSolver& fs, io::FileSet* set)
 {
   const FluidGrid& g = fs.grid;
   const Index nc = g.ncell();
@@ -30,7 +31,7 @@ void write_fluid_output(const std::string& dir, double time, FluidSolver& fs)
       {"pressure", fs.p},    {"void_fraction", fs.eps}, {"drag_coefficient", fs.beta},
       {"velocity_x", cu[0]}, {"velocity_y", cu[1]},     {"velocity_z", cu[2]}};
   const int n[3] = {g.nx, g.ny, g.nz};
-  io::write_fluid_fields(dir, time, n, g.h, g.lo, fields);
+  io::write_fluid_fields(dir, time, n, g.h, g.lo, fields, set);
 }
 
 namespace {
@@ -68,9 +69,18 @@ std::string run_case(const Case& c, const RunOptions& opt)
 {
   if (opt.threads > 0) omp_set_num_threads(opt.threads);
   std::filesystem::create_directories(opt.out_dir);
+  // A run killed while it renamed its finished files into place left the journal of the renames.
+  if (io::finish_commit(opt.out_dir))
+    std::fprintf(stderr, "cakeflow: %s: completed the result set of a run killed at its end\n",
+                 opt.out_dir.c_str());
   const auto t0 = std::chrono::steady_clock::now();
   const ExperimentFn run = experiment_for(c);
-  ExperimentResult r = run(c, opt);
+  // The result set (result.h5, result.xdmf, checkpoint.h5, fluid.h5/.xdmf, summary.json) becomes
+  // visible at once, at the end, or not at all: an earlier set stays intact until then.
+  io::FileSet files(opt.out_dir);
+  RunOptions o = opt;
+  o.files = &files;
+  ExperimentResult r = run(c, o);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   JsonObject s;
@@ -103,7 +113,12 @@ std::string run_case(const Case& c, const RunOptions& opt)
     }
   }
   const std::string text = s.dump();
-  io::write_text_atomic((std::filesystem::path(opt.out_dir) / "summary.json").string(), text);
+  const std::string summary = (std::filesystem::path(opt.out_dir) / "summary.json").string();
+  io::write_text_atomic(io::FileSet::staged_name(summary), text);
+  files.add(io::FileSet::staged_name(summary), summary);
+  files.commit();
+  // The mid-run checkpoint is superseded by the final one (a packing's; docs/cases.md).
+  std::filesystem::remove(std::filesystem::path(opt.out_dir) / "checkpoint.partial.h5");
   return text;
 }
 

@@ -10,12 +10,23 @@
 
 namespace cakeflow {
 
+namespace io {
+class FileSet;
+}
+
 struct RunOptions {
   std::string out_dir = "out";
   int threads = 0;      // 0: OpenMP default
   bool quiet = false;   // no progress bar
   bool force = false;   // run even if dt violates the stability criterion
   std::string restart;  // checkpoint file to resume from (packing)
+  // The result set of DIR (run_case's): an experiment adds its finished files to it instead of
+  // renaming them into place, and run_case commits them together with summary.json. Null (a
+  // test or a stage calling an experiment directly): the experiment makes its files visible itself.
+  io::FileSet* files = nullptr;
+  // The bed pour of fixed_bed / consolidation: a restart at or past time.end reuses the bed as it
+  // is (0 steps) instead of being refused.
+  bool stage = false;
 };
 
 // What an experiment hands back: its kind-specific summary keys and the cost of the run.
@@ -29,7 +40,9 @@ struct ExperimentResult {
 
 // DIR/fluid.h5 + DIR/fluid.xdmf: pressure, void fraction, drag coefficient and the cell-centred
 // velocity of the fluid's current state.
-void write_fluid_output(const std::string& dir, double time, FluidSolver& fluid);
+// With a FileSet they are staged in it (see RunOptions::files).
+void write_fluid_output(const std::string& dir, double time, FluidSolver& fluid,
+                        io::FileSet* set = nullptr);
 
 // Measures a bed written by another code (LIGGGHTS `dump custom ... id type x y z radius ...`)
 // with the same metrics as a packing run: the case gives the box and walls. Throws CaseError.

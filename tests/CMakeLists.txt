@@ -30,6 +30,7 @@ endfunction()
 cakeflow_test(test_binning unit test_binning.cpp)
 cakeflow_test(test_case unit test_case.cpp)
 cakeflow_test(test_cli unit test_cli.cpp)
+cakeflow_test(test_restart unit test_restart.cpp)
 cakeflow_test(test_calibrate unit test_calibrate.cpp)
 cakeflow_test(test_collision unit test_collision.cpp)
 cakeflow_test(test_incline unit test_incline.cpp)
@@ -177,3 +178,7 @@ add_test(NAME DragLaws.HandValuesScript
          COMMAND ${CAKEFLOW_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/drag_values.py --check
                  ${CMAKE_CURRENT_SOURCE_DIR}/test_coupling.cpp)
 set_tests_properties(DragLaws.HandValuesScript PROPERTIES LABELS unit)
+
+# Validation: a pour killed with SIGKILL at 24 seeded random moments, each then resumed (about a
+# minute on one core; validate_killed_runs.cpp).
+cakeflow_test(validate_killed_runs validation validate_killed_runs.cpp)

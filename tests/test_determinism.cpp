@@ -88,7 +88,8 @@ TEST(Restart, ResumesFromTheCheckpointWhereTheRunStopped)
   r.restart = o.out_dir + "/checkpoint.h5";
   sets[3] = "time.end=0.0200005";  // one step of 5e-7 s
   r.out_dir = dir + "/one_step";
-  EXPECT_EQ(run_packing(load_case(pack, sets), r).steps, 1);
+  // steps counts the whole run (40,000 before the checkpoint); one was run here.
+  EXPECT_EQ(run_packing(load_case(pack, sets), r).steps, 40001);
   ParticleSoA after(16);
   double t2;
   long s2;
@@ -107,17 +108,18 @@ TEST(Restart, ResumesFromTheCheckpointWhereTheRunStopped)
   sets[3] = "time.end=0.03";
   r.out_dir = dir + "/resumed";
   const ExperimentResult res = run_packing(load_case(pack, sets), r);
-  EXPECT_EQ(res.steps, 20000);  // only the remaining 10 ms were run
+  EXPECT_EQ(res.steps, 60000);  // the whole run; only the remaining 10 ms were run:
+  EXPECT_EQ(res.particle_steps, 20000 * res.n_particles);
   EXPECT_NEAR(res.sim_time, 0.03, 1e-12);
   EXPECT_EQ(res.n_particles, before.size());
 
   // With another step (1e-6 s) the clock continues from the checkpoint's time, not from
   // steps x the new dt (which would put it at 0.04 s and end the run at once): 10 ms more take
-  // 10,000 steps. Tolerance 1e-12 s: round-off of t + n dt.
+  // 10,000 steps after the 40,000 before the checkpoint. Tolerance 1e-12 s: round-off of t + n dt.
   sets[3] = "time.end=0.03";
   sets.push_back("time.dt=1e-6");
   r.out_dir = dir + "/other_dt";
   const ExperimentResult res2 = run_packing(load_case(pack, sets), r);
-  EXPECT_EQ(res2.steps, 10000);
+  EXPECT_EQ(res2.steps, 50000);
   EXPECT_NEAR(res2.sim_time, 0.03, 1e-12);
 }
