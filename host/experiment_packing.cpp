@@ -35,8 +35,24 @@ struct Start {
   }
 };
 
+// The largest particle and fluid speeds: over the whole run (a resumed run starts from the
+// checkpoint's) and over this process's part of it.
+struct Maxima {
+  double particle = 0.0, fluid = 0.0, particle_here = 0.0, fluid_here = 0.0;
+  void particle_speed(double v)
+  {
+    particle = std::max(particle, v);
+    particle_here = std::max(particle_here, v);
+  }
+  void fluid_speed(double v)
+  {
+    fluid = std::max(fluid, v);
+    fluid_here = std::max(fluid_here, v);
+  }
+};
+
 // Particles from the case's insertion, or from a checkpoint (--restart) that was written for the
-// same case (restart_identity; else CaseError naming the key) at a time before time.end.
+// same case (restart_identity; else CaseError naming the key) at a time not after time.end.
 Start insert_or_restart(const Case& c, const RunOptions& opt, DemSystem& dem)
 {
   Start st;
@@ -48,11 +64,11 @@ Start insert_or_restart(const Case& c, const RunOptions& opt, DemSystem& dem)
       throw CaseError(opt.restart, "--restart", e.what());
     }
     check_restart_identity(c, opt.restart, st.meta.identity);
-    // A bed pour (opt.stage) past its end is reused as it is; a plain run would do nothing.
-    if (!opt.stage && c.time.end - st.t0 < 0.5 * c.time.dt) {
+    // A bed pour (opt.stage) past its end is reused as it is.
+    // Equal: a run killed after its last checkpoint, finished with 0 steps.
+    if (!opt.stage && c.time.end < st.t0 - 0.5 * c.time.dt) {
       char msg[256];
-      std::snprintf(msg, sizeof msg,
-                    "%.9g s is not after the time of the checkpoint %s (%.9g s): nothing to run",
+      std::snprintf(msg, sizeof msg, "%.9g s is before the time of the checkpoint %s (%.9g s)",
                     c.time.end, opt.restart.c_str(), st.t0);
       throw CaseError(c.file, "time.end", msg);
     }
@@ -109,13 +125,13 @@ void start_clock(DemSystem& dem, const RunOptions& opt, const Start& st)
 // What a checkpoint stores besides the particles (io::CheckpointMeta). The neighbour list is
 // rebuilt first, as a run resumed from the checkpoint does: so it continues bit for bit.
 io::CheckpointMeta checkpoint_state(DemSystem& dem, const Start& st, const io::ResultWriter& out,
-                                    double max_particle_speed, double max_fluid_speed)
+                                    const Maxima& mx)
 {
   dem.rebuild_neighbors();
   dem.pack_history();
   io::CheckpointMeta m = st.meta;
-  m.state = {{"max_particle_speed", max_particle_speed},
-             {"max_fluid_speed", max_fluid_speed},
+  m.state = {{"max_particle_speed", mx.particle},
+             {"max_fluid_speed", mx.fluid},
              {"clock.dt", dem.dt},
              {"clock.time_origin", dem.time_origin()},
              {"clock.step_origin", static_cast<double>(dem.step_origin())}};
@@ -128,7 +144,7 @@ io::CheckpointMeta checkpoint_state(DemSystem& dem, const Start& st, const io::R
 ExperimentResult packing_summary(Simulation& sim, const std::vector<int>& coord,
                                  const std::vector<double>& ovl, const RunOptions& opt,
                                  const Start& st, bool settled, const StepStats& last_e,
-                                 double max_particle_speed, double max_fluid_speed)
+                                 const Maxima& mx)
 {
   const Case& c = sim.c;
   const DemSystem& dem = sim.dem;
@@ -150,7 +166,9 @@ ExperimentResult packing_summary(Simulation& sim, const std::vector<int>& coord,
                                         .set("checkpoint", opt.restart)
                                         .set("time", st.t0)
                                         .set("step", st.s0)
-                                        .set("steps_run", dem.steps_done() - st.s0));
+                                        .set("steps_run", dem.steps_done() - st.s0)
+                                        .set("max_particle_speed", mx.particle_here)
+                                        .set("max_fluid_speed", mx.fluid_here));
   r.summary.set("settled", settled)
       .set("kinetic_energy", last_e.ke_trans)
       .set("rotational_energy", last_e.ke_rot)
@@ -163,9 +181,9 @@ ExperimentResult packing_summary(Simulation& sim, const std::vector<int>& coord,
       .set("coordination_histogram", m.coordination_histogram)
       .set("max_overlap_ratio", m.max_overlap_ratio)
       .set("neighbor_builds", dem.neighbor_builds())
-      .set("max_particle_speed", max_particle_speed);
+      .set("max_particle_speed", mx.particle);
   if (fluid) {
-    r.summary.set("max_fluid_speed", max_fluid_speed)
+    r.summary.set("max_fluid_speed", mx.fluid)
         .set("fluid_dt", sim.schedule.fluid_dt)
         .set("coupling_interval", sim.schedule.n_c)
         .set("fluid_cells", static_cast<long>(fluid->grid.ncell()))
@@ -231,8 +249,7 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
   // step every N_c DEM steps (Eq. 2.65).
   FluidSolver* fluid =
       c.fluid.enabled ? &sim.add_fluid(ZBoundary::Wall, ZBoundary::Outlet, true) : nullptr;
-  double max_fluid_speed = st.state("max_fluid_speed");
-  double max_particle_speed = st.state("max_particle_speed");
+  Maxima mx{st.state("max_particle_speed"), st.state("max_fluid_speed")};
 
   Progress bar("packing", c.time.end, !opt.quiet);
   bool settled = false;
@@ -240,7 +257,7 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
   StepStats last_e;
   char info[128] = "";
   Observer obs;
-  obs.after_fluid_step = [&] { max_fluid_speed = std::max(max_fluid_speed, fluid->max_speed()); };
+  obs.after_fluid_step = [&] { mx.fluid_speed(fluid->max_speed()); };
   // Batches end at the next series row, settling check, snapshot or checkpoint.
   obs.steps_to_next = [&](long k0) { return every.steps_to_next(k0); };
   obs.after_batch = [&] {
@@ -255,7 +272,7 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
         zmax = std::max(zmax, p.z[i]);
         v2max = std::max(v2max, p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
       }
-      max_particle_speed = std::max(max_particle_speed, std::sqrt(v2max));
+      mx.particle_speed(std::sqrt(v2max));
       if (k % every.series == 0)
         out.series_row(
             dem.time(),
@@ -276,8 +293,7 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
       out.snapshot(dem.time(), k, p, &coord);
     }
     if (k % every.checkpoint == 0) {
-      const io::CheckpointMeta m =
-          checkpoint_state(dem, st, out, max_particle_speed, max_fluid_speed);
+      const io::CheckpointMeta m = checkpoint_state(dem, st, out, mx);
       io::write_checkpoint(partial, dem.time(), k, p, &m);
     }
     bar.update(dem.time(), info);
@@ -289,14 +305,13 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
   dem.contact_stats(coord, ovl);
   out.snapshot(dem.time(), dem.steps_done(), p, &coord);
   if (fluid) write_fluid_output(opt.out_dir, dem.time(), *fluid, opt.files);
-  const io::CheckpointMeta m = checkpoint_state(dem, st, out, max_particle_speed, max_fluid_speed);
+  const io::CheckpointMeta m = checkpoint_state(dem, st, out, mx);
   out.close(opt.files);
   write_final_checkpoint(opt, dem.time(), dem.steps_done(), p, m);
   // Without a result set (a stage, a test) the mid-run checkpoint is superseded now.
   if (!opt.files) std::filesystem::remove(partial);
 
-  return packing_summary(sim, coord, ovl, opt, st, settled, last_e, max_particle_speed,
-                         max_fluid_speed);
+  return packing_summary(sim, coord, ovl, opt, st, settled, last_e, mx);
 }
 
 }  // namespace cakeflow

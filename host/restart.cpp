@@ -40,17 +40,13 @@ std::string bools3(const std::array<bool, 3>& a)
   return std::string("[") + b(a[0]) + ", " + b(a[1]) + ", " + b(a[2]) + "]";
 }
 
-void interaction_lines(std::ostringstream& s, const std::string& prefix, const InteractionSpec& i,
-                       bool in_liquid)
+void interaction_lines(std::ostringstream& s, const std::string& prefix, const InteractionSpec& i)
 {
   s << prefix << ".restitution = " << num(i.restitution) << "\n"
     << prefix << ".sliding_friction = " << num(i.sliding_friction) << "\n"
     << prefix << ".rolling_friction = " << num(i.rolling_friction) << "\n"
     << prefix << ".work_of_adhesion = " << num(i.work_of_adhesion) << "\n"
     << prefix << ".adhesive_load = " << name_of(i.adhesive_load) << "\n";
-  if (in_liquid)
-    s << prefix << ".restitution_model = " << name_of(i.restitution_model) << "\n"
-      << prefix << ".stokes_impact_velocity = " << num(i.stokes_impact_velocity) << "\n";
 }
 
 // "key = value" lines -> key -> value, in order of the keys.
@@ -91,31 +87,14 @@ std::string restart_identity(const Case& c)
     << "domain.bottom_wall = " << (c.domain.bottom_wall ? "true" : "false") << "\n"
     << "domain.top_wall = " << (c.domain.top_wall ? "true" : "false") << "\n"
     << "wall.youngs_modulus = " << num(c.wall.youngs_modulus) << "\n"
-    << "wall.poisson_ratio = " << num(c.wall.poisson_ratio) << "\n"
-    << "fluid.enabled = " << (c.fluid.enabled ? "true" : "false") << "\n";
-  const bool liquid = c.fluid.enabled;
-  interaction_lines(s, "interaction", c.interaction, liquid);
+    << "wall.poisson_ratio = " << num(c.wall.poisson_ratio) << "\n";
+  interaction_lines(s, "interaction", c.interaction);
   for (const auto& kv : c.pair_interaction) {
     const auto nm = [&](int i) {
       return i < static_cast<int>(c.species.size()) ? c.species[i].name : std::string("wall");
     };
-    interaction_lines(s, "interaction." + nm(kv.first.first) + "-" + nm(kv.first.second), kv.second,
-                      liquid);
-  }
-  if (liquid) {
-    s << "fluid.density = " << num(c.fluid.density) << "\n"
-      << "fluid.viscosity = " << num(c.fluid.viscosity) << "\n"
-      << "fluid.boundary = " << name_of(c.fluid.boundary) << "\n"
-      << "drag.model = " << name_of(c.drag.model) << "\n"
-      << "drag.viscous_coefficient = " << num(c.drag.ergun_viscous) << "\n"
-      << "drag.inertial_coefficient = " << num(c.drag.ergun_inertial) << "\n"
-      << "drag.column_diameter = " << num(c.drag.column_diameter) << "\n"
-      << "drag.wall_exponent = " << num(c.drag.wall_exponent) << "\n"
-      << "drag.voidage_exponent = " << num(c.drag.voidage_exponent) << "\n"
-      << "lubrication.enabled = " << (c.lubrication.enabled ? "true" : "false") << "\n"
-      << "lubrication.cutoff = " << num(c.lubrication.cutoff) << "\n"
-      << "lubrication.roughness = " << num(c.lubrication.roughness) << "\n"
-      << "lubrication.amplification = " << (c.lubrication.amplification ? "true" : "false") << "\n";
+    interaction_lines(s, "interaction." + nm(kv.first.first) + "-" + nm(kv.first.second),
+                      kv.second);
   }
   return s.str();
 }

@@ -13,10 +13,10 @@ namespace cakeflow {
 
 // The case keys a restart must keep, as "key = value" lines (values at full precision): the kind,
 // the seed, the species (names in order, counts, diameter, density, elastic constants), the
-// contact capacity, the box (size, periodic axes, walls, gravity), the wall material, every
-// interaction (and pair), and, in liquid, the fluid's density, viscosity and boundary, the drag
-// and the lubrication. Everything else (time.end, time.dt, output intervals, stop criteria,
-// fluid.inlet_velocity, solver settings, insertion region, ...) may change on a restart.
+// contact capacity, the box (size, periodic axes, walls, gravity), the wall material and every
+// interaction (and pair) of the contact law. Everything else (time.end, time.dt, output
+// intervals, stop criteria, the medium: fluid.*, drag.*, lubrication.*, the restitution model;
+// solver settings, insertion region, ...) may change on a restart.
 std::string restart_identity(const Case& c);
 
 // Refuses (CaseError naming the key, exit code 2) a checkpoint whose stored identity differs from

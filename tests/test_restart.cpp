@@ -54,8 +54,8 @@ TEST(Restart, RefusesACheckpointOfAnotherCase)
       {"domain.size=[2e-3,2e-3,3.95e-3]", "domain.size: the checkpoint"},
       {"random.seed=2", "random.seed: the checkpoint"},
       {"interaction.sliding_friction=0.3", "interaction.sliding_friction: the checkpoint"},
-      {"time.end=0.01", "time.end: 0.01 s is not after the time of the checkpoint"},
-      {"time.end=0.005", "time.end: 0.005 s is not after"},
+      {"time.end=0.005", "time.end: 0.005 s is before the time of the checkpoint"},
+      {"time.end=0.0099", "time.end: 0.0099 s is before"},
   };
   for (const auto& k : cases) {
     const CliResult r = run_cli("run " + small_pour(0.02) + " --set " + k.set + ck, "rmm.txt");

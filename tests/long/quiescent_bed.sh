@@ -14,7 +14,8 @@ t1=$(awk "BEGIN{print $t0 + 0.1}"); t2=$(awk "BEGIN{print $t0 + 0.6}")
   --set experiment.min_time=100 --set time.end=$t1 >/dev/null
 "$bin" run "$src/cases/packing_liquid.toml" --quiet --out "$out/rest" $S --restart "$out/wet/checkpoint.h5" \
   --set experiment.min_time=100 --set time.end=$t2 >/dev/null
-vp=$(sed -n 's/.*"max_particle_speed": \([0-9.e+-]*\).*/\1/p' "$out/rest/summary.json")
-vf=$(sed -n 's/.*"max_fluid_speed": \([0-9.e+-]*\).*/\1/p' "$out/rest/summary.json")
+# The speeds of the last 0.5 s: restarted_from's (the top-level ones cover the whole run, the pour too).
+vp=$(sed -n '/"restarted_from"/s/.*"max_particle_speed": \([0-9.e+-]*\).*/\1/p' "$out/rest/summary.json")
+vf=$(sed -n '/"restarted_from"/s/.*"max_fluid_speed": \([0-9.e+-]*\).*/\1/p' "$out/rest/summary.json")
 echo "largest particle speed $vp m/s, largest fluid speed $vf m/s over 0.5 s (bound 1e-4)"
 awk "BEGIN{exit !($vp < 1e-4 && $vf < 1e-4)}"
