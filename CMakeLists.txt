@@ -90,6 +90,7 @@ add_library(cakeflow_host OBJECT
   host/insertion.cpp
   host/preflight.cpp
   host/output.cpp
+  host/restart.cpp
   host/progress.cpp
   host/experiment_collision.cpp
   host/experiment_packing.cpp

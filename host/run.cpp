@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <sstream>
 #include <stdexcept>
@@ -16,7 +17,7 @@
 
 namespace cakeflow {
 
-void write_fluid_output(const std::string& dir, double time, FluidSolver& fs)
+void write_fluid_output(const std::string& dir, double time, FluidSolver& fs, io::FileSet* set)
 {
   const FluidGrid& g = fs.grid;
   const Index nc = g.ncell();
@@ -34,7 +35,7 @@ void write_fluid_output(const std::string& dir, double time, FluidSolver& fs)
       {"pressure", fs.p},    {"void_fraction", fs.eps}, {"drag_coefficient", fs.beta},
       {"velocity_x", cu[0]}, {"velocity_y", cu[1]},     {"velocity_z", cu[2]}};
   const int n[3] = {g.nx, g.ny, g.nz};
-  io::write_fluid_fields(dir, time, n, g.h, g.lo, fields);
+  io::write_fluid_fields(dir, time, n, g.h, g.lo, fields, set);
 }
 
 namespace {
@@ -74,11 +75,21 @@ std::string run_case(const Case& c, const RunOptions& opt)
   // Before anything is allocated or written: the output folder, and the memory the case needs.
   check_out_dir(opt.out_dir);
   check_memory(c, available_memory());
+  std::filesystem::create_directories(opt.out_dir);
+  // A run killed while it renamed its finished files into place left the journal of the renames.
+  if (io::finish_commit(opt.out_dir))
+    std::fprintf(stderr, "cakeflow: %s: completed the result set of a run killed at its end\n",
+                 opt.out_dir.c_str());
   const auto t0 = std::chrono::steady_clock::now();
   const ExperimentFn run = experiment_for(c);
+  // The result set (result.h5, result.xdmf, checkpoint.h5, fluid.h5/.xdmf, summary.json) becomes
+  // visible at once, at the end, or not at all: an earlier set stays intact until then.
+  io::FileSet files(opt.out_dir);
+  RunOptions o = opt;
+  o.files = &files;
   ExperimentResult r;
   try {
-    r = run(c, opt);
+    r = run(c, o);
   } catch (const CgNotConverged& e) {
     // Any experiment's pressure solve: the residual history beside the results (docs/cases.md).
     std::ostringstream h;
@@ -123,7 +134,12 @@ std::string run_case(const Case& c, const RunOptions& opt)
     }
   }
   const std::string text = s.dump();
-  io::write_text_atomic((std::filesystem::path(opt.out_dir) / "summary.json").string(), text);
+  const std::string summary = (std::filesystem::path(opt.out_dir) / "summary.json").string();
+  io::write_text_atomic(io::FileSet::staged_name(summary), text);
+  files.add(io::FileSet::staged_name(summary), summary);
+  files.commit();
+  // The mid-run checkpoint is superseded by the final one (a packing's; docs/cases.md).
+  std::filesystem::remove(std::filesystem::path(opt.out_dir) / "checkpoint.partial.h5");
   return text;
 }
 

@@ -31,6 +31,7 @@ cakeflow_test(test_binning unit test_binning.cpp)
 cakeflow_test(test_case unit test_case.cpp)
 cakeflow_test(test_cli unit test_cli.cpp)
 cakeflow_test(test_cli_inputs unit test_cli_inputs.cpp)
+cakeflow_test(test_restart unit test_restart.cpp)
 cakeflow_test(test_calibrate unit test_calibrate.cpp)
 cakeflow_test(test_collision unit test_collision.cpp)
 cakeflow_test(test_incline unit test_incline.cpp)
@@ -193,3 +194,6 @@ add_test(NAME validation.paraview_readers
                  ${CAKEFLOW_PVPYTHON})
 set_tests_properties(validation.paraview_readers PROPERTIES LABELS validation TIMEOUT 300
                      SKIP_RETURN_CODE 77)
+# Validation: a pour killed with SIGKILL at 24 seeded random moments, each then resumed (about a
+# minute on one core; validate_killed_runs.cpp).
+cakeflow_test(validate_killed_runs validation validate_killed_runs.cpp)
