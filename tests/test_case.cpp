@@ -247,6 +247,7 @@ TEST(Case, EveryDocumentedKeyIsKnown)
   std::vector<std::string> keys;
   std::string line;
   while (std::getline(in, line)) {
+    if (line.rfind("## Outputs", 0) == 0) break;  // the key tables come before the outputs
     if (line.rfind("| `", 0) != 0) continue;
     const std::string first = line.substr(2, line.find(" |", 2) - 2);  // the key column
     std::string block;
