@@ -89,6 +89,21 @@ inline int kill_run(pid_t pid)
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
+// Waits up to `ms` milliseconds for the run to end by itself; true if it did (it is not reaped:
+// kill_run() still gives its exit status).
+inline bool wait_for_exit(pid_t pid, double ms)
+{
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double, std::milli>(ms);
+  while (std::chrono::steady_clock::now() < end) {
+    siginfo_t info{};
+    if (waitid(P_PID, static_cast<id_t>(pid), &info, WEXITED | WNOHANG | WNOWAIT) == 0 &&
+        info.si_pid == pid)
+      return true;
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+  return false;
+}
+
 // Waits (up to 60 s) until `path` exists; false if the run ended or the time ran out first.
 inline bool wait_for(const std::string& path, pid_t pid)
 {

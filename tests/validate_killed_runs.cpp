@@ -48,19 +48,27 @@ TEST(KilledRuns, LeaveTheEarlierSetOrNothingNewAndResumeBitwise)
   const auto ref_times = xdmf_times(ref);
 
   std::mt19937 rng(20240601);
-  // Kill moments from 2 % to 95 % of the uninterrupted run's wall time (about 1 s on one core):
-  // from before the first checkpoint to the final renames; a run that finished before its kill
-  // must have left the new complete set.
-  std::uniform_real_distribution<double> wait_ms(0.02 * wall_ms, 0.95 * wall_ms);
+  // Kill moments from 2 % to 95 % of the run's wall time: from before the first checkpoint to the
+  // final renames. The wall time is the latest measured one (the uninterrupted run's, then that
+  // of any run that finished before its kill), so a machine whose load changes still lands kills
+  // inside the runs; attempts go on until 24 kills have landed (at most 96 attempts). A run that
+  // finished before its kill must have left the new complete set.
+  std::uniform_real_distribution<double> fraction(0.02, 0.95);
+  double run_ms = wall_ms;
   int killed = 0, resumed = 0;
-  for (int i = 0; i < 24; ++i) {
+  for (int i = 0; i < 96 && killed < 24; ++i) {
     const std::string dir = out("killed_" + std::to_string(i));
     std::filesystem::remove_all(dir);
     const bool populated = i % 2 == 0;
     if (populated) std::filesystem::copy(earlier, dir);
     else std::filesystem::create_directories(dir);
+    const auto start = std::chrono::steady_clock::now();
     const pid_t pid = start_run(small_pour(0.03) + " --out " + dir);
-    std::this_thread::sleep_for(std::chrono::duration<double, std::milli>(wait_ms(rng)));
+    const double wait = fraction(rng) * run_ms;
+    const bool ended = wait_for_exit(pid, wait);
+    if (ended)
+      run_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+                   .count();
     const int code = kill_run(pid);
     // A kill inside the final renames leaves their journal: the next run completes them.
     const bool mid_commit = std::filesystem::exists(dir + "/commit.journal");
@@ -95,6 +103,6 @@ TEST(KilledRuns, LeaveTheEarlierSetOrNothingNewAndResumeBitwise)
   }
   std::printf("killed %d times, resumed %d times (reference run %.0f ms)\n", killed, resumed,
               wall_ms);
-  EXPECT_GE(killed, 20) << "too few kills inside the run (a loaded machine?)";
+  EXPECT_GE(killed, 20) << "too few kills inside the run in 96 attempts";
   EXPECT_GE(resumed, 10);
 }
