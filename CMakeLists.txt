@@ -107,6 +107,7 @@ add_library(cakeflow_host OBJECT
   host/calibrate_effects.cpp
   host/calibrate_stats.cpp
   host/simulation.cpp
+  host/guards.cpp
   host/run.cpp)
 target_include_directories(cakeflow_host PUBLIC ${CMAKE_SOURCE_DIR}/host ${TOML11_INCLUDE_DIR}
                                                 ${HDF5_INCLUDE_DIRS})

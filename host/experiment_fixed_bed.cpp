@@ -165,6 +165,7 @@ ExperimentResult run_fixed_bed(const Case& c, const RunOptions& opt)
     }
     t += dt;
     ++steps;
+    check_fluid(fs, dt, steps, t);  // fluid steps: no DEM here
     cg_total += fs.last_cg().iterations;
     cg_max = std::max(cg_max, fs.last_cg().iterations);
     check_fluid_field(fs, dt, c.fluid.courant, t, opt.force);

@@ -97,6 +97,9 @@ class JsonObject {
     return std::isfinite(v) ? v : std::nan("");
   }
   bool has(const std::string& key) const { return j_.contains(key); }
+  // The first key (a nested one as "outer.inner", a list element as "key[i]") whose value is a
+  // non-finite number, or "" if none (dump() would write it as null).
+  std::string non_finite_key() const { return non_finite(j_, ""); }
   const Json& json() const { return j_; }
 
  private:
@@ -104,6 +107,23 @@ class JsonObject {
   {
     j_[key] = std::move(v);  // ordered_json: an existing key keeps its place
     return *this;
+  }
+
+  static std::string non_finite(const Json& v, const std::string& where)
+  {
+    if (v.is_number_float()) return std::isfinite(v.get<double>()) ? "" : where;
+    if (v.is_object())
+      for (const auto& kv : v.items()) {
+        const std::string s =
+            non_finite(kv.value(), where.empty() ? kv.key() : where + "." + kv.key());
+        if (!s.empty()) return s;
+      }
+    if (v.is_array())
+      for (std::size_t i = 0; i < v.size(); ++i) {
+        const std::string s = non_finite(v[i], where + "[" + std::to_string(i) + "]");
+        if (!s.empty()) return s;
+      }
+    return "";
   }
 
   // Objects: `{"a": 1, "b": 2}` at indent 0, one key per line otherwise.

@@ -5,7 +5,8 @@
 //   cakeflow info
 //   cakeflow measure CASE.toml --liggghts-dump FILE   (a peer's bed, measured like ours)
 //
-// Exit codes: 0 success, 2 bad input (case file, CLI), 1 any other failure.
+// Exit codes: 0 success, 2 bad input (case file, CLI), 3 a numerical blow-up stopped the run
+// (host/guards.hpp), 1 any other failure.
 #include <omp.h>
 
 #include <cstdio>
@@ -17,6 +18,7 @@
 #include "calibrate.hpp"
 #include "case.hpp"
 #include "cakeflow/config.hpp"
+#include "guards.hpp"
 #include "run.hpp"
 
 namespace {
@@ -116,6 +118,9 @@ int main(int argc, char** argv)
   } catch (const cakeflow::CaseError& e) {
     std::fprintf(stderr, "cakeflow: error: %s\n", e.what());
     return 2;
+  } catch (const cakeflow::NumericalError& e) {
+    std::fprintf(stderr, "cakeflow: error: %s\n", e.what());
+    return 3;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "cakeflow: error: %s\n", e.what());
     return 1;

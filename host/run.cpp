@@ -5,8 +5,11 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
+#include <stdexcept>
 
+#include "guards.hpp"
 #include "materials.hpp"
 #include "output.hpp"
 
@@ -70,7 +73,14 @@ std::string run_case(const Case& c, const RunOptions& opt)
   std::filesystem::create_directories(opt.out_dir);
   const auto t0 = std::chrono::steady_clock::now();
   const ExperimentFn run = experiment_for(c);
-  ExperimentResult r = run(c, opt);
+  if (opt.force)
+    std::fprintf(stderr,
+                 "cakeflow: warning: --force: the time.dt and time.fluid_dt stability checks are "
+                 "off (Eqs. 2.66, 2.68-2.70); the blow-up guards stay on (summary.json: forced)\n");
+  GuardRecord guards;
+  RunOptions o = opt;
+  o.guards = &guards;
+  ExperimentResult r = run(c, o);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   JsonObject s;
@@ -84,7 +94,8 @@ std::string run_case(const Case& c, const RunOptions& opt)
       .set("particle_steps_per_second", wall > 0 ? r.particle_steps / wall : 0.0)
       .set("dt", c.time.dt)
       .set("seed", c.seed)
-      .set("version", std::string(CAKEFLOW_VERSION));
+      .set("version", std::string(CAKEFLOW_VERSION))
+      .set("forced", opt.force);
   // Kind-specific keys after the common ones (JsonObject keeps insertion order).
   s.merge(r.summary);
   // restitution_model = "stokes" (sec. 4.3.3.3): the Eq. 3.7 values the contact law used for the
@@ -102,6 +113,15 @@ std::string run_case(const Case& c, const RunOptions& opt)
           .set("equivalent_impact_velocity_" + tag, e.impact_velocity);
     }
   }
+  // The run-time guards (host/guards.hpp): the largest overlap seen at the batch ends.
+  s.set("overlap_warning", guards.overlap_warning)
+      .set("peak_overlap_ratio", guards.peak_overlap_ratio)
+      .set("peak_overlap_time", guards.peak_overlap_time);
+  // A number that is not finite here got past the guards: an internal error, not a null.
+  const std::string bad = s.non_finite_key();
+  if (!bad.empty())
+    throw std::logic_error("summary.json: '" + bad +
+                           "' is not finite (internal error: the run-time guards missed it)");
   const std::string text = s.dump();
   io::write_text_atomic((std::filesystem::path(opt.out_dir) / "summary.json").string(), text);
   return text;

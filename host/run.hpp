@@ -10,12 +10,16 @@
 
 namespace cakeflow {
 
+struct GuardRecord;  // host/guards.hpp
+
 struct RunOptions {
   std::string out_dir = "out";
   int threads = 0;      // 0: OpenMP default
   bool quiet = false;   // no progress bar
   bool force = false;   // run even if dt violates the stability criterion
   std::string restart;  // checkpoint file to resume from (packing)
+  // Where the run-time guards record what they saw (run_case sets it; null: each Simulation its own).
+  GuardRecord* guards = nullptr;
 };
 
 // What an experiment hands back: its kind-specific summary keys and the cost of the run.

@@ -178,9 +178,9 @@ void check_fluid_field(const FluidSolver& fluid, double dt_f, double courant, do
 {
   const double limit = fluid.stable_dt(courant);
   if (dt_f > limit && !force)
-    throw std::runtime_error("fluid step " + std::to_string(dt_f) + " s exceeds the CFL limit " +
-                             std::to_string(limit) + " s at t = " + std::to_string(t) +
-                             " s (Eq. 2.66); reduce time.fluid_dt");
+    throw NumericalError("fluid step " + std::to_string(dt_f) + " s exceeds the CFL limit " +
+                         std::to_string(limit) + " s at t = " + std::to_string(t) +
+                         " s (Eq. 2.66); reduce time.fluid_dt");
 }
 
 Cadence::Cadence(const Case& c)
@@ -219,10 +219,19 @@ void Simulation::fluid_step()
   coupling->deposit();
   if (fluid_source) fluid_source();
   fluid->step(schedule.fluid_dt);
+  check_fluid(*fluid, schedule.fluid_dt, dem.steps_done(), dem.time());
   coupling->sample();
   if (particle_source) particle_source();
   ++fluid_steps;
   check_fluid_field(*fluid, schedule.fluid_dt, c.fluid.courant, dem.time(), opt.force);
+}
+
+void Simulation::check_particles()
+{
+  dem.sync_host();
+  cakeflow::check_particles(dem.particles, dem.box, dem.walls, dem.steps_done(), dem.time());
+  check_overlap(largest_overlap(dem.particles, dem.neighbors(), dem.box, dem.walls), guard_record(),
+                dem.steps_done(), dem.time());
 }
 
 bool Simulation::run(double t_origin, double duration, const Observer& obs)
@@ -242,6 +251,7 @@ bool Simulation::run(double t_origin, double duration, const Observer& obs)
     batch = std::max(
         1L, std::min(batch, std::lround((duration - (dem.time() - t_origin)) / c.time.dt)));
     dem.advance(batch);
+    check_particles();
     if (obs.after_batch && obs.after_batch()) return true;
   }
   return false;

@@ -19,6 +19,7 @@
 #include "coupling.hpp"
 #include "dem.hpp"
 #include "fluid.hpp"
+#include "guards.hpp"
 #include "run.hpp"
 
 namespace cakeflow {
@@ -61,7 +62,8 @@ double frozen_bed_fluid_dt(const Case& c, const FluidSolver& fluid, double super
                            double void_fraction, double margin, const char* speed_what, bool force);
 
 // Eq. 2.66 during a run, on the velocity field the last fluid step produced: throws
-// std::runtime_error naming the time t unless forced.
+// NumericalError naming the time t unless forced (host/guards.hpp check_fluid stops a forced run
+// whose fluid crosses more than a cell per step).
 void check_fluid_field(const FluidSolver& fluid, double dt_f, double courant, double t, bool force);
 
 // How often a run checks, writes snapshots, checkpoints and series rows, in DEM steps
@@ -96,9 +98,16 @@ class Simulation {
   FluidSolver& add_fluid(ZBoundary bottom, ZBoundary top, bool hydrostatic);
 
   // One coupling interval's fluid part: deposit (void fraction, drag coefficients), the fluid's
-  // own source (fluid_source), FluidSolver::step, sampling at the particles, the particles' extra
-  // source (particle_source); then check_fluid_field.
+  // own source (fluid_source), FluidSolver::step, check_fluid (host/guards.hpp), sampling at the
+  // particles, the particles' extra source (particle_source); then check_fluid_field.
   void fluid_step();
+
+  // The guards of host/guards.hpp on the particles (synced to the host): finite, in the box, the
+  // largest overlap recorded, warned or stopped on. Simulation::run calls it after every batch,
+  // before the observer looks, so no output ever sees a state it refused.
+  void check_particles();
+  // What the guards saw: RunOptions::guards (shared by the stages of a run), or this run's own.
+  GuardRecord& guard_record() { return opt.guards ? *opt.guards : own_record_; }
 
   // The loop above from the current state until `duration` seconds after `t_origin` (within half a
   // DEM step) or until the observer stops it; a coupled run steps the fluid whenever the DEM steps
@@ -114,6 +123,9 @@ class Simulation {
   long fluid_steps = 0;  // fluid steps taken by fluid_step()
   // Extra sources of a kind (suspension: the imposed mean pressure gradient on both phases).
   std::function<void()> fluid_source, particle_source;
+
+ private:
+  GuardRecord own_record_;
 };
 
 }  // namespace cakeflow
