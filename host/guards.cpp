@@ -210,6 +210,8 @@ void check_fluid(const FluidSolver& f, double dt_f, long step, double t)
     }
   };
   at(f.p, "pressure", 0.0);
+  at(f.eps, "void fraction", 0.0);
+  at(f.beta, "drag coefficient", 0.0);
   at(f.u, "velocity u (its lower x face)", g.h[0]);
   at(f.v, "velocity v (its lower y face)", g.h[1]);
   at(f.w, "velocity w (its lower z face)", g.h[2]);

@@ -63,7 +63,8 @@ Overlap largest_overlap(const ParticleSoA& p, const NeighborView& nb, const Box&
 // warns on stderr the first time in `rec`.
 void check_overlap(const Overlap& o, GuardRecord& rec, long step, double t);
 // Throws NumericalError for the first fluid cell or face (k, j, i order) with a non-finite
-// pressure or velocity, or a face speed above kFluidCourantStop h / dt_f.
+// pressure, void fraction, drag coefficient or velocity (every field of DIR/fluid.h5), or a face
+// speed above kFluidCourantStop h / dt_f.
 void check_fluid(const FluidSolver& f, double dt_f, long step, double t);
 
 // "run stopped at step S, t = T s: " -- the opening of every NumericalError message.

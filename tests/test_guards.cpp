@@ -235,7 +235,7 @@ int non_finite_in_h5(const std::string& dir, int& files)
 
 }  // namespace
 
-// Issue 24.1: the quick start at 10x its stable step (dt 5e-6 s > 0.4 t_Rayleigh = 1.37e-6 s)
+// Issue 24.1: the quick start at 3.6x its stable step (dt 5e-6 s > 0.4 t_Rayleigh = 1.37e-6 s)
 // with --force goes non-finite at t = 0.01 s. The run stops with exit code 3, naming the particle,
 // the step and the time; the folder keeps the earlier run's summary.json and result.h5 untouched,
 // and no HDF5 file in it (the checkpoints written before the blow-up, the stopped run's partial
