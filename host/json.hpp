@@ -4,7 +4,8 @@
 // scripts in tests/ read it line by line): a top-level object one key per line, `"key": value`;
 // nested objects on one line; a list of objects one object per line. Doubles print with 17
 // significant digits (they round-trip exactly), integers as integers, NaN and inf as null (JSON has
-// neither). Setting an existing key replaces its value in place.
+// neither; run_case refuses to write a summary.json that has one, see non_finite_key). Setting an
+// existing key replaces its value in place.
 #pragma once
 
 #include <cmath>
