@@ -4,7 +4,8 @@
 // scripts in tests/ read it line by line): a top-level object one key per line, `"key": value`;
 // nested objects on one line; a list of objects one object per line. Doubles print with 17
 // significant digits (they round-trip exactly), integers as integers, NaN and inf as null (JSON has
-// neither). Setting an existing key replaces its value in place.
+// neither; run_case refuses to write a summary.json that has one, see non_finite_key). Setting an
+// existing key replaces its value in place.
 #pragma once
 
 #include <cmath>
@@ -97,6 +98,9 @@ class JsonObject {
     return std::isfinite(v) ? v : std::nan("");
   }
   bool has(const std::string& key) const { return j_.contains(key); }
+  // The first key (a nested one as "outer.inner", a list element as "key[i]") whose value is a
+  // non-finite number, or "" if none (dump() would write it as null).
+  std::string non_finite_key() const { return non_finite(j_, ""); }
   const Json& json() const { return j_; }
 
  private:
@@ -104,6 +108,23 @@ class JsonObject {
   {
     j_[key] = std::move(v);  // ordered_json: an existing key keeps its place
     return *this;
+  }
+
+  static std::string non_finite(const Json& v, const std::string& where)
+  {
+    if (v.is_number_float()) return std::isfinite(v.get<double>()) ? "" : where;
+    if (v.is_object())
+      for (const auto& kv : v.items()) {
+        const std::string s =
+            non_finite(kv.value(), where.empty() ? kv.key() : where + "." + kv.key());
+        if (!s.empty()) return s;
+      }
+    if (v.is_array())
+      for (std::size_t i = 0; i < v.size(); ++i) {
+        const std::string s = non_finite(v[i], where + "[" + std::to_string(i) + "]");
+        if (!s.empty()) return s;
+      }
+    return "";
   }
 
   // Objects: `{"a": 1, "b": 2}` at indent 0, one key per line otherwise.

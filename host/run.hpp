@@ -13,6 +13,7 @@ namespace cakeflow {
 namespace io {
 class FileSet;
 }
+struct GuardRecord;  // host/guards.hpp
 
 struct RunOptions {
   std::string out_dir = "out";
@@ -27,6 +28,8 @@ struct RunOptions {
   // The bed pour of fixed_bed / consolidation: a restart at or past time.end reuses the bed as it
   // is (0 steps) instead of being refused.
   bool stage = false;
+  // Where the run-time guards record what they saw (run_case sets it; null: each Simulation its own).
+  GuardRecord* guards = nullptr;
 };
 
 // What an experiment hands back: its kind-specific summary keys and the cost of the run.
