@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "coupling.hpp"
+#include "guards.hpp"
 #include "insertion.hpp"
 #include "output.hpp"
 #include "packing_metrics.hpp"
@@ -64,6 +65,13 @@ Start insert_or_restart(const Case& c, const RunOptions& opt, DemSystem& dem)
       throw CaseError(opt.restart, "--restart", e.what());
     }
     check_restart_identity(c, opt.restart, st.meta.identity);
+    // A checkpoint that holds a blown-up state (written by an older cakeflow) is bad input: it
+    // would put a non-finite number into the first snapshot of the resumed run.
+    try {
+      check_particles(dem.particles, dem.box, dem.walls, st.s0, st.t0);
+    } catch (const NumericalError& e) {
+      throw CaseError(opt.restart, "--restart", std::string("unusable state: ") + e.what());
+    }
     // A bed pour (opt.stage) past its end is reused as it is.
     // Equal: a run killed after its last checkpoint, finished with 0 steps.
     if (!opt.stage && c.time.end < st.t0 - 0.5 * c.time.dt) {

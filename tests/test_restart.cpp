@@ -2,6 +2,9 @@
 // restarts"): a killed later run leaves the earlier result set as it was; a restart is checked
 // against its case; a resume into the killed run's folder keeps the snapshots before the crash.
 #include <gtest/gtest.h>
+#include <hdf5.h>
+
+#include <cmath>
 
 #include "output.hpp"
 #include "restart_support.hpp"
@@ -138,4 +141,32 @@ TEST(Restart, AnInterruptedCommitIsCompletedByTheNextRun)
   EXPECT_EQ(slurp(dir + "/result.h5"), "renamed already");
   EXPECT_FALSE(std::filesystem::exists(dir + "/commit.journal"));
   EXPECT_FALSE(cakeflow::io::finish_commit(dir));
+}
+
+TEST(Restart, RefusesACheckpointThatHoldsANonFiniteState)
+{
+  // A checkpoint with a NaN position (as an older cakeflow could write one) is refused before the
+  // run writes anything: exit code 2 naming --restart and the particle, no result set.
+  const std::string dir = out("restart_nan");
+  std::filesystem::remove_all(dir);
+  ASSERT_EQ(run_cli("run " + small_pour(0.005) + " --out " + dir, "restart_nan_0.txt").code, 0);
+  {
+    const hid_t f = H5Fopen((dir + "/checkpoint.h5").c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(f, 0);
+    const hid_t d = H5Dopen2(f, "position", H5P_DEFAULT);
+    std::vector<double> x(3 * 300);
+    ASSERT_GE(H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, x.data()), 0);
+    x[3 * 17 + 2] = std::nan("");
+    ASSERT_GE(H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, x.data()), 0);
+    H5Dclose(d);
+    H5Fclose(f);
+  }
+  const CliResult r = run_cli(
+      "run " + small_pour(0.01) + " --restart " + dir + "/checkpoint.h5 --out " + dir + "_r",
+      "restart_nan_1.txt");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("--restart"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("non-finite position"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir + "_r/summary.json"));
+  EXPECT_FALSE(std::filesystem::exists(dir + "_r/result.h5"));
 }
