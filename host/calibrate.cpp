@@ -56,8 +56,10 @@ std::vector<Variable> variables(const Dataset& d, const std::vector<Outcome>& ba
 {
   std::vector<Variable> vars;
   for (const auto& [col, key] : d.mapping)
-    vars.push_back({col, "input (" + key + ")", d.column(col)});
-  for (const auto& col : d.extra) vars.push_back({col, "extra variable", d.column(col)});
+    if (d.text(col).empty()) vars.push_back({col, "input (" + key + ")", d.column(col), {}});
+    else vars.push_back({col, "input (" + key + ")", {}, d.text(col)});
+  for (const auto& col : d.extra) vars.push_back({col, "extra variable", d.column(col), {}});
+  for (const auto& col : d.categorical) vars.push_back({col, "text variable", {}, d.text(col)});
   // Dimensionless groups the engine can form for the experiment, per row.
   const std::size_t n = d.rows();
   std::map<std::string, std::vector<double>> g;
@@ -118,7 +120,7 @@ std::vector<Variable> variables(const Dataset& d, const std::vector<Outcome>& ba
       clash = clash || x.name == name;
     }
     // A group the data also carries as a column keeps both: the column is measured, the group the model's.
-    if (!dup) vars.push_back({clash ? name + " (model)" : name, "group", v});
+    if (!dup) vars.push_back({clash ? name + " (model)" : name, "group", v, {}});
   }
   return vars;
 }
@@ -149,12 +151,16 @@ Analysis analyse(const Dataset& d, const std::vector<double>& pred, const std::v
     sig = pick(d.sigma, idx);
     a.sigma_source = "declared (" + d.uncertainty_column + ")";
   } else {
-    // Replicates: rows with identical inputs and extras; pooled within-group variance of y.
-    std::map<std::vector<double>, std::vector<double>> groups;
+    // Replicates: rows with identical inputs, extras and text cells; pooled within-group
+    // variance of y.
+    std::map<std::pair<std::vector<double>, std::vector<std::string>>, std::vector<double>> groups;
     for (auto i : idx) {
-      std::vector<double> key;
-      for (const auto& [col, k] : d.mapping) key.push_back(d.column(col)[i]);
-      for (const auto& col : d.extra) key.push_back(d.column(col)[i]);
+      std::pair<std::vector<double>, std::vector<std::string>> key;
+      for (const auto& [col, k] : d.mapping)
+        if (d.text(col).empty()) key.first.push_back(d.column(col)[i]);
+        else key.second.push_back(d.text(col)[i]);
+      for (const auto& col : d.extra) key.first.push_back(d.column(col)[i]);
+      for (const auto& col : d.categorical) key.second.push_back(d.text(col)[i]);
       groups[key].push_back(d.y[i]);
     }
     double ss = 0;
@@ -174,6 +180,7 @@ Analysis analyse(const Dataset& d, const std::vector<double>& pred, const std::v
       double best = -1;
       const std::vector<double>* order = nullptr;
       for (const auto& v : vars) {
+        if (!v.labels.empty()) continue;  // a text variable gives no order
         const double ef = smooth_explained_fraction(pick(v.v, idx), r, w1);
         if (ef > best) {
           best = ef;
@@ -203,7 +210,9 @@ Analysis analyse(const Dataset& d, const std::vector<double>& pred, const std::v
   a.bias_p = normal_two_sided(a.bias_z);
   std::uint32_t s = seed;
   for (const auto& v : vars)
-    a.st.push_back(structure_test(v.name, pick(v.v, idx), r, w, kPermutations, ++s));
+    a.st.push_back(v.labels.empty()
+                       ? structure_test(v.name, pick(v.v, idx), r, w, kPermutations, ++s)
+                       : category_test(v.name, pick(v.labels, idx), r, w, kPermutations, ++s));
   std::stable_sort(a.st.begin(), a.st.end(), [](const Structure& x, const Structure& y) {
     return x.p_value < y.p_value ||
            (x.p_value == y.p_value && x.explained_fraction > y.explained_fraction);

@@ -28,10 +28,46 @@ const std::vector<double>& Dataset::column(const std::string& name) const
   throw CaseError(csv, name, "no such column");
 }
 
+const std::vector<std::string>& Dataset::text(const std::string& name) const
+{
+  for (std::size_t k = 0; k < columns.size(); ++k)
+    if (columns[k] == name) return labels[k];
+  throw CaseError(csv, name, "no such column");
+}
+
+namespace {
+
+// A TOML basic string holding `s` (quotes, backslashes and control characters escaped), so a text
+// cell reaches a string key unchanged whatever it contains.
+std::string toml_string(const std::string& s)
+{
+  std::string o = "\"";
+  for (unsigned char ch : s) {
+    if (ch == '"' || ch == '\\') {
+      o += '\\';
+      o += static_cast<char>(ch);
+    } else if (ch < 0x20 || ch == 0x7f) {
+      char b[8];
+      std::snprintf(b, sizeof b, "\\u%04x", ch);
+      o += b;
+    } else {
+      o += static_cast<char>(ch);
+    }
+  }
+  return o + "\"";
+}
+
+}  // namespace
+
 std::vector<std::string> Dataset::row_sets(std::size_t i) const
 {
   std::vector<std::string> s;
   for (const auto& [col, key] : mapping) {
+    const auto& t = text(col);
+    if (!t.empty()) {
+      s.push_back(key + "=" + toml_string(t[i]));
+      continue;
+    }
     char buf[64];
     std::snprintf(buf, sizeof buf, "%.17g", column(col)[i]);
     s.push_back(key + "=" + buf);
@@ -40,6 +76,8 @@ std::vector<std::string> Dataset::row_sets(std::size_t i) const
 }
 
 namespace {
+
+constexpr char kBom[] = "\xEF\xBB\xBF";  // UTF-8 byte-order mark (Excel's "CSV UTF-8")
 
 std::string trim(const std::string& s)
 {
@@ -175,12 +213,37 @@ double template_value(const toml::value& root, const std::string& key)
   return NAN;
 }
 
+// The template's value of a dotted key is a string.
+bool template_is_string(const toml::value& root, const std::string& key)
+{
+  const toml::value* v = &root;
+  std::stringstream ss(key);
+  std::string part;
+  while (std::getline(ss, part, '.')) {
+    if (!v->is_table() || !v->as_table().count(part)) return false;
+    v = &v->as_table().at(part);
+  }
+  return v->is_string();
+}
+
+// A TOML file read as text, a leading UTF-8 byte-order mark skipped, parsed under its own name.
+toml::value parse_toml(const std::string& file)
+{
+  std::ifstream in(file, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string text = ss.str();
+  if (text.rfind(kBom, 0) == 0) text.erase(0, 3);
+  std::istringstream is(text);
+  return toml::parse(is, file);
+}
+
 // The [dataset] and [columns] tables of the meta file; returns the observable's entry (its range).
 const Observable* read_meta(Dataset& d, const std::string& csv)
 {
   toml::value root;
   try {
-    root = toml::parse(d.meta);
+    root = parse_toml(d.meta);
   } catch (const std::exception& e) {
     std::string msg = e.what();
     std::replace(msg.begin(), msg.end(), '\n', ' ');
@@ -234,22 +297,36 @@ const Observable* read_meta(Dataset& d, const std::string& csv)
       throw CaseError(d.meta, "columns", "expected a table column = \"case.key\"");
     for (const auto& [col, key] : root.at("columns").as_table()) {
       if (!key.is_string()) throw CaseError(d.meta, "columns." + col, "expected a case key string");
+      // The measured result (or its uncertainty) as an input would let the model copy the answer.
+      if (col == d.observable_column)
+        throw CaseError(d.meta, "columns." + col,
+                        "'" + col +
+                            "' is the observable column (dataset.observable_column): the measured "
+                            "result cannot also be an input");
+      if (!d.uncertainty_column.empty() && col == d.uncertainty_column)
+        throw CaseError(d.meta, "columns." + col,
+                        "'" + col +
+                            "' is the uncertainty column (dataset.uncertainty_column): it cannot "
+                            "also be an input");
       d.mapping.emplace_back(col, key.as_string());
     }
   }
   return obs;
 }
 
-// The CSV: a header row, then one number per cell (blank lines and # comments skipped).
+// The CSV: a header row, then one cell per column (blank lines and # comments skipped); a leading
+// UTF-8 byte-order mark is skipped. A column with a non-empty cell that is not a number is a text
+// column; an empty cell in a numeric column is refused.
 void read_csv(Dataset& d, const std::string& csv)
 {
-  std::ifstream in(csv);
+  std::ifstream in(csv, std::ios::binary);
   if (!in) throw CaseError(csv, "", "cannot read the data file (permission denied?)");
   std::string line;
   long lineno = 0;
-  std::vector<std::vector<std::string>> cells;
+  std::vector<std::vector<std::string>> cells;  // cells[column][row]
+  std::vector<long> row_line;                   // the line of each row
   while (std::getline(in, line)) {
-    ++lineno;
+    if (++lineno == 1 && line.rfind(kBom, 0) == 0) line.erase(0, 3);
     const std::string t = trim(line);
     if (t.empty() || t[0] == '#') continue;
     if (d.columns.empty()) {
@@ -261,7 +338,7 @@ void read_csv(Dataset& d, const std::string& csv)
         if (!seen.insert(c).second)
           throw CaseError(csv, "column '" + c + "'", "appears twice in the header");
       }
-      d.values.assign(d.columns.size(), {});
+      cells.assign(d.columns.size(), {});
       continue;
     }
     const auto row = split_csv(t);
@@ -269,17 +346,35 @@ void read_csv(Dataset& d, const std::string& csv)
       throw CaseError(csv, "line " + std::to_string(lineno),
                       "has " + std::to_string(row.size()) + " cells, the header has " +
                           std::to_string(d.columns.size()));
-    for (std::size_t k = 0; k < row.size(); ++k) {
-      const std::string& cell = row[k];
+    for (std::size_t k = 0; k < row.size(); ++k) cells[k].push_back(row[k]);
+    row_line.push_back(lineno);
+  }
+  if (d.columns.empty() || cells.front().empty()) throw CaseError(csv, "", "no data rows");
+  const std::size_t n = row_line.size();
+  d.values.assign(d.columns.size(), std::vector<double>(n, NAN));
+  d.labels.assign(d.columns.size(), {});
+  for (std::size_t k = 0; k < d.columns.size(); ++k) {
+    long bad = -1;  // first row whose cell is not a number (-1: none)
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::string& cell = cells[k][i];
       char* end = nullptr;
       const double v = std::strtod(cell.c_str(), &end);
-      if (cell.empty() || end == cell.c_str() || *end != '\0' || !std::isfinite(v))
-        throw CaseError(csv, "line " + std::to_string(lineno) + ", column '" + d.columns[k] + "'",
-                        "'" + cell + "' is not a number");
-      d.values[k].push_back(v);
+      if (cell.empty() || end == cell.c_str() || *end != '\0' || !std::isfinite(v)) {
+        if (bad < 0 || (cells[k][bad].empty() && !cell.empty())) bad = static_cast<long>(i);
+      } else {
+        d.values[k][i] = v;
+      }
     }
+    if (bad < 0) continue;
+    const std::string& col = d.columns[k];
+    const std::string& cell = cells[k][bad];
+    const std::string where = "line " + std::to_string(row_line[bad]) + ", column '" + col + "'";
+    // An empty cell in a column of numbers is a missing value, not a category.
+    if (cell.empty() || col == d.observable_column || col == d.uncertainty_column)
+      throw CaseError(csv, where, "'" + cell + "' is not a number");
+    d.labels[k] = cells[k];
   }
-  if (d.columns.empty() || d.values.front().empty()) throw CaseError(csv, "", "no data rows");
+  d.row_lines = row_line;
 }
 
 // The columns the meta file names exist; the observable, its uncertainty and the extra columns.
@@ -317,8 +412,40 @@ void bind_columns(Dataset& d, const std::string& csv)
   for (const auto& c : d.columns) {
     bool mapped = false;
     for (const auto& m : d.mapping) mapped = mapped || m.first == c;
-    if (!mapped && c != d.observable_column && c != d.uncertainty_column) d.extra.push_back(c);
+    if (!mapped && c != d.observable_column && c != d.uncertainty_column)
+      (d.text(c).empty() ? d.extra : d.categorical).push_back(c);
   }
+}
+
+// A value a factor of 1000 or more from the template's (|log10(v / t0)| >= 3, less 1e-9 for the
+// rounding of an exact 1000: log10(1.1 / 1.1e-3) evaluates to 3.0), or a column whose median is a
+// factor of 10^2.5 (316) or more from it, is an SI-prefix slip: mPa s for Pa s, mm for m, g for kg.
+void check_prefix_factor(const std::string& csv, const std::string& col, const std::string& key,
+                         const std::vector<double>& v, double t0)
+{
+  if (!(std::isfinite(t0) && t0 > 0.0)) return;
+  const std::string what = "column '" + col + "' (" + key + ")";
+  std::vector<double> pos;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    if (!(v[i] > 0.0)) continue;
+    pos.push_back(v[i]);
+    if (std::fabs(std::log10(v[i] / t0)) >= 3.0 - 1e-9)
+      throw CaseError(csv, "row " + std::to_string(i + 1) + ", " + what,
+                      fmt(v[i]) + " is a factor of " + fmt(v[i] / t0) +
+                          " from the template case's " + fmt(t0) +
+                          " (1000 or more: an SI prefix, such as mPa s for Pa s or mm for m?): SI "
+                          "units expected");
+  }
+  if (pos.empty()) return;
+  std::sort(pos.begin(), pos.end());
+  const std::size_t m = pos.size();
+  const double median = m % 2 ? pos[m / 2] : 0.5 * (pos[m / 2 - 1] + pos[m / 2]);
+  if (std::fabs(std::log10(median / t0)) >= 2.5)
+    throw CaseError(csv, what,
+                    "the median " + fmt(median) + " is a factor of " + fmt(median / t0) +
+                        " from the template case's " + fmt(t0) +
+                        " (316 or more: an SI prefix, such as mPa s for Pa s or mm for m?): SI "
+                        "units expected");
 }
 
 // Ranges (SI units) of the observable and of every mapped key.
@@ -332,11 +459,24 @@ void check_ranges(const Dataset& d, const std::string& csv, const Observable* ob
                           fmt(obs->hi) + " of " + d.observable + " (SI units expected)");
   toml::value tmpl;
   try {
-    tmpl = toml::parse(d.case_file);
+    tmpl = parse_toml(d.case_file);
   } catch (const std::exception&) {
     tmpl = toml::value();  // load_case below reports it properly
   }
   for (const auto& [col, key] : d.mapping) {
+    if (!d.text(col).empty()) {
+      // A text column reaches the case as a string: only a key the template sets to a string.
+      if (template_is_string(tmpl, key)) continue;
+      const auto& cells = d.text(col);
+      std::size_t i = 0;
+      while (i + 1 < cells.size() && (cells[i].empty() || std::isfinite(d.column(col)[i]))) ++i;
+      throw CaseError(
+          csv, "line " + std::to_string(d.row_lines[i]) + ", column '" + col + "' (" + key + ")",
+          "'" + cells[i] +
+              "' is not a number: a text column maps only to a case key the template "
+              "case " +
+              d.case_file + " sets to a string");
+    }
     const auto& v = d.column(col);
     if (const Range* r = range_of(key))
       for (std::size_t i = 0; i < v.size(); ++i)
@@ -345,14 +485,7 @@ void check_ranges(const Dataset& d, const std::string& csv, const Observable* ob
                           "row " + std::to_string(i + 1) + ", column '" + col + "' (" + key + ")",
                           fmt(v[i]) + " is outside the physical range " + fmt(r->lo) + " .. " +
                               fmt(r->hi) + " " + r->unit + ": SI units expected");
-    const double t0 = template_value(tmpl, key);
-    if (std::isfinite(t0) && t0 > 0.0)
-      for (std::size_t i = 0; i < v.size(); ++i)
-        if (v[i] > 0.0 && std::fabs(std::log10(v[i] / t0)) > 3.0)
-          throw CaseError(csv,
-                          "row " + std::to_string(i + 1) + ", column '" + col + "' (" + key + ")",
-                          fmt(v[i]) + " differs from the template case's " + fmt(t0) +
-                              " by more than 3 orders of magnitude: units?");
+    check_prefix_factor(csv, col, key, v, template_value(tmpl, key));
   }
 }
 

@@ -29,9 +29,15 @@ JsonObject metrics_json(const Metrics& m, double heldout)
 JsonObject structure_json(const Structure& s, const std::vector<Variable>& vars, std::size_t n_vars)
 {
   JsonObject o;
-  o.set("variable", s.variable).set("statistic", s.statistic).set("p_value", s.p_value);
+  o.set("variable", s.variable).set("test", s.test);
+  o.set("statistic", s.statistic).set("p_value", s.p_value);
   o.set("explained_fraction", s.explained_fraction).set("rank_p_value", s.rank_p_value);
   o.set("significant", s.p_value * (n_vars + 1) < kAlpha);
+  if (s.test == "kruskal_wallis") {
+    o.set("groups", static_cast<long>(s.groups)).set("rows_tested", s.rows_tested);
+    o.set("p_method", s.p_method);
+    if (!s.note.empty()) o.set("note", s.note);
+  }
   for (const auto& v : vars)
     if (v.name == s.variable) o.set("origin", v.origin);
   return o;
@@ -85,6 +91,34 @@ const Variable* find_var(const std::vector<Variable>& vars, const std::string& n
   return nullptr;
 }
 
+// One line of report.md on a structure test: Spearman and the smooth fit, or Kruskal-Wallis.
+std::string structure_md(const Structure& s)
+{
+  if (s.test == "kruskal_wallis") {
+    if (s.p_method == "not tested") return "text, not tested: " + s.note;
+    return "text, " + std::to_string(s.groups) +
+           " groups: Kruskal-Wallis H = " + fmt(s.statistic, "%.3g") +
+           ", p = " + fmt(s.p_value, "%.3g") + " (" + s.p_method + "), group means explain " +
+           fmt(100 * s.explained_fraction, "%.0f") + " %";
+  }
+  return "Spearman " + fmt(s.statistic, "%.3f") + ", p = " + fmt(s.p_value, "%.3g") +
+         ", smooth fit explains " + fmt(100 * s.explained_fraction, "%.0f") + " %";
+}
+
+// A text variable on a plot's axis: its groups numbered 1, 2, ... in sorted order.
+std::vector<double> group_codes(const Variable& x, std::string& legend)
+{
+  std::vector<std::string> sorted = x.labels;
+  std::sort(sorted.begin(), sorted.end());
+  sorted.erase(std::unique(sorted.begin(), sorted.end()), sorted.end());
+  for (std::size_t k = 0; k < sorted.size() && legend.size() < 60; ++k)
+    legend += (k ? ", " : "") + std::to_string(k + 1) + " = " + sorted[k];
+  std::vector<double> c;
+  for (const auto& l : x.labels)
+    c.push_back(1.0 + (std::lower_bound(sorted.begin(), sorted.end(), l) - sorted.begin()));
+  return c;
+}
+
 void residual_plot(const std::string& path, const std::string& title, const Variable* x,
                    const Dataset& d, const std::vector<double>& r, const std::vector<double>& sigma,
                    bool logx)
@@ -95,11 +129,19 @@ void residual_plot(const std::string& path, const std::string& title, const Vari
   f.ylabel = "model - measured (" + d.observable + ")";
   f.zero_line = true;
   f.logx = logx;
+  std::string legend;
+  const std::vector<double> xs = x && !x->labels.empty() ? group_codes(*x, legend)
+                                 : x                     ? x->v
+                                                         : std::vector<double>();
+  if (!legend.empty()) {
+    f.xlabel += " (" + legend + ")";
+    f.logx = false;
+  }
   plot::Series s;
   s.label = "residual";
   for (std::size_t i = 0; i < d.rows(); ++i) {
     if (!std::isfinite(r[i])) continue;
-    s.x.push_back(x ? x->v[i] : static_cast<double>(i + 1));
+    s.x.push_back(x ? xs[i] : static_cast<double>(i + 1));
     s.y.push_back(r[i]);
     if (!sigma.empty()) s.yerr.push_back(sigma[i]);
   }
@@ -238,9 +280,7 @@ void write_report_md(const std::string& out_dir, const Findings& f)
   int shown = 0;
   for (const auto& s : a_before.st) {
     if (shown++ >= 5) break;
-    md << "- `" << s.variable << "`: Spearman " << fmt(s.statistic, "%.3f")
-       << ", p = " << fmt(s.p_value, "%.3g") << ", smooth fit explains "
-       << fmt(100 * s.explained_fraction, "%.0f") << " %"
+    md << "- `" << s.variable << "`: " << structure_md(s)
        << (s.p_value * (nv + 1) < kAlpha ? " (significant)" : "") << "\n";
   }
   md << "- mean offset: z = " << fmt(a_before.bias_z, "%.2f")
@@ -262,10 +302,8 @@ void write_report_md(const std::string& out_dir, const Findings& f)
     md << "Nothing: the final residual shows no significant structure.\n";
   for (const auto& s : a.st)
     if (significant(s, nv))
-      md << "- the residual still follows `" << s.variable << "` (Spearman "
-         << fmt(s.statistic, "%.3f") << ", p = " << fmt(s.p_value, "%.3g") << ", "
-         << fmt(100 * s.explained_fraction, "%.0f")
-         << " % of its variance); no candidate effect acts through it.\n";
+      md << "- the residual still follows `" << s.variable << "` (" << structure_md(s)
+         << " of its variance); no candidate effect acts through it.\n";
   if (a.bias_p * (nv + 1) < kAlpha)
     md << "- a mean offset of " << fmt(a.m.bias) << " (z = " << fmt(a.bias_z, "%.2f")
        << ", p = " << fmt(a.bias_p, "%.3g") << ") that no remaining candidate removes.\n";

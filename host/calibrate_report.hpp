@@ -27,10 +27,11 @@ inline std::string fmt(double v, const char* f = "%.6g")
   return b;
 }
 
-// A variable the residual may follow.
+// A variable the residual may follow: numeric (v) or a text column's groups (labels, v empty).
 struct Variable {
-  std::string name, origin;  // origin: input | extra | group
+  std::string name, origin;  // origin: input | extra variable | text variable | group
   std::vector<double> v;
+  std::vector<std::string> labels;
 };
 
 // The analysis of a residual.

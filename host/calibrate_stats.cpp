@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <numeric>
 #include <random>
 
@@ -186,6 +187,101 @@ Structure structure_test(const std::string& name, const std::vector<double>& x,
   const double p_ef = (1.0 + ge_ef) / (1.0 + n_perm);
   s.rank_p_value = (1.0 + ge_rho) / (1.0 + n_perm);
   s.p_value = std::min(1.0, 2.0 * std::min(p_ef, s.rank_p_value));
+  return s;
+}
+
+double kruskal_wallis_h(const std::vector<std::string>& labels, const std::vector<double>& r)
+{
+  const std::size_t n = r.size();
+  if (n < 2) return 0.0;
+  const std::vector<double> rk = ranks(r);
+  std::map<std::string, std::pair<double, long>> g;  // label -> (rank sum, rows)
+  for (std::size_t i = 0; i < n; ++i) {
+    g[labels[i]].first += rk[i];
+    ++g[labels[i]].second;
+  }
+  if (g.size() < 2) return 0.0;
+  const double N = static_cast<double>(n);
+  double s = 0;
+  for (const auto& [label, v] : g) s += v.first * v.first / v.second;
+  const double h0 = 12.0 / (N * (N + 1.0)) * s - 3.0 * (N + 1.0);
+  // Ties: sum over groups of equal r of t^3 - t.
+  std::vector<double> sorted = r;
+  std::sort(sorted.begin(), sorted.end());
+  double ties = 0;
+  for (std::size_t i = 0; i < n;) {
+    std::size_t j = i;
+    while (j + 1 < n && sorted[j + 1] == sorted[i]) ++j;
+    const double t = static_cast<double>(j - i + 1);
+    ties += t * t * t - t;
+    i = j + 1;
+  }
+  const double c = 1.0 - ties / (N * N * N - N);
+  return c > 0 ? std::max(0.0, h0 / c) : 0.0;
+}
+
+Structure category_test(const std::string& name, const std::vector<std::string>& labels,
+                        const std::vector<double>& r, const std::vector<double>& w, int n_perm,
+                        std::uint32_t seed)
+{
+  Structure s;
+  s.variable = name;
+  s.test = "kruskal_wallis";
+  std::map<std::string, long> size;
+  for (const auto& l : labels) ++size[l];
+  std::vector<std::string> lt;
+  std::vector<double> rt, wt;
+  long smallest = 0;
+  for (std::size_t i = 0; i < labels.size(); ++i)
+    if (size[labels[i]] >= kMinGroupRows) {
+      lt.push_back(labels[i]);
+      rt.push_back(r[i]);
+      wt.push_back(w[i]);
+    }
+  for (const auto& [l, k] : size)
+    if (k >= kMinGroupRows) {
+      ++s.groups;
+      smallest = smallest == 0 ? k : std::min(smallest, k);
+    }
+  s.rows_tested = static_cast<long>(rt.size());
+  if (s.groups < 2) {
+    s.p_method = "not tested";
+    s.note = std::to_string(size.size()) + " groups, " + std::to_string(s.groups) +
+             " of them with >= " + std::to_string(kMinGroupRows) + " rows (2 needed)";
+    return s;
+  }
+  s.statistic = kruskal_wallis_h(lt, rt);
+  // Share of the weighted variance between the group means.
+  std::map<std::string, std::pair<double, double>> gm;  // label -> (sum w r, sum w)
+  double sw = 0, swr = 0;
+  for (std::size_t i = 0; i < rt.size(); ++i) {
+    gm[lt[i]].first += wt[i] * rt[i];
+    gm[lt[i]].second += wt[i];
+    sw += wt[i];
+    swr += wt[i] * rt[i];
+  }
+  const double mean = sw > 0 ? swr / sw : 0.0;
+  double sst = 0, ssb = 0;
+  for (std::size_t i = 0; i < rt.size(); ++i) sst += wt[i] * (rt[i] - mean) * (rt[i] - mean);
+  for (const auto& [l, v] : gm)
+    if (v.second > 0) ssb += v.second * (v.first / v.second - mean) * (v.first / v.second - mean);
+  s.explained_fraction = sst > 0 ? std::clamp(ssb / sst, 0.0, 1.0) : 0.0;
+  const double p_chi2 = chi2_sf(s.statistic, s.groups - 1.0);
+  if (smallest >= kChi2GroupRows) {
+    s.p_method = "chi2";
+    s.p_value = p_chi2;
+  } else {
+    s.p_method = "permutation";
+    std::minstd_rand gen(seed ? seed : 1u);
+    std::vector<double> rp = rt;
+    long ge = 0;
+    for (int k = 0; k < n_perm; ++k) {
+      std::shuffle(rp.begin(), rp.end(), gen);
+      if (kruskal_wallis_h(lt, rp) >= s.statistic - 1e-12) ++ge;
+    }
+    s.p_value = (1.0 + ge) / (1.0 + n_perm);
+  }
+  s.rank_p_value = s.p_value;
   return s;
 }
 

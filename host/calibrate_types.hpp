@@ -18,21 +18,30 @@ struct Dataset {
   std::string name, experiment, case_file, observable, observable_column, uncertainty_column;
   ExperimentKind kind = ExperimentKind::Collision;  // `experiment`, parsed by case.cpp's table
   std::vector<std::string> columns;                 // CSV header, in order
-  std::vector<std::vector<double>> values;          // values[column][row]
+  std::vector<std::vector<double>> values;          // values[column][row] (NaN in a text column)
+  std::vector<std::vector<std::string>> labels;     // labels[column][row]; empty: a numeric column
   std::vector<std::pair<std::string, std::string>> mapping;  // column -> case key (meta order)
-  std::vector<std::string> extra;  // columns neither mapped nor observable nor uncertainty
-  std::vector<double> y;           // the observable
-  std::vector<double> sigma;       // declared 1-sigma per row (empty: not declared)
+  std::vector<std::string> extra;  // numeric columns neither mapped nor observable nor uncertainty
+  std::vector<std::string> categorical;  // text columns not mapped: categorical variables
+  std::vector<long> row_lines;           // the CSV line of each row (for messages)
+  std::vector<double> y;                 // the observable
+  std::vector<double> sigma;             // declared 1-sigma per row (empty: not declared)
 
   std::size_t rows() const { return y.size(); }
   const std::vector<double>& column(const std::string& name) const;
+  // The cells of a text column (a column with a cell that is not a number); empty if numeric.
+  const std::vector<std::string>& text(const std::string& name) const;
   // `key=value` overrides of row i (the mapped columns).
   std::vector<std::string> row_sets(std::size_t i) const;
 };
 
-// Reads and checks FILE.csv and its meta file (default: FILE.meta.toml beside it): columns present,
-// every cell a number, every mapped key a key of the template case, values within the physical
-// range of their key (SI units), the observable a summary key of the experiment. Throws CaseError.
+// Reads and checks FILE.csv and its meta file (default: FILE.meta.toml beside it; a UTF-8 byte-order
+// mark at the start of either is skipped): columns present, the observable, its uncertainty and the
+// mapped inputs numbers (a text column maps only to a key the template sets to a string), no column
+// both observable and input, every mapped key a key of the template case, values within the
+// physical range of their key and not an SI-prefix factor away from the template's (SI units), the
+// observable a summary key of the experiment. Other text columns are categorical variables.
+// Throws CaseError.
 Dataset load_dataset(const std::string& csv, const std::string& meta);
 
 // One free parameter of an effect: a case key fitted within [lo, hi] (in log10 when `log`).
