@@ -4,6 +4,7 @@ project(cakeflow VERSION 0.1.0 LANGUAGES C CXX)
 # ---- options ---------------------------------------------------------------------------------
 option(CAKEFLOW_ENABLE_TESTS "Build the GoogleTest unit and validation tests" ON)
 option(CAKEFLOW_ENABLE_BENCH "Build the Google Benchmark throughput benchmarks" ON)
+option(CAKEFLOW_FUZZ "Build the libFuzzer harnesses (clang; see docs/testing.md)" OFF)
 set(CAKEFLOW_OFFLOAD "none" CACHE STRING "OpenMP target offload: none | nvptx")
 set_property(CACHE CAKEFLOW_OFFLOAD PROPERTY STRINGS none nvptx)
 
@@ -45,6 +46,18 @@ endif()
 configure_file(include/cakeflow/config.hpp.in ${CMAKE_BINARY_DIR}/include/cakeflow/config.hpp @ONLY)
 
 set(CAKEFLOW_WARNINGS -Wall -Wextra -Wno-unknown-pragmas)
+
+# Fuzzing (preset `fuzz`, clang): every object is instrumented for coverage and the sanitizers; the
+# harnesses link libFuzzer's main (tests/fuzz/).
+if(CAKEFLOW_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "CAKEFLOW_FUZZ needs clang (cmake --preset fuzz uses clang++-14)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined -g
+                      -fsanitize-coverage-ignorelist=${CMAKE_SOURCE_DIR}/tests/fuzz/coverage_ignore.txt)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 # ---- kernels: OpenMP loops, no I/O -------------------------------------------------------------
 # Object libraries: GCC's offload linker must see the objects' offload sections directly (from a
@@ -158,6 +171,9 @@ if(CAKEFLOW_ENABLE_TESTS)
 endif()
 if(CAKEFLOW_ENABLE_BENCH)
   add_subdirectory(bench)
+endif()
+if(CAKEFLOW_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 feature_summary(WHAT ENABLED_FEATURES DISABLED_FEATURES)
