@@ -8,11 +8,13 @@
 #include <fstream>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 
 #include <toml.hpp>
 
 #include "calibrate_types.hpp"
 #include "case.hpp"
+#include "utf8.hpp"
 
 #ifndef CAKEFLOW_SOURCE_DIR
 #define CAKEFLOW_SOURCE_DIR "."
@@ -234,6 +236,9 @@ toml::value parse_toml(const std::string& file)
   ss << in.rdbuf();
   std::string text = ss.str();
   if (text.rfind(kBom, 0) == 0) text.erase(0, 3);
+  // toml11 must not see invalid UTF-8 (utf8.hpp); the caller reports it as not valid TOML.
+  if (const std::size_t at = invalid_utf8_at(text); at != std::string::npos)
+    throw std::runtime_error(utf8_error_where(text, at));
   std::istringstream is(text);
   return toml::parse(is, file);
 }
@@ -327,6 +332,13 @@ void read_csv(Dataset& d, const std::string& csv)
   std::vector<long> row_line;                   // the line of each row
   while (std::getline(in, line)) {
     if (++lineno == 1 && line.rfind(kBom, 0) == 0) line.erase(0, 3);
+    // Names and text cells go to report.json and to the case as strings: UTF-8 only.
+    if (const std::size_t at = invalid_utf8_at(line); at != std::string::npos) {
+      const std::string w = utf8_error_where(line, at);  // "line 1, column C: ..."
+      throw CaseError(
+          csv, "line " + std::to_string(lineno),
+          w.substr(w.find(',') + 2) + " (save the file as UTF-8, e.g. Excel's \"CSV UTF-8\")");
+    }
     const std::string t = trim(line);
     if (t.empty() || t[0] == '#') continue;
     if (d.columns.empty()) {

@@ -10,6 +10,8 @@
 
 #include <toml.hpp>
 
+#include "utf8.hpp"
+
 namespace cakeflow {
 
 namespace {
@@ -269,6 +271,10 @@ void apply_override(toml::value& root, const std::string& file, const std::strin
     throw CaseError(file, "--set " + assignment, "expected key.path=value");
   const std::string key = assignment.substr(0, eq);
   const std::string text = assignment.substr(eq + 1);
+  if (const std::size_t at = invalid_utf8_at(assignment); at != std::string::npos)
+    throw CaseError(file, "--set " + key,
+                    "character " + std::to_string(at + 1) + " of '" + key +
+                        "=...' is not valid UTF-8 (an override is UTF-8 text)");
   toml::value value;
   try {
     std::istringstream in("v = " + text);
@@ -730,9 +736,16 @@ Case load_case(const std::string& file, const std::vector<std::string>& sets)
     throw CaseError(file, "", "cannot read the case file (no such file)");
   std::ifstream probe(file);
   if (!probe) throw CaseError(file, "", "cannot read the case file (permission denied?)");
+  std::stringstream text;
+  text << probe.rdbuf();
+  const std::string s = text.str();
+  // toml11 must not see invalid UTF-8 (utf8.hpp).
+  if (const std::size_t at = invalid_utf8_at(s); at != std::string::npos)
+    throw CaseError(file, "", utf8_error_where(s, at) + " (a case file is UTF-8 text)");
   toml::value root;
   try {
-    root = toml::parse(file);
+    std::istringstream in(s);
+    root = toml::parse(in, file);
   } catch (const std::exception& e) {
     std::string msg = e.what();
     std::replace(msg.begin(), msg.end(), '\n', ' ');
