@@ -4,8 +4,8 @@ project(cakeflow VERSION 0.1.0 LANGUAGES C CXX)
 # ---- options ---------------------------------------------------------------------------------
 option(CAKEFLOW_ENABLE_TESTS "Build the GoogleTest unit and validation tests" ON)
 option(CAKEFLOW_ENABLE_BENCH "Build the Google Benchmark throughput benchmarks" ON)
-set(CAKEFLOW_OFFLOAD "none" CACHE STRING "OpenMP target offload: none | nvptx")
-set_property(CACHE CAKEFLOW_OFFLOAD PROPERTY STRINGS none nvptx)
+set(CAKEFLOW_OFFLOAD "none" CACHE STRING "OpenMP target offload: none | nvptx | virtual")
+set_property(CACHE CAKEFLOW_OFFLOAD PROPERTY STRINGS none nvptx virtual)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -38,6 +38,11 @@ if(CAKEFLOW_OFFLOAD STREQUAL "nvptx")
   set(CAKEFLOW_OFFLOAD_FLAG 1)
   set(CAKEFLOW_OFFLOAD_FLAGS -foffload=nvptx-none "-foffload-options=nvptx-none=-misa=sm_80 -lm"
       -fcf-protection=none -fno-stack-protector)
+elseif(CAKEFLOW_OFFLOAD STREQUAL "virtual")
+  # clang's x86_64 offload plugin: a device on the host CPU whose memory is separate from the
+  # host's (a missing map clause or a stale host copy gives a wrong result, as on a GPU).
+  set(CAKEFLOW_OFFLOAD_FLAG 1)
+  set(CAKEFLOW_OFFLOAD_FLAGS -fopenmp-targets=x86_64-pc-linux-gnu)
 else()
   set(CAKEFLOW_OFFLOAD_FLAG 0)
   set(CAKEFLOW_OFFLOAD_FLAGS)
