@@ -9,12 +9,6 @@ namespace cakeflow {
 Coupling::Coupling(DemSystem& dem, FluidSolver& fluid, const DragParams& d)
     : drag(d), dem_(dem), fluid_(fluid)
 {
-  // The coupling's per-particle arrays live on the host in this version: with the DEM on an offload
-  // device (CAKEFLOW_DEVICE=gpu) its force kernel would read them through host addresses.
-  if (device::present())
-    throw std::runtime_error(
-        "the coupled DEM-CFD solver runs on the host in this version; unset "
-        "CAKEFLOW_DEVICE for cases with fluid.enabled = true");
   const Index n = dem.particles.size();
   Id max_id = -1;
   for (Id id : dem.particles.id) max_id = std::max(max_id, id);
@@ -36,23 +30,40 @@ Coupling::Coupling(DemSystem& dem, FluidSolver& fluid, const DragParams& d)
     if (rmax >= fluid.grid.h[a])
       throw std::runtime_error("fluid cell size " + std::to_string(fluid.grid.h[a]) +
                                " m is not larger than the largest particle radius");
-  dem.fluid_forces = particle_view();
+  // The deposition, sampling and fluid kernels run on the host (under HostScope); with the DEM on
+  // an offload device (CAKEFLOW_DEVICE=gpu) the per-particle samples that its end-of-step pass
+  // reads are resident there, sized once here, and copied up after every change (to_device).
+  for (auto* a : {&ux, &uy, &uz, &eps, &dmean, &fx, &fy, &fz, &beta})
+    device::enter(a->data(), static_cast<Index>(a->size()));
+  dem.fluid_forces = particle_view();  // device addresses where the DEM runs on a device
 }
 
-Coupling::~Coupling() { dem_.fluid_forces = ParticleFluidView{}; }
+Coupling::~Coupling()
+{
+  dem_.fluid_forces = ParticleFluidView{};
+  for (auto* a : {&ux, &uy, &uz, &eps, &dmean, &fx, &fy, &fz, &beta})
+    device::exit(a->data(), static_cast<Index>(a->size()));
+}
+
+void Coupling::to_device()
+{
+  for (auto* a : {&ux, &uy, &uz, &eps, &dmean, &fx, &fy, &fz, &beta})
+    device::to_device(a->data(), static_cast<Index>(a->size()));
+}
 
 ParticleFluidView Coupling::particle_view()
 {
+  using device::device_ptr;
   ParticleFluidView v;
-  v.ux = ux.data();
-  v.uy = uy.data();
-  v.uz = uz.data();
-  v.eps = eps.data();
-  v.dmean = dmean.data();
-  v.fx = fx.data();
-  v.fy = fy.data();
-  v.fz = fz.data();
-  v.beta = beta.data();
+  v.ux = device_ptr(ux.data());
+  v.uy = device_ptr(uy.data());
+  v.uz = device_ptr(uz.data());
+  v.eps = device_ptr(eps.data());
+  v.dmean = device_ptr(dmean.data());
+  v.fx = device_ptr(fx.data());
+  v.fy = device_ptr(fy.data());
+  v.fz = device_ptr(fz.data());
+  v.beta = device_ptr(beta.data());
   return v;
 }
 
@@ -110,6 +121,7 @@ void Coupling::deposit()
     fluid_.upy[c] = b > 0.0 ? beta_v[1][c] / b : 0.0;
     fluid_.upz[c] = b > 0.0 ? beta_v[2][c] / b : 0.0;
   }
+  to_device();
 }
 
 void Coupling::sample()
@@ -122,6 +134,7 @@ void Coupling::sample()
                         gpy_.data(), gpz_.data(), particle_view());
   // The coefficient the next N_c DEM steps use, at the new fluid velocity.
   kernels::drag_coefficients(dem_.particles.view(), particle_view(), drag);
+  to_device();
 }
 
 void Coupling::fluid_step(double dt_f)

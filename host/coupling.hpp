@@ -42,7 +42,12 @@ class Coupling {
   std::vector<double> ux, uy, uz, eps, dmean, fx, fy, fz, beta;
   // Per-cell deposition results.
   std::vector<double> solid, mass, mass_over_d, cell_dmean, beta_v[3], beta_sum;
+  // The per-particle state as kernels see it (device addresses outside a HostScope in an offload
+  // run, host ones inside it).
   ParticleFluidView particle_view();
+  // Copies the per-particle state to the device after a host-side change (deposit and sample do
+  // it; a particle source calls it); a no-op without a device.
+  void to_device();
   // Total drag force on the particles at the current state [N] (diagnostic, host sum by id order).
   void total_fluid_force(double out[3]);
 

@@ -51,6 +51,14 @@ struct StepStats {
 class DemSystem {
  public:
   DemSystem() = default;
+  // In an offload run the arrays are resident on the device from a build on: the destructor
+  // releases them (a freed host buffer left mapped would collide with the next allocation). A move
+  // takes the buffers and their mappings along; no copies.
+  ~DemSystem();
+  DemSystem(DemSystem&&) = default;
+  DemSystem(const DemSystem&) = delete;
+  DemSystem& operator=(const DemSystem&) = delete;
+  DemSystem& operator=(DemSystem&&) = delete;
 
   // Set-up; call finalize() once particles, walls and the table are in place. A run resumed from
   // a checkpoint passes forces_known = true: the stored forces and history are the state after the
@@ -64,8 +72,10 @@ class DemSystem {
   double skin = 0.0;  // neighbour skin [m]; 0: 0.25 x the largest diameter
   LubricationParams
       lubrication;  // off unless a liquid case enables it (the skin must cover its range)
-  // Particles per contact block (kernels/contact_pass.cpp); 0: the default, 2048 on the host. Results
-  // depend on it only through the order of force sums (round-off), never on the thread count.
+  // Particles per contact block (kernels/contact_pass.cpp); 0: CAKEFLOW_CONTACT_BLOCK if set, else
+  // the default (n / 8 within [128, 2048] on the host, 64 on a device). Results depend on it only
+  // through the order of force sums (round-off), never on the thread count: a host run with 64
+  // is bitwise the device's (tests/test_device.cpp).
   Index contact_block = 0;
   // Margin of the near list that the contact pass scans (kernels::contact_near_list) [m]; 0: a
   // tenth of the skin. It changes only how often that list is remade, never a result.
@@ -118,6 +128,8 @@ class DemSystem {
   void compute_forces();
 
  private:
+  // CAKEFLOW_CONTACT_BLOCK (particles per contact block), read once; 0 when unset.
+  static Index block_from_env();
   void build_neighbors();
   // Device residency (offload builds with a device): enter or leave every array kernels use.
   void map_to_device(bool enter);
@@ -170,6 +182,7 @@ class DemSystem {
   int uniform_species_ = -1;
   std::vector<double> wall_sx_, wall_sy_, wall_sz_;  // [w * n + i]
   bool have_list_ = false;
+  bool mapped_ = false;  // the arrays are resident on the device (map_to_device)
   std::vector<double> x0_, y0_, z0_, blocks_a_, blocks_b_;  // energies, by kReductionBlock
   std::vector<double> blocks_m_;  // displacement maxima since the build, by contact block
   bool need_build_ = true;

@@ -220,7 +220,10 @@ void Simulation::fluid_step()
   if (fluid_source) fluid_source();
   fluid->step(schedule.fluid_dt);
   coupling->sample();
-  if (particle_source) particle_source();
+  if (particle_source) {
+    particle_source();
+    coupling->to_device();
+  }
   ++fluid_steps;
   check_fluid_field(*fluid, schedule.fluid_dt, c.fluid.courant, dem.time(), opt.force);
 }

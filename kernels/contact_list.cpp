@@ -36,6 +36,53 @@ CAKEFLOW_SIMD_CLONES void near(const ParticleView& p, const PairView& pv, const 
   }
 }
 
+// The kernels below keep their per-particle state in plain locals and call these functions, with
+// no lambda that captures a local by reference: clang 14's OpenMP device optimizer (OpenMPOpt)
+// miscompiles such a lambda in a target region (history_pack lost every pair's history on the
+// x86_64 offload device; docs/performance.md, "Virtual device").
+
+// Stores (partner, s) in the next free slot of particle i, which has m in use, unless s is zero
+// (no contact, or one without history yet); flags the overflow when the slots are full. Returns
+// the slots now in use.
+inline int keep_slot(const SlotView& slots, Index i, int m, Id partner, double sx, double sy,
+                     double sz)
+{
+  if (sx == 0.0 && sy == 0.0 && sz == 0.0) return m;
+  if (m == slots.cap) {
+    slots.overflow[i] = 1;
+    return m;
+  }
+  const Index q = i * slots.cap + m;
+  slots.id[q] = partner;
+  slots.sx[q] = sx;
+  slots.sy[q] = sy;
+  slots.sz[q] = sz;
+  return m + 1;
+}
+
+// The tangential history that particle i (m slots in use) keeps for partner; zero when none.
+struct Slip {
+  double sx, sy, sz;
+};
+inline Slip slot_history(const SlotView& slots, Index i, int m, Id partner)
+{
+  const Index base = i * slots.cap;
+  for (int s = 0; s < m; ++s)
+    if (slots.id[base + s] == partner)
+      return {slots.sx[base + s], slots.sy[base + s], slots.sz[base + s]};
+  return {0.0, 0.0, 0.0};
+}
+
+// overlap / min(d_i, d_j) of the pair (i, j); not positive when they do not touch.
+inline double overlap_ratio(const ParticleView& p, const Box& box, Index i, Index j)
+{
+  const double ri = p.radius[i];
+  const double dx = min_image(p.x[i] - p.x[j], box, 0);
+  const double dy = min_image(p.y[i] - p.y[j], box, 1);
+  const double dz = min_image(p.z[i] - p.z[j], box, 2);
+  const double delta = ri + p.radius[j] - std::sqrt(dx * dx + dy * dy + dz * dz);
+  return delta / (2.0 * (ri < p.radius[j] ? ri : p.radius[j]));
+}
 }  // namespace
 CAKEFLOW_KERNEL_END
 
@@ -152,24 +199,11 @@ void history_pack(const ParticleView& p, const PairView& pv, const WallHistoryVi
   const Index n = p.n;
   parallel_for(n, [=](Index i) {
     int m = 0;
-    const Index base = i * slots.cap;
-    auto keep = [&](Id partner, double sx, double sy, double sz) {
-      if (sx == 0.0 && sy == 0.0 && sz == 0.0) return;  // no contact (or one without history yet)
-      if (m == slots.cap) {
-        slots.overflow[i] = 1;
-        return;
-      }
-      slots.id[base + m] = partner;
-      slots.sx[base + m] = sx;
-      slots.sy[base + m] = sy;
-      slots.sz[base + m] = sz;
-      ++m;
-    };
     for (Index k = pv.offset[i]; k < pv.offset[i + 1]; ++k)
-      keep(p.id[pv.j[k]], pv.sx[k], pv.sy[k], pv.sz[k]);
+      m = keep_slot(slots, i, m, p.id[pv.j[k]], pv.sx[k], pv.sy[k], pv.sz[k]);
     for (int w = 0; w < n_walls; ++w) {
       const Index s = w * wh.stride + i;
-      keep(wall_partner_id(w), wh.sx[s], wh.sy[s], wh.sz[s]);
+      m = keep_slot(slots, i, m, wall_partner_id(w), wh.sx[s], wh.sy[s], wh.sz[s]);
     }
     slots.n[i] = m;
   });
@@ -180,28 +214,22 @@ void history_unpack(const ParticleView& p, const PairView& pv, const WallHistory
 {
   const Index n = p.n;
   parallel_for(n, [=](Index i) {
-    const Index base = i * slots.cap;
     const int m = slots.n[i];
-    auto find = [&](Id partner, double& sx, double& sy, double& sz) {
-      sx = sy = sz = 0.0;
-      for (int s = 0; s < m; ++s)
-        if (slots.id[base + s] == partner) {
-          sx = slots.sx[base + s];
-          sy = slots.sy[base + s];
-          sz = slots.sz[base + s];
-          return;
-        }
-    };
     // Every entry starts as "touching", so the first force pass clears the history of the
     // entries that are not (their partner ids can repeat a slot's only by a stale match).
     for (Index k = pv.offset[i]; k < pv.offset[i + 1]; ++k) {
-      find(p.id[pv.j[k]], pv.sx[k], pv.sy[k], pv.sz[k]);
+      const Slip h = slot_history(slots, i, m, p.id[pv.j[k]]);
+      pv.sx[k] = h.sx;
+      pv.sy[k] = h.sy;
+      pv.sz[k] = h.sz;
       pv.touch[k] = 1;
     }
     for (int w = 0; w < kMaxWalls; ++w) {
       const Index s = w * wh.stride + i;
-      if (w < n_walls) find(wall_partner_id(w), wh.sx[s], wh.sy[s], wh.sz[s]);
-      else wh.sx[s] = wh.sy[s] = wh.sz[s] = 0.0;
+      const Slip h = w < n_walls ? slot_history(slots, i, m, wall_partner_id(w)) : Slip{0, 0, 0};
+      wh.sx[s] = h.sx;
+      wh.sy[s] = h.sy;
+      wh.sz[s] = h.sz;
     }
   });
 }
@@ -214,17 +242,11 @@ void contact_stats(const ParticleView& p, const PairView& pv, const Box& box, co
     int c = 0;
     double worst = 0.0;
     const double ri = p.radius[i];
-    auto pair = [&](Index j) {
-      const double dx = min_image(p.x[i] - p.x[j], box, 0);
-      const double dy = min_image(p.y[i] - p.y[j], box, 1);
-      const double dz = min_image(p.z[i] - p.z[j], box, 2);
-      const double delta = ri + p.radius[j] - std::sqrt(dx * dx + dy * dy + dz * dz);
-      if (delta <= 0.0) return;
-      ++c;
-      const double ratio = delta / (2.0 * (ri < p.radius[j] ? ri : p.radius[j]));
+    for (Index k = pv.offset[i]; k < pv.offset[i + 1]; ++k) {
+      const double ratio = overlap_ratio(p, box, i, pv.j[k]);
+      c += ratio > 0.0;
       worst = ratio > worst ? ratio : worst;
-    };
-    for (Index k = pv.offset[i]; k < pv.offset[i + 1]; ++k) pair(pv.j[k]);
+    }
     for (Index m = pv.rev_offset[i]; m < pv.rev_offset[i + 1]; ++m) {
       // The owner of entry k: the particle whose range of the list contains k.
       const Index k = pv.rev_k[m];
@@ -234,7 +256,9 @@ void contact_stats(const ParticleView& p, const PairView& pv, const Box& box, co
         if (pv.offset[mid] <= k) lo = mid;
         else hi = mid;
       }
-      pair(lo);
+      const double ratio = overlap_ratio(p, box, i, lo);
+      c += ratio > 0.0;
+      worst = ratio > worst ? ratio : worst;
     }
     for (int w = 0; w < walls.n; ++w) {
       const double dist = (p.x[i] - walls.ox[w]) * walls.nx[w] +

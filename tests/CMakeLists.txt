@@ -41,6 +41,11 @@ cakeflow_test(test_metrics unit test_metrics.cpp)
 cakeflow_test(test_insertion unit test_insertion.cpp)
 cakeflow_test(test_json unit test_json.cpp)
 cakeflow_test(test_plot unit test_plot.cpp)
+# The offload device path against the host path, bit for bit (issue 25): only where the device has
+# a memory of its own that the test machine can run, clang 14's x86_64 device (offload-virtual).
+if(CAKEFLOW_OFFLOAD STREQUAL "virtual")
+  cakeflow_test(test_device unit test_device.cpp)
+endif()
 # bench/scaling.sh: its efficiency columns from a stand-in benchmark with known rates.
 add_test(NAME ScalingTable.EfficienciesFromKnownRates
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench/scaling_table.sh ${CMAKE_SOURCE_DIR}/bench/scaling.sh
