@@ -5,27 +5,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <cstdlib>
 #include <stdexcept>
-#include <string>
 #include <utility>
 
 namespace cakeflow {
-
-Index DemSystem::block_from_env()
-{
-  static const Index b = [] {
-    const char* e = std::getenv("CAKEFLOW_CONTACT_BLOCK");
-    if (!e) return Index(0);
-    char* end = nullptr;
-    const long v = std::strtol(e, &end, 10);
-    if (end == e || *end != '\0' || v <= 0)
-      throw std::runtime_error(std::string("CAKEFLOW_CONTACT_BLOCK=") + e +
-                               ": not a positive whole number of particles");
-    return Index(v);
-  }();
-  return b;
-}
 
 void DemSystem::finalize(bool forces_known)
 {
@@ -227,9 +210,8 @@ void DemSystem::build_neighbors()
     if (particles.species[i] != uniform_species_) uniform_species_ = -1;
   // Blocks of up to 2048 particles, at least 8 of them (the grain of the threads' split,
   // LoopSplit) down to 128 particles: a function of n only, never of the thread count.
-  block_ = contact_block > 0  ? contact_block
-           : block_from_env() ? block_from_env()
-                              : (device::present() ? 64 : std::clamp<Index>(n / 8, 128, 2048));
+  block_ = contact_block > 0 ? contact_block
+                             : (device::present() ? 64 : std::clamp<Index>(n / 8, 128, 2048));
   if (entries > INT32_MAX || n > INT32_MAX)
     throw std::runtime_error("neighbour list too large for 32-bit contact indices");
   owner_.resize(std::max<Index>(1, entries));

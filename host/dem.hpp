@@ -72,10 +72,10 @@ class DemSystem {
   double skin = 0.0;  // neighbour skin [m]; 0: 0.25 x the largest diameter
   LubricationParams
       lubrication;  // off unless a liquid case enables it (the skin must cover its range)
-  // Particles per contact block (kernels/contact_pass.cpp); 0: CAKEFLOW_CONTACT_BLOCK if set, else
-  // the default (n / 8 within [128, 2048] on the host, 64 on a device). Results depend on it only
-  // through the order of force sums (round-off), never on the thread count: a host run with 64
-  // is bitwise the device's (tests/test_device.cpp).
+  // Particles per contact block (kernels/contact_pass.cpp); 0: the default, n / 8 within
+  // [128, 2048] on the host, 64 on a device (a run of the binary: CAKEFLOW_CONTACT_BLOCK, read by
+  // setup_dem). Results depend on it only through the order of force sums (round-off), never on
+  // the thread count: a host run with 64 is bitwise the device's (tests/test_device.cpp).
   Index contact_block = 0;
   // Margin of the near list that the contact pass scans (kernels::contact_near_list) [m]; 0: a
   // tenth of the skin. It changes only how often that list is remade, never a result.
@@ -128,8 +128,6 @@ class DemSystem {
   void compute_forces();
 
  private:
-  // CAKEFLOW_CONTACT_BLOCK (particles per contact block), read once; 0 when unset.
-  static Index block_from_env();
   void build_neighbors();
   // Device residency (offload builds with a device): enter or leave every array kernels use.
   void map_to_device(bool enter);

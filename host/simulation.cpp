@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -25,6 +26,16 @@ CouplingSchedule coupling_schedule(const Case& c)
 
 void setup_dem(const Case& c, DemSystem& dem)
 {
+  // CAKEFLOW_CONTACT_BLOCK=N: N particles per contact block, e.g. 64 so that a host run sums the
+  // forces in the order of the device's blocks (tests/test_device.cpp).
+  if (const char* e = std::getenv("CAKEFLOW_CONTACT_BLOCK")) {
+    char* end = nullptr;
+    const long b = std::strtol(e, &end, 10);
+    if (end == e || *end != '\0' || b <= 0)
+      throw CaseError("environment", "CAKEFLOW_CONTACT_BLOCK",
+                      std::string("'") + e + "' is not a positive whole number of particles");
+    dem.contact_block = b;
+  }
   for (int d = 0; d < 3; ++d) {
     dem.box.lo[d] = 0.0;
     dem.box.hi[d] = c.domain.size[d];

@@ -75,6 +75,7 @@ Hanging hang_from_ceiling(double w_adh)
   const long n = static_cast<long>(std::lround(kTEnd / kDt));
   for (long k = 0; k < n; ++k) {
     dem.step();
+    dem.sync_host();  // the host copies (an offload run keeps the state on the device)
     const double gap = kH - dem.particles.z[0] - kRadius;
     h.max_gap = std::max(h.max_gap, gap);
     h.t.push_back(dem.time());
@@ -179,6 +180,7 @@ TEST_F(Adhesion, AdhesivePairAtRestStaysTogether)
     double max_gap = -1.0, gap = 0.0, vrel = 0.0;
     for (long k = 0; k < static_cast<long>(std::lround(kTEnd / kDt)); ++k) {
       dem.step();
+      dem.sync_host();  // the host copies (an offload run keeps the state on the device)
       const ParticleSoA& p = dem.particles;
       const Index a = cftest::find_id(p, 0), b = cftest::find_id(p, 1);
       const double dx = p.x[b] - p.x[a], dy = p.y[b] - p.y[a], dz = p.z[b] - p.z[a];
@@ -311,6 +313,7 @@ double incline_acceleration(double th, double mu_s, double mu_r, AdhesiveLoad fo
   const long n = static_cast<long>(std::lround(t_end / dt));
   for (long k = 0; k < n; ++k) {
     dem.step();
+    dem.sync_host();  // the host copies (an offload run keeps the state on the device)
     const ParticleSoA& p = dem.particles;
     if (dem.time() < t0) continue;
     ts.push_back(dem.time());

@@ -88,6 +88,7 @@ Deposit deposit(Bed& s, bool linear = false)
 // Tolerance 1e-14 relative: the two sums differ only in the order of 400 additions.
 TEST(Deposition, ConservesParticleVolumeIncludingPeriodicWrap)
 {
+  device::HostScope host;  // the deposition kernels run on the host (Coupling::deposit)
   for (bool linear : {false, true}) {
     Bed s;
     const Deposit d = deposit(s, linear);
@@ -123,6 +124,7 @@ TEST(Deposition, ConservesParticleVolumeIncludingPeriodicWrap)
 // add the same 29-point parts in different orders).
 TEST(Deposition, ColouredScatterMatchesSerialSumOnAwkwardGrids)
 {
+  device::HostScope host;  // the deposition kernels run on the host (Coupling::deposit)
   const int dims[][3] = {{5, 3, 7}, {7, 6, 3}, {2, 9, 4}, {6, 7, 8}};
   for (const auto& n : dims) {
     Bed s;
@@ -192,6 +194,7 @@ TEST(Deposition, ColouredScatterMatchesSerialSumOnAwkwardGrids)
 // up to its volume. Tolerance 1e-12 relative (sum of up to 29 equal parts).
 TEST(Deposition, SingleSphereInsideAndOnACorner)
 {
+  device::HostScope host;  // the deposition kernels run on the host (Coupling::deposit)
   Bed s;
   s.dem.particles.clear();
   s.dem.particles.add(0, 0, 3.75e-4, 3.75e-4, 3.75e-4, 1e-4, 2500.0);  // centre of cell (0,0,0)

@@ -5,7 +5,7 @@
 //
 // The runs are the real binary in separate processes (the device is chosen once per process,
 // CAKEFLOW_DEVICE): the host path with the device's contact blocks (CAKEFLOW_CONTACT_BLOCK=64), then
-// the device path twice, with 1 and 2 host threads. Tolerance: none, bit for bit. Both paths run the
+// the device path twice. Tolerance: none, bit for bit. Both paths run the
 // same object code's arithmetic (the kernels are compiled without contraction where a sum is
 // evaluated in two places, kernels/contact_pass.cpp), and every sum has an order fixed by the lists
 // and the block size, so nothing but a logic or data-movement difference can change a bit. With the
@@ -102,8 +102,9 @@ void expect_same_series(const std::string& da, const std::string& db, const char
 }
 
 const std::string kHost = "CAKEFLOW_DEVICE=host CAKEFLOW_CONTACT_BLOCK=64 OMP_NUM_THREADS=1";
-const std::string kDevice1 = "CAKEFLOW_DEVICE=gpu OMP_NUM_THREADS=1";
-const std::string kDevice2 = "CAKEFLOW_DEVICE=gpu OMP_NUM_THREADS=2";
+// One thread: the x86_64 device's teams spin at every region's barrier, which costs 30 x on a
+// loaded 2-core machine with 2 threads (Determinism.* runs the device path with 1 and 2 threads).
+const std::string kDevice = "CAKEFLOW_DEVICE=gpu OMP_NUM_THREADS=1";
 
 }  // namespace
 
@@ -137,8 +138,8 @@ TEST(Device, DeterminismPackingEqualsHostBitwise)
   const std::string h = out("device_pack_host"), g1 = out("device_pack_gpu1"),
                     g2 = out("device_pack_gpu2");
   run_case(kHost, "cases/packing.toml", sets, h);
-  run_case(kDevice1, "cases/packing.toml", sets, g1);
-  run_case(kDevice2, "cases/packing.toml", sets, g2);
+  run_case(kDevice, "cases/packing.toml", sets, g1);
+  run_case(kDevice, "cases/packing.toml", sets, g2);
   EXPECT_GT(expect_same_checkpoint(h, g1), 100) << "the test must exercise contacts";
   expect_same_checkpoint(g1, g2);
   for (const char* s : {"kinetic_energy", "rotational_energy", "z_top"}) {
@@ -158,8 +159,8 @@ TEST(Device, CoupledSettlingEqualsHostBitwise)
   const std::string h = out("device_settle_host"), g1 = out("device_settle_gpu1"),
                     g2 = out("device_settle_gpu2");
   run_case(kHost, "cases/settling.toml", sets, h);
-  run_case(kDevice1, "cases/settling.toml", sets, g1);
-  run_case(kDevice2, "cases/settling.toml", sets, g2);
+  run_case(kDevice, "cases/settling.toml", sets, g1);
+  run_case(kDevice, "cases/settling.toml", sets, g2);
   for (const char* s : {"velocity_z", "z", "cg_iterations"}) {
     expect_same_series(h, g1, s);
     expect_same_series(g1, g2, s);

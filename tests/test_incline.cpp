@@ -66,6 +66,7 @@ Trace run(Sphere& s, double t_end)
   const long n = static_cast<long>(std::lround(t_end / kDt));
   for (long k = 0; k < n; ++k) {
     s.dem.step();
+    s.dem.sync_host();  // the host copies (an offload run keeps the state on the device)
     const ParticleSoA& p = s.dem.particles;
     tr.t.push_back(s.dem.time());
     tr.vx.push_back(p.vx[0]);

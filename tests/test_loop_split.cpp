@@ -28,6 +28,7 @@ LoopSplit measured(const std::vector<double>& cost)
 
 TEST(LoopSplit, EveryBlockRunsOnceForAnyBoundaries)
 {
+  device::HostScope host;  // the host threads' split (an offload build's device path has none)
   omp_set_num_threads(2);
   const Index n = 37;
   for (Index b = 0; b <= n; ++b) {
@@ -47,6 +48,7 @@ TEST(LoopSplit, EveryBlockRunsOnceForAnyBoundaries)
 
 TEST(LoopSplit, ASmallerTeamRunsTheRangesRoundRobin)
 {
+  device::HostScope host;  // the host threads' split (an offload build's device path has none)
   // Inside a parallel region with nesting off, the inner team has one thread while the ranges
   // are made for two: the one thread must run both.
   omp_set_num_threads(2);
@@ -117,6 +119,7 @@ TEST(LoopSplit, BalancesTheStepNotTheSummedCost)
 
 TEST(LoopSplit, AnUnpreparedSplitFallsBackToTheStaticSchedule)
 {
+  device::HostScope host;  // the host threads' split (an offload build's device path has none)
   omp_set_num_threads(2);
   LoopSplit s;  // never prepared: n = -1
   std::vector<int> runs(10, 0);
@@ -128,6 +131,7 @@ TEST(LoopSplit, AnUnpreparedSplitFallsBackToTheStaticSchedule)
 
 TEST(LoopSplit, EachThreadKnowsItsOwnBlocks)
 {
+  device::HostScope host;  // the host threads' split (an offload build's device path has none)
   // own_blocks() inside the loop body names the range of the thread that runs the block: the
   // contact pass streams a halo record exactly when its partner lies outside that range, so a
   // wrong range would only cost speed, never change a result -- but it must be the real one.

@@ -165,13 +165,15 @@ RunResult run_gas(int threads, Index block = 0, double margin = 0.0, long steps 
       fl[3][id] = 2e-7 * m / 3e-4;                            // f_x [N]
       fl[6][id] = m / 5e-3;                                   // beta: response time 5 ms [kg/s]
     }
-    dem.fluid_forces.ux = fl[0].data();
-    dem.fluid_forces.uy = fl[1].data();
-    dem.fluid_forces.uz = fl[2].data();
-    dem.fluid_forces.fx = fl[3].data();
-    dem.fluid_forces.fy = fl[4].data();
-    dem.fluid_forces.fz = fl[5].data();
-    dem.fluid_forces.beta = fl[6].data();
+    // Resident on an offload device, as the coupling's arrays are (host/coupling.cpp).
+    for (auto& a : fl) device::enter(a.data(), static_cast<Index>(n));
+    dem.fluid_forces.ux = device::device_ptr(fl[0].data());
+    dem.fluid_forces.uy = device::device_ptr(fl[1].data());
+    dem.fluid_forces.uz = device::device_ptr(fl[2].data());
+    dem.fluid_forces.fx = device::device_ptr(fl[3].data());
+    dem.fluid_forces.fy = device::device_ptr(fl[4].data());
+    dem.fluid_forces.fz = device::device_ptr(fl[5].data());
+    dem.fluid_forces.beta = device::device_ptr(fl[6].data());
   }
   RunResult r;
   r.start = momentum(dem.particles);
@@ -183,6 +185,7 @@ RunResult run_gas(int threads, Index block = 0, double margin = 0.0, long steps 
   for (long k = 0; k < steps && batch > 0; k += batch) dem.advance(std::min(batch, steps - k));
   for (long k = 0; k < steps && batch <= 0; ++k) {
     dem.step();
+    dem.sync_host();  // the host copies (an offload run keeps the state on the device)
     now = contact_pairs(dem);
     for (const auto& pr : now)
       if (!active.count(pr)) ++r.collisions;
@@ -190,6 +193,7 @@ RunResult run_gas(int threads, Index block = 0, double margin = 0.0, long steps 
     active.swap(now);
   }
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  dem.sync_host();
   r.end = momentum(dem.particles);
   StepStats e1 = dem.energies();
   r.ke_end = e1.ke_trans + e1.ke_rot;
@@ -203,6 +207,7 @@ RunResult run_gas(int threads, Index block = 0, double margin = 0.0, long steps 
                          p.vz[k], p.wx[k], p.wy[k], p.wz[k]};
     for (int c = 0; c < 9; ++c) r.state[9 * i + c] = v[c];
   }
+  for (auto& a : fl) device::exit(a.data(), static_cast<Index>(a.size()));
   return r;
 }
 
