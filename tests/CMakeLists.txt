@@ -6,9 +6,17 @@ include(GoogleTest)
 
 set(CAKEFLOW_SOURCE_DIR ${CMAKE_SOURCE_DIR})
 
+# `cmake --build ... --target unit_tests`: the binary and every executable of `ctest -L unit`
+# (.ci/run's offload-virtual step builds only these).
+add_custom_target(unit_tests)
+add_dependencies(unit_tests cakeflow)
+
 # cakeflow_test(NAME LABEL src...): one GoogleTest executable, its tests discovered into ctest.
 function(cakeflow_test name label)
   add_executable(${name} ${ARGN})
+  if(label STREQUAL "unit")
+    add_dependencies(unit_tests ${name})
+  endif()
   target_link_libraries(${name} PRIVATE ${CAKEFLOW_LIBS} GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
