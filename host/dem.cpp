@@ -136,9 +136,12 @@ void DemSystem::rebuild_neighbors()
   build_neighbors();
 }
 
+DemSystem::~DemSystem() { map_to_device(false); }
+
 void DemSystem::map_to_device(bool enter)
 {
-  if (!device::present()) return;
+  if (!device::present() || mapped_ == enter) return;
+  mapped_ = enter;
   auto op = [enter](auto& v) {
     if (enter) device::enter(v.data(), static_cast<Index>(v.size()));
     else device::exit(v.data(), static_cast<Index>(v.size()));

@@ -6,9 +6,17 @@ include(GoogleTest)
 
 set(CAKEFLOW_SOURCE_DIR ${CMAKE_SOURCE_DIR})
 
+# `cmake --build ... --target unit_tests`: the binary and every executable of `ctest -L unit`
+# (.ci/run's offload-virtual step builds only these).
+add_custom_target(unit_tests)
+add_dependencies(unit_tests cakeflow)
+
 # cakeflow_test(NAME LABEL src...): one GoogleTest executable, its tests discovered into ctest.
 function(cakeflow_test name label)
   add_executable(${name} ${ARGN})
+  if(label STREQUAL "unit")
+    add_dependencies(unit_tests ${name})
+  endif()
   target_link_libraries(${name} PRIVATE ${CAKEFLOW_LIBS} GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
@@ -46,6 +54,11 @@ cakeflow_test(test_insertion unit test_insertion.cpp)
 cakeflow_test(test_json unit test_json.cpp)
 cakeflow_test(test_plot unit test_plot.cpp)
 cakeflow_test(test_result_writer unit test_result_writer.cpp)
+# The offload device path against the host path, bit for bit (issue 25): only where the device has
+# a memory of its own that the test machine can run, clang 14's x86_64 device (offload-virtual).
+if(CAKEFLOW_OFFLOAD STREQUAL "virtual")
+  cakeflow_test(test_device unit test_device.cpp)
+endif()
 # bench/scaling.sh: its efficiency columns from a stand-in benchmark with known rates.
 add_test(NAME ScalingTable.EfficienciesFromKnownRates
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench/scaling_table.sh ${CMAKE_SOURCE_DIR}/bench/scaling.sh
