@@ -900,16 +900,7 @@ std::vector<double> read_series(const std::string& path, const std::string& name
   if (H5Lexists(f.get(), "series", H5P_DEFAULT) <= 0 ||
       H5Lexists(f.get(), ds.c_str(), H5P_DEFAULT) <= 0)
     throw std::runtime_error(path + ": no time series named " + name);
-  Handle dset(check_id(H5Dopen2(f.get(), ds.c_str(), H5P_DEFAULT), path, "missing dataset " + ds),
-              H5Dclose);
-  Handle space(check_id(H5Dget_space(dset.get()), path, "cannot get dataspace of " + ds), H5Sclose);
-  hsize_t n = 0;
-  if (H5Sget_simple_extent_ndims(space.get()) != 1 ||
-      H5Sget_simple_extent_dims(space.get(), &n, nullptr) < 0)
-    throw std::runtime_error(path + ": dataset " + ds + " is not one-dimensional");
-  std::vector<double> out;
-  read_dataset(f.get(), ds, n, 0, out, path);
-  return out;
+  return read_1d(f.get(), ds, path);
 }
 
 std::string read_root_string(const std::string& path, const std::string& name)
