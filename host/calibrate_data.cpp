@@ -200,16 +200,24 @@ std::string resolve_case(const std::string& meta, const std::string& name)
                       ") nor a project case in cases/");
 }
 
-// The template's own numeric value of a dotted key, NaN if it does not set it.
-double template_value(const toml::value& root, const std::string& key)
+// The template's value of a dotted key, null if it does not set it.
+const toml::value* template_lookup(const toml::value& root, const std::string& key)
 {
   const toml::value* v = &root;
   std::stringstream ss(key);
   std::string part;
   while (std::getline(ss, part, '.')) {
-    if (!v->is_table() || !v->as_table().count(part)) return NAN;
+    if (!v->is_table() || !v->as_table().count(part)) return nullptr;
     v = &v->as_table().at(part);
   }
+  return v;
+}
+
+// The template's own numeric value of a dotted key, NaN if it does not set it.
+double template_value(const toml::value& root, const std::string& key)
+{
+  const toml::value* v = template_lookup(root, key);
+  if (!v) return NAN;
   if (v->is_floating()) return v->as_floating();
   if (v->is_integer()) return static_cast<double>(v->as_integer());
   return NAN;
@@ -218,14 +226,8 @@ double template_value(const toml::value& root, const std::string& key)
 // The template's value of a dotted key is a string.
 bool template_is_string(const toml::value& root, const std::string& key)
 {
-  const toml::value* v = &root;
-  std::stringstream ss(key);
-  std::string part;
-  while (std::getline(ss, part, '.')) {
-    if (!v->is_table() || !v->as_table().count(part)) return false;
-    v = &v->as_table().at(part);
-  }
-  return v->is_string();
+  const toml::value* v = template_lookup(root, key);
+  return v && v->is_string();
 }
 
 // A TOML file read as text, a leading UTF-8 byte-order mark skipped, parsed under its own name.
