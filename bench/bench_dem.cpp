@@ -1,5 +1,7 @@
 // DEM throughput on a settled bed (contact + integration step), items = particle-steps.
 //
+// BM_DemStepClumpBed/R: the same for a bed of two-sphere clumps (below).
+//
 // The bed is the dry packing of cases/packing.toml (3000 spheres, mu_s 0.6, poured and settled
 // once, cached in the build tree), replicated R x R laterally: R = 2 gives 12,000 particles,
 // R = 6 gives 108,000. The same bed is exported for LIGGGHTS' bench.in (see docs/performance.md):
@@ -28,6 +30,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <array>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -130,6 +133,94 @@ void BM_DemStepSettledBed(benchmark::State& state)
   state.counters["threads"] = omp_get_max_threads();
 }
 BENCHMARK(BM_DemStepSettledBed)->Arg(2)->Arg(6)->Unit(benchmark::kMillisecond)->MinTime(3.0);
+
+// The clump bed: particle D of Table 4.14 (cases/studies/clump_packing/packing_D.toml: two 250 um
+// sub-spheres 141 um apart, d_pv 302 um, mu_s 0.6) poured dry into a 12 d_pv x 12 d_pv periodic
+// column, CAKEFLOW_BENCH_CLUMPS bodies (default 1500, 3000 sub-spheres), poured once and cached
+// in the build tree like the sphere bed.
+Case clump_bed_case()
+{
+  Case c =
+      load_case(std::string(CAKEFLOW_SOURCE_DIR) + "/cases/studies/clump_packing/packing_D.toml");
+  long n = 1500;
+  if (const char* e = std::getenv("CAKEFLOW_BENCH_CLUMPS")) n = std::max(1L, std::atol(e));
+  c.species[0].count = n;
+  c.species[0].mass = -1.0;
+  const double w = 12 * 302e-6;
+  // Nominal solid fraction 0.25; at least 5 d_pv tall (the region is kept a bounding radius off
+  // the bottom and the top).
+  const double h = std::max(n * 1.442e-11 / 0.25 / (w * w), 5 * 302e-6);
+  c.domain.size = {w, w, h + 1.5e-3};
+  c.insertion.min = {0.0, 0.0, 0.06e-3};
+  c.insertion.max = {w, w, h + 0.06e-3};
+  c.time.end = 0.4;
+  return c;
+}
+
+// The settled clump bed: particles and bodies of its checkpoint.
+void settled_clump_bed(const Case& c, ParticleSoA& p, BodySoA& b)
+{
+  const std::string dir = kBedDir + "_clumps_" + std::to_string(c.species[0].count);
+  const std::string ckpt = dir + "/checkpoint.h5";
+  if (!std::filesystem::exists(ckpt)) {
+    std::fprintf(stderr, "bench_dem: pouring the clump bed once into %s ...\n", dir.c_str());
+    RunOptions o;
+    o.out_dir = dir;
+    o.quiet = true;
+    run_packing(c, o);
+  }
+  double t;
+  long s;
+  p = ParticleSoA(c.particles.contact_capacity);
+  io::read_checkpoint(ckpt, t, s, p, nullptr, &b);
+}
+
+// BM_DemStepClumpBed/R: the clump bed replicated R x R laterally (bodies at rest, history reset),
+// stepped as the packing loop steps it; items = sub-sphere-steps (the contact elements), with
+// bodies_steps_per_s and sub_sphere_steps_per_s as counters, to set beside BM_DemStepSettledBed
+// (spheres: particle-steps = body-steps).
+void BM_DemStepClumpBed(benchmark::State& state)
+{
+  const Case c = clump_bed_case();
+  static ParticleSoA bed;
+  static BodySoA bodies;
+  if (bodies.size() == 0) settled_clump_bed(c, bed, bodies);
+  const int R = static_cast<int>(state.range(0));
+  Case big = c;
+  big.domain.size[0] *= R;
+  big.domain.size[1] *= R;
+  DemSystem dem;
+  setup_dem(big, dem);
+  Id id = 0;
+  for (int a = 0; a < R; ++a)
+    for (int q = 0; q < R; ++q)
+      for (Index k = 0; k < bodies.size(); ++k) {
+        const double pos[3] = {bodies.x[k] + a * c.domain.size[0],
+                               bodies.y[k] + q * c.domain.size[1], bodies.z[k]};
+        const double qu[4] = {bodies.q0[k], bodies.q1[k], bodies.q2[k], bodies.q3[k]};
+        const double mom[3] = {bodies.i1[k], bodies.i2[k], bodies.i3[k]};
+        std::vector<std::array<double, 4>> off;
+        for (Index m = bodies.member_offset[k]; m < bodies.member_offset[k + 1]; ++m)
+          off.push_back({bodies.bx[m], bodies.by[m], bodies.bz[m], bed.radius[bodies.member[m]]});
+        dem.bodies.add(dem.particles, id, bodies.species[k], pos, qu, 1.0 / bodies.inv_mass[k], mom,
+                       off);
+      }
+  dem.finalize();
+  dem.advance(200);  // let the copied bed re-seat its history
+  constexpr long kBatch = 50;
+  while (state.KeepRunningBatch(kBatch)) dem.advance(kBatch);
+  const double n = static_cast<double>(dem.particles.size());
+  const double nb = static_cast<double>(dem.bodies.size());
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * n));
+  state.counters["bodies"] = nb;
+  state.counters["sub_spheres"] = n;
+  state.counters["bodies_steps_per_s"] =
+      benchmark::Counter(nb * state.iterations(), benchmark::Counter::kIsRate);
+  state.counters["sub_sphere_steps_per_s"] =
+      benchmark::Counter(n * state.iterations(), benchmark::Counter::kIsRate);
+  state.counters["threads"] = omp_get_max_threads();
+}
+BENCHMARK(BM_DemStepClumpBed)->Arg(2)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 
 void BM_IndependentBeds(benchmark::State& state)
 {

@@ -59,7 +59,7 @@ Start insert_or_restart(const Case& c, const RunOptions& opt, DemSystem& dem)
   Start st;
   if (!opt.restart.empty()) {
     try {
-      io::read_checkpoint(opt.restart, st.t0, st.s0, dem.particles, &st.meta);
+      io::read_checkpoint(opt.restart, st.t0, st.s0, dem.particles, &st.meta, &dem.bodies);
     } catch (const std::runtime_error& e) {
       // A bad restart file is bad input (exit code 2), like a bad case file.
       throw CaseError(opt.restart, "--restart", e.what());
@@ -81,7 +81,7 @@ Start insert_or_restart(const Case& c, const RunOptions& opt, DemSystem& dem)
       throw CaseError(c.file, "time.end", msg);
     }
   } else {
-    insert_particles(c, dem.box, dem.particles);
+    insert_particles(c, dem.box, dem.particles, &dem.bodies);
     st.meta.run_id = new_run_id();
   }
   st.meta.identity = restart_identity(c);
@@ -148,13 +148,15 @@ io::CheckpointMeta checkpoint_state(DemSystem& dem, const Start& st, const io::R
 }
 
 // The void fraction over height (result.h5 /profiles) and in the cake's cells; a dry run's cells
-// are those of the grid the case would give the fluid (domain.cell_size, else about 3 d_max).
-CakeVoid packing_cake(const Case& c, const DemSystem& dem, const FluidSolver* fluid)
+// are those of the grid the case would give the fluid (domain.cell_size, else about 3 d_max). The
+// solid of a clump is the union of its sub-spheres (BodyOverlaps).
+CakeVoid packing_cake(const Case& c, const DemSystem& dem, const FluidSolver* fluid,
+                      const BodyOverlaps& overlaps)
 {
   double dmax = 0.0;
   for (const auto& s : c.species) dmax = std::max(dmax, s.diameter);
   return cake_void(dem.particles, dem.box, dmax, fluid,
-                   c.domain.cell_size > 0 ? c.domain.cell_size : 3.0 * dmax);
+                   c.domain.cell_size > 0 ? c.domain.cell_size : 3.0 * dmax, &overlaps);
 }
 
 // The bed's measures (sec. 4.3.1.2: void fraction from the top-particle height; bulk slab;
@@ -162,7 +164,7 @@ CakeVoid packing_cake(const Case& c, const DemSystem& dem, const FluidSolver* fl
 ExperimentResult packing_summary(Simulation& sim, const std::vector<int>& coord,
                                  const std::vector<double>& ovl, const RunOptions& opt,
                                  const Start& st, bool settled, const StepStats& last_e,
-                                 const Maxima& mx, const CakeVoid& cv)
+                                 const Maxima& mx, const CakeVoid& cv, const BodyOverlaps& overlaps)
 {
   const Case& c = sim.c;
   const DemSystem& dem = sim.dem;
@@ -171,7 +173,7 @@ ExperimentResult packing_summary(Simulation& sim, const std::vector<int>& coord,
   const FluidSolver* fluid = sim.fluid.get();
   double dmax = 0.0;
   for (const auto& s : c.species) dmax = std::max(dmax, s.diameter);
-  const BedMetrics m = bed_metrics(p, dem.box, coord, ovl, 3.0 * dmax);
+  const BedMetrics m = bed_metrics(p, dem.box, coord, ovl, 3.0 * dmax, &overlaps);
 
   ExperimentResult r;
   r.n_particles = n;
@@ -200,6 +202,9 @@ ExperimentResult packing_summary(Simulation& sim, const std::vector<int>& coord,
       .set("max_overlap_ratio", m.max_overlap_ratio)
       .set("neighbor_builds", dem.neighbor_builds())
       .set("max_particle_speed", mx.particle);
+  if (dem.bodies.size() > 0)  // n_particles counts the sub-spheres, the contact elements
+    r.summary.set("n_bodies", static_cast<long>(dem.bodies.size()))
+        .set("n_lone_spheres", static_cast<long>(n - dem.bodies.member_offset.back()));
   cake_void_keys(r.summary, cv);
   if (fluid) {
     r.summary.set("max_fluid_speed", mx.fluid)
@@ -209,6 +214,18 @@ ExperimentResult packing_summary(Simulation& sim, const std::vector<int>& coord,
         .set("drag_model", std::string(name_of(c.drag.model)));
   }
   return r;
+}
+
+// The mass of the lone spheres and the bodies (a sub-sphere carries its body's mass for the contact
+// law, Eq. 2.44, so it is not summed).
+double solid_mass(const DemSystem& dem)
+{
+  double m = 0.0;
+  const ParticleSoA& p = dem.particles;
+  for (Index i = 0; i < p.size(); ++i)
+    if (p.body[i] < 0) m += p.mass[i];
+  for (double im : dem.bodies.inv_mass) m += 1.0 / im;
+  return m;
 }
 
 }  // namespace
@@ -233,8 +250,7 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
   dem.finalize(/*forces_known=*/!opt.restart.empty());
 
   const Index n = p.size();
-  double mass_sum = 0.0;
-  for (Index i = 0; i < n; ++i) mass_sum += p.mass[i];
+  const double mass_sum = solid_mass(dem);
   // Settled when the kinetic energy is below that of all particles moving at settle_velocity. By
   // default the translational energy: the model has no twisting resistance (Eq. 2.51 acts on the
   // rolling part), so a lone sphere on the wall may keep spinning about the normal forever without
@@ -256,7 +272,7 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
   std::vector<int> coord;
   std::vector<double> ovl;
   dem.contact_stats(coord, ovl);
-  out.snapshot(dem.time(), dem.steps_done(), p, &coord);
+  out.snapshot(dem.time(), dem.steps_done(), p, &coord, &dem.bodies);
 
   const Cadence every(c);
   // Mid-run checkpoints go to DIR/checkpoint.partial.h5 (each write atomic); DIR/checkpoint.h5
@@ -309,11 +325,11 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
     }
     if (k % every.snapshot == 0) {
       dem.contact_stats(coord, ovl);
-      out.snapshot(dem.time(), k, p, &coord);
+      out.snapshot(dem.time(), k, p, &coord, &dem.bodies);
     }
     if (k % every.checkpoint == 0) {
       const io::CheckpointMeta m = checkpoint_state(dem, st, out, mx);
-      io::write_checkpoint(partial, dem.time(), k, p, &m);
+      io::write_checkpoint(partial, dem.time(), k, p, &m, &dem.bodies);
     }
     bar.update(dem.time(), info);
     return false;
@@ -322,17 +338,18 @@ ExperimentResult run_packing(const Case& c, const RunOptions& opt)
   bar.finish(settled ? "settled" : "NOT settled by time.end");
 
   dem.contact_stats(coord, ovl);
-  out.snapshot(dem.time(), dem.steps_done(), p, &coord);
+  out.snapshot(dem.time(), dem.steps_done(), p, &coord, &dem.bodies);
   if (fluid) write_fluid_output(opt.out_dir, dem.time(), *fluid, opt.files);
   const io::CheckpointMeta m = checkpoint_state(dem, st, out, mx);
-  const CakeVoid cv = packing_cake(c, dem, fluid);
+  const BodyOverlaps overlaps = body_overlaps(p, dem.bodies);
+  const CakeVoid cv = packing_cake(c, dem, fluid, overlaps);
   write_void_profiles(out, cv);
   out.close(opt.files);
-  write_final_checkpoint(opt, dem.time(), dem.steps_done(), p, m);
+  write_final_checkpoint(opt, dem.time(), dem.steps_done(), p, m, &dem.bodies);
   // Without a result set (a stage, a test) the mid-run checkpoint is superseded now.
   if (!opt.files) std::filesystem::remove(partial);
 
-  return packing_summary(sim, coord, ovl, opt, st, settled, last_e, mx, cv);
+  return packing_summary(sim, coord, ovl, opt, st, settled, last_e, mx, cv, overlaps);
 }
 
 }  // namespace cakeflow

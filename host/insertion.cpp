@@ -135,7 +135,10 @@ void insert_particles(const Case& c, const Box& box, ParticleSoA& p, BodySoA* bo
     for (int d = 0; d < 3; ++d) {
       const double a = c.insertion.region_set ? c.insertion.min[d] + box.lo[d] : box.lo[d];
       const double b = c.insertion.region_set ? c.insertion.max[d] + box.lo[d] : box.hi[d];
-      const bool shrink = c.insertion.region_set || !box.periodic[d];
+      // A clump is not kept off a periodic face that the region spans: its sub-spheres wrap
+      // across it (place_clump). Spheres keep the shrink, so that they are placed as before.
+      const bool spans = box.periodic[d] && a <= box.lo[d] && b >= box.hi[d];
+      const bool shrink = (c.insertion.region_set || !box.periodic[d]) && !(sp.clump() && spans);
       lo[d] = shrink ? a + r : a;
       hi[d] = shrink ? b - r : b;
       if (hi[d] <= lo[d])

@@ -16,7 +16,8 @@ long species_count(const Case& c, int s);
 // The Park-Miller generator (std::minstd_rand) seeded with random.seed makes it reproducible.
 // Throws CaseError when the particles do not fit.
 // A multisphere species (shape) is inserted as bodies of `bodies` (required then): centres of mass
-// uniformly random in the region shrunk by the clump's bounding radius, orientations uniformly
+// uniformly random in the region shrunk by the clump's bounding radius (not along a periodic axis
+// that the region spans: the sub-spheres wrap), orientations uniformly
 // random (Shoemake's unit quaternion from three uniforms of the same generator), no sub-sphere
 // overlapping an earlier particle; the sub-spheres are placed from their body.
 void insert_particles(const Case& c, const Box& box, ParticleSoA& p, BodySoA* bodies = nullptr);

@@ -344,6 +344,53 @@ void split3(const std::vector<double>& in, std::vector<double>& a, std::vector<d
   }
 }
 
+// The bodies of a multisphere run (BodySoA), as a group `name` of `loc`: position, velocity,
+// angular_velocity, angular_momentum, force, torque (nb x 3), orientation (nb x 4, the unit
+// quaternion q0 q1 q2 q3, body -> space), moments (nb x 3, principal), inv_mass (nb), species
+// (nb int32), member_offset (nb + 1 int64), member (particle indices in the array order of the
+// file it is written with, int64) and offsets (members x 3, body frame) [SI].
+void write_bodies(hid_t loc, const std::string& name, const BodySoA& b, const std::string& file)
+{
+  const auto nb = static_cast<hsize_t>(b.size());
+  Handle group(create_group(loc, name, file), H5Gclose);
+  const hid_t g = group.get();
+  std::vector<Index> order(static_cast<std::size_t>(nb));
+  std::iota(order.begin(), order.end(), Index(0));
+  std::vector<double> d;
+  interleave3(b.x, b.y, b.z, order, d);
+  write_dataset(g, "position", d, nb, 3, file);
+  interleave3(b.vx, b.vy, b.vz, order, d);
+  write_dataset(g, "velocity", d, nb, 3, file);
+  interleave3(b.wx, b.wy, b.wz, order, d);
+  write_dataset(g, "angular_velocity", d, nb, 3, file);
+  interleave3(b.lx, b.ly, b.lz, order, d);
+  write_dataset(g, "angular_momentum", d, nb, 3, file);
+  interleave3(b.fx, b.fy, b.fz, order, d);
+  write_dataset(g, "force", d, nb, 3, file);
+  interleave3(b.tx, b.ty, b.tz, order, d);
+  write_dataset(g, "torque", d, nb, 3, file);
+  interleave3(b.i1, b.i2, b.i3, order, d);
+  write_dataset(g, "moments", d, nb, 3, file);
+  d.resize(4 * nb);
+  for (std::size_t k = 0; k < nb; ++k) {
+    d[4 * k] = b.q0[k];
+    d[4 * k + 1] = b.q1[k];
+    d[4 * k + 2] = b.q2[k];
+    d[4 * k + 3] = b.q3[k];
+  }
+  write_dataset(g, "orientation", d, nb, 4, file);
+  write_dataset(g, "inv_mass", b.inv_mass, nb, 0, file);
+  write_dataset(g, "species", b.species, nb, 0, file);
+  write_dataset(g, "member_offset", b.member_offset, nb + 1, 0, file);
+  const auto nm = static_cast<hsize_t>(b.member.size());
+  write_dataset(g, "member", b.member, nm, 0, file);
+  std::vector<Index> morder(static_cast<std::size_t>(nm));
+  std::iota(morder.begin(), morder.end(), Index(0));
+  interleave3(b.bx, b.by, b.bz, morder, d);
+  write_dataset(g, "offsets", d, nm, 3, file);
+  check(group.close(), file, "cannot close group " + name);
+}
+
 }  // namespace
 
 // ---- write_text_atomic -------------------------------------------------------------------------
@@ -501,7 +548,7 @@ void ResultWriter::require_open(const char* what) const
 }
 
 void ResultWriter::snapshot(double time, long step, const ParticleSoA& p,
-                            const std::vector<int>* coordination)
+                            const std::vector<int>* coordination, const BodySoA* bodies)
 {
   require_open("snapshot()");
   // The state at a step is written once: a run that ends on a snapshot step would otherwise give
@@ -549,6 +596,16 @@ void ResultWriter::snapshot(double time, long step, const ParticleSoA& p,
   if (coordination) {
     gather(*coordination, order, ints);
     write_dataset(g, "coordination", ints, un, 0, file);
+  }
+  if (bodies && bodies->size() > 0) {
+    gather(p.body, order, ints);
+    write_dataset(g, "body", ints, un, 0, file);
+    // The members as rows of this snapshot (id order), not as the run's array indices.
+    BodySoA b = *bodies;
+    std::vector<Index> row(order.size());
+    for (std::size_t k = 0; k < order.size(); ++k) row[static_cast<std::size_t>(order[k])] = k;
+    for (Index& m : b.member) m = row[static_cast<std::size_t>(m)];
+    write_bodies(g, "bodies", b, file);
   }
   write_scalar_attr<double>(g, "time", time, file);
   write_scalar_attr<std::int64_t>(g, "step", static_cast<std::int64_t>(step), file);
@@ -773,7 +830,7 @@ void read_checkpoint_meta(hid_t fid, const std::string& path, CheckpointMeta& m)
 }  // namespace
 
 void write_checkpoint(const std::string& path, double time, long step, const ParticleSoA& p,
-                      const CheckpointMeta* meta)
+                      const CheckpointMeta* meta, const BodySoA* bodies)
 {
   quiet_hdf5();
   check_sizes(p, path);
@@ -827,6 +884,7 @@ void write_checkpoint(const std::string& path, double time, long step, const Par
     write_scalar_attr<int>(fid, "hist_cap", cap, path);
     write_scalar_attr<std::int64_t>(fid, "n", static_cast<std::int64_t>(n), path);
     if (meta) write_checkpoint_meta(fid, path, *meta);
+    if (bodies && bodies->size() > 0) write_bodies(fid, "bodies", *bodies, path);
     check(f.close(), path, "cannot close " + tmp);
     fsync_file(tmp);
     rename_over(tmp, path);
@@ -895,6 +953,57 @@ void write_checkpoint_meta(hid_t fid, const std::string& path, const CheckpointM
   write_dataset(g.get(), "time", s.time, rows, 0, path);
   for (std::size_t i = 0; i < s.names.size() && i < s.values.size(); ++i)
     write_dataset(g.get(), s.names[i], s.values[i], rows, 0, path);
+}
+
+// The group written by write_bodies into b, checked against the n particles of the file: every
+// member a sub-sphere whose `body` names its body.
+void read_bodies(hid_t fid, const std::string& path, hsize_t n, BodySoA& b)
+{
+  if (H5Lexists(fid, "bodies", H5P_DEFAULT) <= 0) {
+    H5Eclear2(H5E_DEFAULT);
+    throw std::runtime_error(path + ": sub-spheres without the group bodies");
+  }
+  Handle group(check_id(H5Gopen2(fid, "bodies", H5P_DEFAULT), path, "cannot open bodies"),
+               H5Gclose);
+  const hid_t g = group.get();
+  const std::vector<double> im = read_1d(g, "inv_mass", path);
+  const auto nb = static_cast<hsize_t>(im.size());
+  b.inv_mass = im;
+  std::vector<double> d;
+  read_dataset(g, "position", nb, 3, d, path);
+  split3(d, b.x, b.y, b.z);
+  read_dataset(g, "velocity", nb, 3, d, path);
+  split3(d, b.vx, b.vy, b.vz);
+  read_dataset(g, "angular_velocity", nb, 3, d, path);
+  split3(d, b.wx, b.wy, b.wz);
+  read_dataset(g, "angular_momentum", nb, 3, d, path);
+  split3(d, b.lx, b.ly, b.lz);
+  read_dataset(g, "force", nb, 3, d, path);
+  split3(d, b.fx, b.fy, b.fz);
+  read_dataset(g, "torque", nb, 3, d, path);
+  split3(d, b.tx, b.ty, b.tz);
+  read_dataset(g, "moments", nb, 3, d, path);
+  split3(d, b.i1, b.i2, b.i3);
+  read_dataset(g, "orientation", nb, 4, d, path);
+  for (auto* v : {&b.q0, &b.q1, &b.q2, &b.q3}) v->resize(nb);
+  for (std::size_t k = 0; k < nb; ++k) {
+    b.q0[k] = d[4 * k];
+    b.q1[k] = d[4 * k + 1];
+    b.q2[k] = d[4 * k + 2];
+    b.q3[k] = d[4 * k + 3];
+  }
+  read_dataset(g, "species", nb, 0, b.species, path);
+  read_dataset(g, "member_offset", nb + 1, 0, b.member_offset, path);
+  const auto nm = static_cast<hsize_t>(b.member_offset.back());
+  bool ok = b.member_offset.front() == 0;
+  for (hsize_t k = 0; k < nb; ++k) ok = ok && b.member_offset[k] < b.member_offset[k + 1];
+  if (!ok) throw std::runtime_error(path + ": bodies/member_offset is not increasing from 0");
+  read_dataset(g, "member", nm, 0, b.member, path);
+  read_dataset(g, "offsets", nm, 3, d, path);
+  split3(d, b.bx, b.by, b.bz);
+  for (hsize_t k = 0; k < nm; ++k)
+    if (b.member[k] < 0 || static_cast<hsize_t>(b.member[k]) >= n)
+      throw std::runtime_error(path + ": bodies/member names no particle of the file");
 }
 
 void read_checkpoint_meta(hid_t fid, const std::string& path, CheckpointMeta& m)
@@ -1011,7 +1120,7 @@ std::size_t ResultWriter::copy_snapshots(const std::string& src, double before,
 }
 
 void read_checkpoint(const std::string& path, double& time, long& step, ParticleSoA& p,
-                     CheckpointMeta* meta)
+                     CheckpointMeta* meta, BodySoA* bodies)
 {
   Handle f = open_for_reading(path, "checkpoint", " (corrupt or truncated checkpoint)");
   const hid_t fid = f.get();
@@ -1055,6 +1164,13 @@ void read_checkpoint(const std::string& path, double& time, long& step, Particle
   read_dataset(fid, "hist_sz", n, ucap, q.hist_sz[0], path);
   CheckpointMeta m;
   if (meta) read_checkpoint_meta(fid, path, m);
+  BodySoA b;
+  const bool has_bodies = std::any_of(q.body.begin(), q.body.end(), [](int k) { return k >= 0; });
+  if (has_bodies && !bodies)
+    throw std::runtime_error(path +
+                             ": the checkpoint holds multisphere bodies, which this run "
+                             "does not take");
+  if (has_bodies) read_bodies(fid, path, n, b);
   check(f.close(), path, "cannot close checkpoint");
 
   // The other buffer is written by the next force pass before it is read; empty slots as add().
@@ -1066,6 +1182,7 @@ void read_checkpoint(const std::string& path, double& time, long& step, Particle
   q.hist_cur = 0;
 
   p = std::move(q);
+  if (bodies) *bodies = std::move(b);
   time = t;
   step = static_cast<long>(s);
   if (meta) *meta = std::move(m);

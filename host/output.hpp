@@ -70,8 +70,11 @@ class ResultWriter {
   // Rows are in order of increasing id, so snapshots are comparable across the run.
   // Written and flushed immediately; only a few numbers per snapshot stay in memory (for the XDMF).
   // A second call for the step of the last snapshot does nothing (one frame per step and time).
+  // With multisphere `bodies` also: body (n int32, the body of each row, -1 for a lone sphere) and
+  // the group bodies (write_bodies in host/output.cpp: centre of mass, velocities, orientation
+  // quaternion, angular momentum, species, members as rows of this snapshot, body-frame offsets).
   void snapshot(double time, long step, const ParticleSoA& p,
-                const std::vector<int>* coordination = nullptr);
+                const std::vector<int>* coordination = nullptr, const BodySoA* bodies = nullptr);
   // One row of scalar time series; the names must be the same (same order) every call, the first
   // call fixes them. Names must be non-empty, unique, contain no '/' and not be "time".
   void series_row(double time, const std::vector<std::pair<std::string, double>>& values);
@@ -145,15 +148,18 @@ struct CheckpointMeta {
   std::vector<std::pair<std::string, double>> state;
   ResultWriter::Series series;
 };
+// With multisphere `bodies`: their whole state in the group /bodies (members as array indices).
 void write_checkpoint(const std::string& path, double time, long step, const ParticleSoA& p,
-                      const CheckpointMeta* meta = nullptr);
+                      const CheckpointMeta* meta = nullptr, const BodySoA* bodies = nullptr);
 // Reads it back into p: every per-particle vector, hist_cur = 0, history buffer 0 from the file,
 // buffer 1 sized the same and empty (counts and displacements 0, partner ids -1 as in add()).
 // Throws std::runtime_error("<path>: <why>") on a missing/corrupt file or a hist_cap mismatch with
 // p.hist_cap(); p is left unchanged then.
 // With `meta`: fills it from the file (empty strings and no series for a checkpoint without them).
+// With `bodies`: the checkpoint's bodies (none for a sphere checkpoint); a checkpoint with
+// sub-spheres read without `bodies`, or without a consistent /bodies group, throws.
 void read_checkpoint(const std::string& path, double& time, long& step, ParticleSoA& p,
-                     CheckpointMeta* meta = nullptr);
+                     CheckpointMeta* meta = nullptr, BodySoA* bodies = nullptr);
 
 // A string attribute of the root group of an HDF5 file (e.g. result.h5's "run_id"); empty if the
 // file has none. Throws std::runtime_error if the file cannot be opened.

@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "clump_properties.hpp"
+
 namespace cakeflow {
 
 double sphere_slab_volume(double z, double r, double a, double b)
@@ -16,8 +18,153 @@ double sphere_slab_volume(double z, double r, double a, double b)
   return F(hi) - F(lo);
 }
 
+namespace {
+
+// Area of the intersection of two discs of radii r1, r2 whose centres are h apart.
+double disc_intersection(double r1, double r2, double h)
+{
+  if (!(r1 > 0.0) || !(r2 > 0.0) || h >= r1 + r2) return 0.0;
+  if (h <= std::abs(r1 - r2)) {
+    const double r = std::min(r1, r2);
+    return M_PI * r * r;
+  }
+  const double a1 = std::acos(std::clamp((h * h + r1 * r1 - r2 * r2) / (2 * h * r1), -1.0, 1.0));
+  const double a2 = std::acos(std::clamp((h * h + r2 * r2 - r1 * r1) / (2 * h * r2), -1.0, 1.0));
+  const double k = (-h + r1 + r2) * (h + r1 - r2) * (h - r1 + r2) * (h + r1 + r2);
+  return r1 * r1 * a1 + r2 * r2 * a2 - 0.5 * std::sqrt(std::max(k, 0.0));
+}
+
+// Separation along axis d, the minimum image across a periodic face.
+double min_image(double dx, const Box& box, int d)
+{
+  if (box.periodic[d] && box.len[d] > 0) dx -= box.len[d] * std::nearbyint(dx / box.len[d]);
+  return dx;
+}
+
+}  // namespace
+
+double lens_volume(double r1, double r2, double d)
+{
+  if (d >= r1 + r2) return 0.0;
+  if (d <= std::abs(r1 - r2)) {
+    const double r = std::min(r1, r2);
+    return 4.0 / 3.0 * M_PI * r * r * r;
+  }
+  const double t = r1 + r2 - d;
+  return M_PI * t * t *
+         (d * d + 2 * d * r2 - 3 * r2 * r2 + 2 * d * r1 + 6 * r1 * r2 - 3 * r1 * r1) / (12 * d);
+}
+
+double lens_slab_volume(double z1, double r1, double dx, double dy, double dz, double r2, double a,
+                        double b)
+{
+  const double z2 = z1 + dz;
+  const double lo = std::max(z1 - r1, z2 - r2), hi = std::min(z1 + r1, z2 + r2);
+  if (hi <= lo || b <= lo || a >= hi || b <= a) return 0.0;
+  if (a <= lo && b >= hi) return lens_volume(r1, r2, std::sqrt(dx * dx + dy * dy + dz * dz));
+  const double h = std::sqrt(dx * dx + dy * dy);
+  const double u0 = std::max(a, lo), u1 = std::min(b, hi);
+  // 4-point Gauss-Legendre on each of 64 panels.
+  static const double xg[4] = {-0.8611363115940526, -0.3399810435848563, 0.3399810435848563,
+                               0.8611363115940526};
+  static const double wg[4] = {0.3478548451374538, 0.6521451548625461, 0.6521451548625461,
+                               0.3478548451374538};
+  const int panels = 64;
+  const double w = (u1 - u0) / panels;
+  double sum = 0.0;
+  for (int k = 0; k < panels; ++k) {
+    const double c = u0 + (k + 0.5) * w;
+    for (int q = 0; q < 4; ++q) {
+      const double z = c + 0.5 * w * xg[q];
+      const double s1 = r1 * r1 - (z - z1) * (z - z1), s2 = r2 * r2 - (z - z2) * (z - z2);
+      if (s1 > 0 && s2 > 0) sum += wg[q] * disc_intersection(std::sqrt(s1), std::sqrt(s2), h);
+    }
+  }
+  return 0.5 * w * sum;
+}
+
+BodyOverlaps body_overlaps(const ParticleSoA& p, const BodySoA& bodies)
+{
+  BodyOverlaps o;
+  if (bodies.size() == 0) return o;
+  std::vector<double> union_volume;  // by species, for the bodies with a triple overlap
+  for (Index b = 0; b < bodies.size(); ++b) {
+    const Index m0 = bodies.member_offset[b], m1 = bodies.member_offset[b + 1];
+    auto touch = [&](Index u, Index v) {
+      const double dx = bodies.bx[v] - bodies.bx[u], dy = bodies.by[v] - bodies.by[u],
+                   dz = bodies.bz[v] - bodies.bz[u];
+      const double rr = p.radius[bodies.member[u]] + p.radius[bodies.member[v]];
+      return dx * dx + dy * dy + dz * dz < rr * rr;
+    };
+    bool triple = false;
+    for (Index u = m0; u < m1 && !triple; ++u)
+      for (Index v = u + 1; v < m1 && !triple; ++v)
+        for (Index w = v + 1; w < m1 && !triple; ++w)
+          triple = touch(u, v) && touch(v, w) && touch(u, w);
+    if (!triple) {
+      for (Index u = m0; u < m1; ++u)
+        for (Index v = u + 1; v < m1; ++v)
+          if (touch(u, v)) o.lenses.push_back({bodies.member[u], bodies.member[v]});
+      continue;
+    }
+    const int sp = bodies.species[b];
+    if (static_cast<int>(union_volume.size()) <= sp) union_volume.resize(sp + 1, 0.0);
+    double vs = 0.0;
+    std::vector<SubSphere> sub;
+    for (Index u = m0; u < m1; ++u) {
+      const double r = p.radius[bodies.member[u]];
+      vs += 4.0 / 3.0 * M_PI * r * r * r;
+      sub.push_back({bodies.bx[u], bodies.by[u], bodies.bz[u], r});
+    }
+    if (union_volume[sp] == 0.0) union_volume[sp] = clump_properties(sub, 1.0).volume;
+    if (o.weight.empty()) o.weight.assign(static_cast<std::size_t>(p.size()), 1.0);
+    for (Index u = m0; u < m1; ++u) o.weight[bodies.member[u]] = union_volume[sp] / vs;
+  }
+  return o;
+}
+
+namespace {
+
+// Of the lens of pair k of o: sphere 1's height and radius, the other's relative centre, radius.
+struct Lens {
+  double z1, r1, dx, dy, dz, r2;
+};
+Lens lens_of(const ParticleSoA& p, const Box& box, const std::array<Index, 2>& pr)
+{
+  const Index i = pr[0], j = pr[1];
+  return {p.z[i],
+          p.radius[i],
+          min_image(p.x[j] - p.x[i], box, 0),
+          min_image(p.y[j] - p.y[i], box, 1),
+          min_image(p.z[j] - p.z[i], box, 2),
+          p.radius[j]};
+}
+
+double weight_of(const BodyOverlaps* o, Index i)
+{
+  return (o && !o->weight.empty()) ? o->weight[static_cast<std::size_t>(i)] : 1.0;
+}
+
+// The solid between z = a and z = b: the spheres' slab volumes (weighted) less the lenses'.
+double solid_slab_volume(const ParticleSoA& p, const Box& box, const BodyOverlaps* o, double a,
+                         double b)
+{
+  double v = 0.0;
+  for (Index i = 0; i < p.size(); ++i)
+    v += weight_of(o, i) * sphere_slab_volume(p.z[i], p.radius[i], a, b);
+  if (o)
+    for (const auto& pr : o->lenses) {
+      const Lens l = lens_of(p, box, pr);
+      v -= lens_slab_volume(l.z1, l.r1, l.dx, l.dy, l.dz, l.r2, a, b);
+    }
+  return v;
+}
+
+}  // namespace
+
 BedMetrics bed_metrics(const ParticleSoA& p, const Box& box, const std::vector<int>& coordination,
-                       const std::vector<double>& overlap_ratio, double margin)
+                       const std::vector<double>& overlap_ratio, double margin,
+                       const BodyOverlaps* overlaps)
 {
   BedMetrics m;
   const Index n = p.size();
@@ -25,17 +172,22 @@ BedMetrics bed_metrics(const ParticleSoA& p, const Box& box, const std::vector<i
   double vol = 0.0;
   for (Index i = 0; i < n; ++i) {
     m.bed_height = std::max(m.bed_height, p.z[i] - box.lo[2]);
-    vol += 4.0 / 3.0 * M_PI * p.radius[i] * p.radius[i] * p.radius[i];
+    vol += weight_of(overlaps, i) * 4.0 / 3.0 * M_PI * p.radius[i] * p.radius[i] * p.radius[i];
   }
+  if (overlaps)
+    for (const auto& pr : overlaps->lenses) {
+      const Lens l = lens_of(p, box, pr);
+      vol -= lens_volume(l.r1, l.r2, std::sqrt(l.dx * l.dx + l.dy * l.dy + l.dz * l.dz));
+    }
   m.void_fraction_top = m.bed_height > 0 ? 1.0 - vol / (area * m.bed_height) : 1.0;
 
   m.slab_lo = box.lo[2] + margin;
   m.slab_hi = box.lo[2] + m.bed_height - margin;
   if (m.slab_hi > m.slab_lo) {
-    double vs = 0.0, cb = 0.0;
+    const double vs = solid_slab_volume(p, box, overlaps, m.slab_lo, m.slab_hi);
+    double cb = 0.0;
     long nb = 0;
     for (Index i = 0; i < n; ++i) {
-      vs += sphere_slab_volume(p.z[i], p.radius[i], m.slab_lo, m.slab_hi);
       if (p.z[i] >= m.slab_lo && p.z[i] <= m.slab_hi) {
         cb += coordination[i];
         ++nb;
@@ -106,7 +258,8 @@ int interior_gradient(const FluidSolver& fs, double lo, double hi, double& dpdz,
   return n;
 }
 
-VoidProfile particle_void_profile(const ParticleSoA& p, const Box& box, double bin, int nbins)
+VoidProfile particle_void_profile(const ParticleSoA& p, const Box& box, double bin, int nbins,
+                                  const BodyOverlaps* overlaps)
 {
   VoidProfile pr;
   pr.z_lo = box.lo[2];
@@ -117,9 +270,21 @@ VoidProfile particle_void_profile(const ParticleSoA& p, const Box& box, double b
     // Only the slabs the sphere reaches.
     const int k0 = std::max(0, static_cast<int>(std::floor((p.z[i] - r - pr.z_lo) / bin)));
     const int k1 = std::min(nbins - 1, static_cast<int>(std::floor((p.z[i] + r - pr.z_lo) / bin)));
+    const double w = weight_of(overlaps, i);
     for (int k = k0; k <= k1; ++k)
-      vs[k] += sphere_slab_volume(p.z[i], r, pr.z_lo + k * bin, pr.z_lo + (k + 1) * bin);
+      vs[k] += w * sphere_slab_volume(p.z[i], r, pr.z_lo + k * bin, pr.z_lo + (k + 1) * bin);
   }
+  if (overlaps)
+    for (const auto& lp : overlaps->lenses) {
+      const Lens l = lens_of(p, box, lp);
+      const double lo = std::max(l.z1 - l.r1, l.z1 + l.dz - l.r2);
+      const double hi = std::min(l.z1 + l.r1, l.z1 + l.dz + l.r2);
+      const int k0 = std::max(0, static_cast<int>(std::floor((lo - pr.z_lo) / bin)));
+      const int k1 = std::min(nbins - 1, static_cast<int>(std::floor((hi - pr.z_lo) / bin)));
+      for (int k = k0; k <= k1; ++k)
+        vs[k] -= lens_slab_volume(l.z1, l.r1, l.dx, l.dy, l.dz, l.r2, pr.z_lo + k * bin,
+                                  pr.z_lo + (k + 1) * bin);
+    }
   const double slab = box.len[0] * box.len[1] * bin;
   pr.eps.resize(vs.size());
   for (std::size_t k = 0; k < vs.size(); ++k) pr.eps[k] = 1.0 - vs[k] / slab;
@@ -203,7 +368,7 @@ void cake_flow_keys(JsonObject& s, const CakeFlowInput& in)
 }
 
 CakeVoid cake_void(const ParticleSoA& p, const Box& box, double dmax, const FluidSolver* fs,
-                   double dry_layer)
+                   double dry_layer, const BodyOverlaps* overlaps)
 {
   CakeVoid v;
   double rmax = 0.0;
@@ -214,13 +379,13 @@ CakeVoid cake_void(const ParticleSoA& p, const Box& box, double dmax, const Flui
   const double bin = 0.25 * dmax;
   // Up to the top of the highest sphere, and one empty bin above it.
   const int nbins = bin > 0 ? static_cast<int>(std::ceil((v.bed_height + rmax) / bin)) + 1 : 0;
-  v.particles = particle_void_profile(p, box, bin, nbins);
+  v.particles = particle_void_profile(p, box, bin, nbins, overlaps);
   v.cells_from_fluid = fs != nullptr;
   if (fs) {
     v.cells = cell_void_profile(*fs);
   } else {
     const int nl = std::max(1, static_cast<int>(std::lround(box.len[2] / dry_layer)));
-    v.cells = particle_void_profile(p, box, box.len[2] / nl, nl);
+    v.cells = particle_void_profile(p, box, box.len[2] / nl, nl, overlaps);
   }
   v.layers = cake_cell_void_fraction(v.cells, v.bed_height, v.eps_cells);
   return v;

@@ -1,6 +1,7 @@
 // host/packing_metrics.hpp -- measurements of a packed bed and of the flow through it (sec. 4.3.1.2, 4.3.3).
 #pragma once
 
+#include <array>
 #include <vector>
 
 #include "cakeflow/params.hpp"
@@ -25,9 +26,36 @@ struct BedMetrics {
 // Volume of a sphere (centre z, radius r) between the planes z = a and z = b.
 double sphere_slab_volume(double z, double r, double a, double b);
 
-// `margin`: thickness excluded at the bottom and below the top for the bulk slab (3 d).
+// Volume of the lens in which two spheres of radii r1, r2 with centres d apart overlap (the
+// smaller sphere when one holds the other, 0 when they do not touch).
+double lens_volume(double r1, double r2, double d);
+// The part of that lens between the planes z = a and z = b; (dx, dy, dz) the centre of sphere 2
+// relative to sphere 1, z1 sphere 1's height. The whole lens in closed form (lens_volume), a cut
+// one as the integral over z of the area of the two discs' intersection (composite 4-point
+// Gauss-Legendre, 64 panels over the cut extent: relative error below 1e-6 of the lens, checked
+// against the closed form in tests/test_packing_metrics.cpp).
+double lens_slab_volume(double z1, double r1, double dx, double dy, double dz, double r2, double a,
+                        double b);
+
+// The solid of multisphere bodies for the measures below: the sum of the sub-spheres' volumes
+// counts every lens where two sub-spheres of one body overlap twice, so those lenses are
+// subtracted (exact inclusion-exclusion when no three sub-spheres of a body overlap one another,
+// as host/clump_properties.hpp). A body with such a triple overlap gets no lenses: each of its
+// sub-sphere volumes is weighted by V_union / (sum of its sub-sphere volumes) instead (exact for
+// the whole body, proportional for a cut one).
+struct BodyOverlaps {
+  std::vector<std::array<Index, 2>> lenses;  // particle indices of the overlapping pairs
+  std::vector<double> weight;                // per particle; empty: all 1
+};
+// From the bodies' members and body-frame offsets (the measures take the current positions, with
+// the minimum image across periodic faces); empty without bodies.
+BodyOverlaps body_overlaps(const ParticleSoA& p, const BodySoA& bodies);
+
+// `margin`: thickness excluded at the bottom and below the top for the bulk slab (3 d). With
+// `overlaps` (multisphere bodies) the solid is the union of each body's sub-spheres.
 BedMetrics bed_metrics(const ParticleSoA& p, const Box& box, const std::vector<int>& coordination,
-                       const std::vector<double>& overlap_ratio, double margin);
+                       const std::vector<double>& overlap_ratio, double margin,
+                       const BodyOverlaps* overlaps = nullptr);
 
 // Modified pressure P = p - rho g.x at height z of a through-flow (sec. 4.3.1.2): layer means,
 // linear between layer centres (extrapolated above the top centre); P = 0 at the outlet face z = 0
@@ -48,7 +76,8 @@ struct VoidProfile {
 
 // Sec. 4.3.1.2's measure per slab: 1 - (sum of the exact sphere-slab volumes) / (A bin) in `nbins`
 // slabs of height `bin` from the box bottom up (A = the box's cross-section).
-VoidProfile particle_void_profile(const ParticleSoA& p, const Box& box, double bin, int nbins);
+VoidProfile particle_void_profile(const ParticleSoA& p, const Box& box, double bin, int nbins,
+                                  const BodyOverlaps* overlaps = nullptr);
 
 // The layer means of the fluid cells' void fraction as the coupling deposited it (Eqs. 2.71-2.73).
 VoidProfile cell_void_profile(const FluidSolver& fs);
@@ -108,7 +137,7 @@ struct CakeVoid {
   int layers = 0;
 };
 CakeVoid cake_void(const ParticleSoA& p, const Box& box, double dmax, const FluidSolver* fs,
-                   double dry_layer);
+                   double dry_layer, const BodyOverlaps* overlaps = nullptr);
 // /profiles/void_fraction_particles and /profiles/void_fraction_cells of result.h5.
 void write_void_profiles(io::ResultWriter& out, const CakeVoid& v);
 // void_fraction_cake_cells, cake_cell_layers, void_fraction_profile_bin into a summary.

@@ -167,15 +167,15 @@ std::string earlier_result(const std::string& checkpoint, const std::string& run
 }
 
 void write_final_checkpoint(const RunOptions& opt, double time, long step, const ParticleSoA& p,
-                            const io::CheckpointMeta& meta)
+                            const io::CheckpointMeta& meta, const BodySoA* bodies)
 {
   const std::string path = (fs::path(opt.out_dir) / "checkpoint.h5").string();
   if (!opt.files) {
-    io::write_checkpoint(path, time, step, p, &meta);
+    io::write_checkpoint(path, time, step, p, &meta, bodies);
     return;
   }
   const std::string staged = io::FileSet::staged_name(path);
-  io::write_checkpoint(staged, time, step, p, &meta);
+  io::write_checkpoint(staged, time, step, p, &meta, bodies);
   opt.files->add(staged, path);
 }
 

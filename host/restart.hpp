@@ -37,8 +37,8 @@ std::string earlier_result(const std::string& checkpoint, const std::string& run
                            const std::string& out_dir);
 
 // The final checkpoint of a run, DIR/checkpoint.h5: staged in opt.files (visible with the rest of
-// the result set) or, without one, written in place atomically.
+// the result set) or, without one, written in place atomically; with multisphere `bodies` too.
 void write_final_checkpoint(const RunOptions& opt, double time, long step, const ParticleSoA& p,
-                            const io::CheckpointMeta& meta);
+                            const io::CheckpointMeta& meta, const BodySoA* bodies = nullptr);
 
 }  // namespace cakeflow

@@ -49,6 +49,7 @@ cakeflow_test(test_incline unit test_incline.cpp)
 cakeflow_test(test_adhesion unit test_adhesion.cpp)
 cakeflow_test(test_momentum unit test_momentum.cpp)
 cakeflow_test(test_clump unit test_clump.cpp)
+cakeflow_test(test_clump_packing unit test_clump_packing.cpp)
 cakeflow_test(test_rigid_body unit test_rigid_body.cpp)
 cakeflow_test(test_determinism unit test_determinism.cpp)
 cakeflow_test(test_loop_split unit test_loop_split.cpp)
@@ -253,3 +254,17 @@ set_tests_properties(validation.paraview_readers PROPERTIES LABELS validation TI
 # Validation: a pour killed with SIGKILL at 24 seeded random moments, each then resumed (about a
 # minute on one core; validate_killed_runs.cpp).
 cakeflow_test(validate_killed_runs validation validate_killed_runs.cpp)
+
+# Issue 23: Table 4.14's dry void fractions of clumps C, D, E (cases/studies/clump_packing/; the
+# driver states the bounds and their reasons). The small version: C and E, 600 particles each in a
+# 6 d_pv x 6 d_pv column, one thread (about 20 s); the seed-sized beds (43,980 each) are long.
+add_test(NAME validation.clump_packing_small
+         COMMAND ${CAKEFLOW_PYTHON3} ${CMAKE_SOURCE_DIR}/cases/studies/clump_packing/study.py
+                 $<TARGET_FILE:cakeflow> ${CMAKE_CURRENT_BINARY_DIR}/out/clump_packing_small
+                 --quick --check --threads 1)
+set_tests_properties(validation.clump_packing_small PROPERTIES LABELS validation TIMEOUT 300)
+add_test(NAME long.clump_packing_table_4_14
+         COMMAND ${CAKEFLOW_PYTHON3} ${CMAKE_SOURCE_DIR}/cases/studies/clump_packing/study.py
+                 $<TARGET_FILE:cakeflow> ${CMAKE_CURRENT_BINARY_DIR}/out/clump_packing
+                 --check --jobs 2 --threads 1)
+set_tests_properties(long.clump_packing_table_4_14 PROPERTIES LABELS long TIMEOUT 172800)

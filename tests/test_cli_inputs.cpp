@@ -148,9 +148,10 @@ TEST(CliInputs, NonConvergingSolveLeavesTheHistoryInEveryExperiment)
   EXPECT_FALSE(std::filesystem::exists(dir + "/summary.json"));
 }
 
-// Multisphere species (issue 23): bad shapes and the sphere drag options exit 2 with one line
-// naming the key; a good clump case is refused by `run` (no experiment inserts clumps yet), before
-// anything is written.
+// Multisphere species (issue 23): bad shapes (a zero or negative radius in either form, a
+// disconnected sub-sphere) and the sphere drag options (Beetstra and the others) exit 2 with one
+// line naming the key; a good clump case is refused by the experiments that do not run clumps
+// (all but the dry packing), before anything is written.
 TEST(CliInputs, BadMultisphereShapesAreRefusedNamingTheKey)
 {
   const std::string file = out("cli_clump.toml");
@@ -161,12 +162,18 @@ TEST(CliInputs, BadMultisphereShapesAreRefusedNamingTheKey)
   } bad[] = {
       {"species.pair.shape={spheres=[[0,0,0,1e-4],[5e-5,0,0,0]]}",
        "species.pair.shape.spheres: sub-sphere 2: the radius must be positive"},
+      {"species.pair.shape={spheres=[[0,0,0,1e-4],[5e-5,0,0,-1e-4]]}",
+       "species.pair.shape.spheres: sub-sphere 2: the radius must be positive (got -0.0001)"},
+      {"species.pair.shape={sub_diameter=0,center_distance=0}",
+       "species.pair.shape.sub_diameter: must be a positive number (got 0)"},
       {"species.pair.shape={spheres=[[0,0,0,1e-4],[1.5e-4,0,0,1e-4],[3e-3,0,0,1e-4]]}",
        "species.pair.shape.spheres: sub-sphere 3 is disconnected"},
+      {"fluid.enabled=true --set experiment.kind=\"settling\" --set drag.column_diameter=0.01",
+       "--set drag.column_diameter: is an option of the sphere drag laws"},
       {"fluid.enabled=true --set experiment.kind=\"settling\" --set drag.model=\"beetstra\"",
        "--set drag.model: is an option of the sphere drag laws"},
-      {"experiment.kind=\"packing\"",
-       "species.pair.shape: multisphere species are not run by experiment kind packing"},
+      {"experiment.kind=\"collision\"",
+       "species.pair.shape: multisphere species are not run by experiment kind collision"},
   };
   for (const auto& b : bad) {
     const std::string dir = out("cli_clump_out");
