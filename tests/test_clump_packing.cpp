@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "cakeflow/parallel.hpp"
 #include "clump_properties.hpp"
 #include "output.hpp"
 #include "packing_metrics.hpp"
@@ -148,6 +149,8 @@ TEST(ClumpPacking, ALensAcrossAPeriodicFaceIsCountedOnce)
 // checked 1 against 2 threads in tests/test_clump.cpp).
 TEST(ClumpPacking, AMixedClumpPourRestartsBitForBit)
 {
+  // DemSystem::place_bodies: multisphere bodies run on the host only in this version
+  if (cakeflow::device::present()) GTEST_SKIP() << "multisphere bodies are not on the device yet";
   const std::string file = out("clump_pour.toml");
   std::filesystem::create_directories(CAKEFLOW_TEST_OUT);
   std::ofstream(file) << R"([experiment]
