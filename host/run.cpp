@@ -10,6 +10,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "cakeflow/parallel.hpp"
 #include "guards.hpp"
 #include "materials.hpp"
 #include "output.hpp"
@@ -61,7 +62,13 @@ constexpr ExperimentEntry kExperiments[] = {
 // before anything is written.
 void check_clump_support(const Case& c)
 {
-  if (c.kind == ExperimentKind::Packing && !c.fluid.enabled) return;
+  const bool runs_clumps = c.kind == ExperimentKind::Packing && !c.fluid.enabled;
+  for (const auto& sp : c.species)
+    if (sp.clump() && runs_clumps && device::present())  // DemSystem::place_bodies
+      throw CaseError(c.file, "species." + sp.name + ".shape",
+                      "multisphere bodies run on the host only in this version; run without "
+                      "CAKEFLOW_DEVICE=gpu");
+  if (runs_clumps) return;
   for (const auto& sp : c.species)
     if (sp.clump())
       throw CaseError(c.file, "species." + sp.name + ".shape",
