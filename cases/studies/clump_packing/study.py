@@ -15,13 +15,15 @@ volume over the box up to the top particle centre), each the union volume of the
 The full beds (the cases as shipped, 1.5858 g each: 43,980 particles of d_pv 302 um, 20 d_pv x
 20 d_pv, a bed of about 98 d_pv) are the `long` test: --check asserts |void_fraction_bulk -
 eps_d| <= 0.01 (the issue's bound). The top measure is printed, not bounded: in a finite bed it
-stands above the bulk by about 0.22 d / H (docs/validation.md, seed-sized cakes), 0.002 here.
+stands above the bulk by about 0.25-0.35 d_pv / H (docs/validation.md, "Clump beds"), about 0.003
+here.
 
---quick: the small `validation` version, 600 bodies (or spheres) in a 6 d_pv x 6 d_pv column
-(a bed of about 16 d_pv) of C and E (the two ends of the sphericity range), at time.dt = 1e-6 s (within the Rayleigh
-limit, 0.4 x 3.0e-6 s for the 120 um sub-spheres; half the steps of the seed's 5e-7 s). Its
-bound, from the measured small beds (docs/validation.md, "Clump beds"): the bulk within 0.03 of
-eps_d for each, and E's bulk above C's by at least 0.02 (the seed's difference is 0.052).
+--quick: the small `validation` version, 600 bodies (or spheres) in a 6 d_pv x 6 d_pv column (a
+bed of about 16 d_pv) of C and E (the two ends of the sphericity range), at time.dt = 1e-6 s
+(below 0.4 x the Rayleigh time of the 120 um sub-spheres, 1.3e-6 s; half the steps of the seed's
+5e-7 s). Its bound, from the measured small beds (docs/validation.md, "Clump beds": three seeds
+lie up to 0.013 off): the bulk within 0.03 of eps_d for each, and E's bulk above C's by at least
+0.02 (measured 0.042-0.053; the seed's difference is 0.052).
 """
 import argparse
 import csv
