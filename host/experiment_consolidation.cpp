@@ -129,31 +129,6 @@ FrozenFlow flow_through_frozen_bed(Simulation& sim, double bed_height)
   return r;
 }
 
-// The explicit step damps a spin stably only while rate * dt < 2 (kernels::spin_damping_rate):
-// the tangential dashpots stiffen with the overlap (gamma_t ~ delta^(1/4)), and a bed loaded by
-// the flow far beyond its weight (Re 25: 170 x) can cross that limit at a time.dt that the
-// impact-based check (Eqs. 2.68-2.70) allows. Beyond it the spins ring at about R w ~ 2 cm/s,
-// the contacts slip and the bed compacts as if shaken (docs/validation.md, consolidation study);
-// the run stops here instead, naming the particle.
-void check_spin_damping(DemSystem& dem, std::vector<double>& rate, const Case& c, bool force)
-{
-  if (force) return;
-  dem.spin_damping_rate(rate);
-  const ParticleSoA& p = dem.particles;
-  Index worst = 0;
-  for (Index i = 1; i < p.size(); ++i)
-    if (rate[i] > rate[worst]) worst = i;
-  if (rate.empty() || rate[worst] * c.time.dt < 2.0) return;
-  char m[400];
-  std::snprintf(m, sizeof m,
-                "particle %lld: its contacts' tangential dashpots (Eq. 2.49) damp its spin at "
-                "%.3g 1/s, above the explicit limit 2 / time.dt = %.3g 1/s; the spins ring and "
-                "the bed compacts numerically. Reduce time.dt below %.3g s (or pass --force)",
-                static_cast<long long>(p.id[worst]), rate[worst], 2.0 / c.time.dt,
-                2.0 / rate[worst]);
-  throw NumericalError(blowup_prefix(dem.steps_done(), dem.time()) + m);
-}
-
 // Stage 3: the particles released; runs until the bed is at rest and dp/H steady (see the top).
 LiveBed release_bed(Simulation& sim, io::ResultWriter& out, std::vector<int>& coord,
                     std::vector<double>& ovl, double mass, double dpdz_before)
@@ -181,7 +156,6 @@ LiveBed release_bed(Simulation& sim, io::ResultWriter& out, std::vector<int>& co
   Progress bar("consolidation: live bed", c.time.end, !sim.opt.quiet);
   LiveBed r;
   r.dpdz = dpdz_before;
-  std::vector<double> rate;
   double dpdz_check = dpdz_before;
   char info[128] = "";
   Observer obs;
@@ -215,7 +189,6 @@ LiveBed release_bed(Simulation& sim, io::ResultWriter& out, std::vector<int>& co
         if (dem.history_overflowed())
           throw CaseError(c.file, "particles.contact_capacity",
                           "a particle has more contacts than history slots; increase it");
-        check_spin_damping(dem, rate, c, sim.opt.force);
         const bool dp_steady =
             std::fabs(r.dpdz - dpdz_check) <= c.experiment.steady_tolerance * std::fabs(r.dpdz);
         dpdz_check = r.dpdz;

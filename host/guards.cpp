@@ -185,6 +185,30 @@ void check_overlap(const Overlap& o, GuardRecord& rec, long step, double t)
   }
 }
 
+void check_spin_damping(const std::vector<double>& rate, const ParticleSoA& p, double dt,
+                        GuardRecord& rec, bool force, long step, double t)
+{
+  if (rate.empty()) return;
+  std::size_t worst = 0;
+  for (std::size_t i = 1; i < rate.size(); ++i)
+    if (rate[i] > rate[worst]) worst = i;
+  const double r = rate[worst];
+  if (r * dt > rec.peak_spin_damping_dt) {
+    rec.peak_spin_damping_dt = r * dt;
+    rec.peak_spin_damping_time = t;
+    rec.peak_spin_damping_id = p.id[worst];
+  }
+  if (force || r * dt < kSpinDampingStop) return;
+  char m[480];
+  std::snprintf(m, sizeof m,
+                "particle %lld: its contacts' tangential dashpots (Eq. 2.49) damp its spin at "
+                "%.3g 1/s, above the explicit limit %g / time.dt = %.3g 1/s; the spins ring and "
+                "the bed compacts numerically. Reduce time.dt below %.3g s (or pass --force)",
+                static_cast<long long>(p.id[worst]), r, kSpinDampingStop, kSpinDampingStop / dt,
+                kSpinDampingStop / r);
+  stop(step, t, m, "");
+}
+
 void check_fluid(const FluidSolver& f, double dt_f, long step, double t)
 {
   // Device path: per-block flags first; the fields come down only to name a bad cell.

@@ -4,12 +4,14 @@
 // Hertz law (Eq. 2.39) is a warning, given once per run on stderr and recorded in summary.json.
 //
 // Simulation::run calls check_particles and check_overlap at the end of every batch (every series
-// row, check, snapshot and checkpoint of an experiment is one), Simulation::fluid_step calls
-// check_fluid after every fluid step; --force switches none of them off.
+// row, check, snapshot and checkpoint of an experiment is one), and check_spin_damping there at
+// most once per kSpinDampingCheckInterval; Simulation::fluid_step calls check_fluid after every
+// fluid step. --force switches none of them off, except that check_spin_damping then only records.
 #pragma once
 
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "cakeflow/kernels.hpp"
 #include "cakeflow/params.hpp"
@@ -42,11 +44,27 @@ struct Overlap {
   Id a = -1, b = -1;
 };
 
-// What the guards saw over a run (summary.json: overlap_warning, peak_overlap_ratio).
+// The explicit step damps a spin stably only while rate * dt < 2, the rate of
+// kernels::spin_damping_rate (the tangential dashpots of a particle's contacts, Eq. 2.49, at their
+// present overlaps: gamma_t ~ delta^(1/4), so a heavily loaded bed can cross it at a time.dt that
+// the impact-based check of Eqs. 2.68-2.70 allows). Beyond it the spins ring, the contacts slip
+// and a bed compacts as if shaken (docs/validation.md, consolidation study and dry packing).
+constexpr double kSpinDampingStop = 2.0;
+// Simulation::check_particles evaluates it at the batch ends (every series row, check, snapshot,
+// checkpoint or fluid step of an experiment), at most once per this many seconds of simulated
+// time: a sampled maximum, as the overlap's, at a cost of one contact pass per evaluation.
+constexpr double kSpinDampingCheckInterval = 1e-4;
+
+// What the guards saw over a run (summary.json: overlap_warning, peak_overlap_ratio,
+// peak_spin_damping_dt).
 struct GuardRecord {
   double peak_overlap_ratio = 0.0;
   double peak_overlap_time = 0.0;
   bool overlap_warning = false;  // warned on stderr (once)
+  // The largest spin_damping_rate x time.dt seen at the checks, the time and the particle's id.
+  double peak_spin_damping_dt = 0.0;
+  double peak_spin_damping_time = 0.0;
+  Id peak_spin_damping_id = -1;
 };
 
 // Throws NumericalError for the first particle (array order) with a non-finite position,
@@ -62,6 +80,11 @@ Overlap largest_overlap(const ParticleSoA& p, const NeighborView& nb, const Box&
 // Records `o` in `rec`; above kOverlapStopRatio throws NumericalError, above kOverlapWarnRatio
 // warns on stderr the first time in `rec`.
 void check_overlap(const Overlap& o, GuardRecord& rec, long step, double t);
+// `rate` the kernels::spin_damping_rate of every particle of `p`: records the largest rate x dt in
+// `rec`; at kSpinDampingStop or above throws NumericalError naming the particle, its rate and the
+// time.dt that would be stable, unless `force` (then it is only recorded).
+void check_spin_damping(const std::vector<double>& rate, const ParticleSoA& p, double dt,
+                        GuardRecord& rec, bool force, long step, double t);
 // Throws NumericalError for the first fluid cell or face (k, j, i order) with a non-finite
 // pressure, void fraction, drag coefficient or velocity (every field of DIR/fluid.h5), or a face
 // speed above kFluidCourantStop h / dt_f.

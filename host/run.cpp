@@ -154,10 +154,14 @@ std::string run_case(const Case& c, const RunOptions& opt)
           .set("equivalent_impact_velocity_" + tag, e.impact_velocity);
     }
   }
-  // The run-time guards (host/guards.hpp): the largest overlap seen at the batch ends.
+  // The run-time guards (host/guards.hpp): the largest overlap seen at the batch ends and the
+  // largest spin-damping rate x time.dt seen at their checks.
   s.set("overlap_warning", guards.overlap_warning)
       .set("peak_overlap_ratio", guards.peak_overlap_ratio)
-      .set("peak_overlap_time", guards.peak_overlap_time);
+      .set("peak_overlap_time", guards.peak_overlap_time)
+      .set("peak_spin_damping_dt", guards.peak_spin_damping_dt)
+      .set("peak_spin_damping_time", guards.peak_spin_damping_time)
+      .set("peak_spin_damping_particle", static_cast<long>(guards.peak_spin_damping_id));
   // A number that is not finite here got past the guards: an internal error, not a null.
   const std::string bad = s.non_finite_key();
   if (!bad.empty())

@@ -254,6 +254,13 @@ void Simulation::check_particles()
   cakeflow::check_particles(dem.particles, dem.box, dem.walls, dem.steps_done(), dem.time());
   check_overlap(largest_overlap(dem.particles, dem.neighbors(), dem.box, dem.walls), guard_record(),
                 dem.steps_done(), dem.time());
+  // The spin-damping limit (host/guards.hpp), at most every kSpinDampingCheckInterval.
+  const long every = std::max(1L, std::lround(kSpinDampingCheckInterval / c.time.dt));
+  if (dem.steps_done() - last_spin_check_ < every) return;
+  last_spin_check_ = dem.steps_done();
+  dem.spin_damping_rate(spin_rate_);
+  check_spin_damping(spin_rate_, dem.particles, c.time.dt, guard_record(), opt.force,
+                     dem.steps_done(), dem.time());
 }
 
 bool Simulation::run(double t_origin, double duration, const Observer& obs)

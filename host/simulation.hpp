@@ -103,7 +103,8 @@ class Simulation {
   void fluid_step();
 
   // The guards of host/guards.hpp on the particles (synced to the host): finite, in the box, the
-  // largest overlap recorded, warned or stopped on. Simulation::run calls it after every batch,
+  // largest overlap recorded, warned or stopped on; the spin-damping limit (check_spin_damping)
+  // at most once per kSpinDampingCheckInterval. Simulation::run calls it after every batch,
   // before the observer looks, so no output ever sees a state it refused.
   void check_particles();
   // What the guards saw: RunOptions::guards (shared by the stages of a run), or this run's own.
@@ -126,6 +127,8 @@ class Simulation {
 
  private:
   GuardRecord own_record_;
+  long last_spin_check_ = -(1L << 40);  // the step of the last spin-damping check
+  std::vector<double> spin_rate_;
 };
 
 }  // namespace cakeflow

@@ -230,6 +230,22 @@ add_test(NAME long.consolidation_study_re_sweep
                  --png ${CMAKE_CURRENT_BINARY_DIR}/out/consolidation_study/consolidation_study.png)
 set_tests_properties(long.consolidation_study_re_sweep PROPERTIES LABELS long TIMEOUT 14400)
 
+# Issue 22, 4 (a): the dry packing study of cases/studies/packing_dry/ (its driver states the
+# bounds and their reasons): mu_s 0.6 / 0.3 / 0.1 through `cakeflow sweep`. The small version (500
+# spheres on 7 d x 7 d, three pours, two at a time) is validation; the seed-sized bed (35,000
+# spheres, 0.716 g; hours on one thread) is long.
+add_test(NAME validation.packing_dry_study_small
+         COMMAND ${CAKEFLOW_PYTHON3} ${CMAKE_SOURCE_DIR}/cases/studies/packing_dry/study.py
+                 $<TARGET_FILE:cakeflow> ${CMAKE_CURRENT_BINARY_DIR}/out/packing_dry_study_small
+                 --quick --check --jobs 2 --threads 1)
+set_tests_properties(validation.packing_dry_study_small PROPERTIES LABELS validation TIMEOUT 300)
+add_test(NAME long.packing_dry_study
+         COMMAND ${CAKEFLOW_PYTHON3} ${CMAKE_SOURCE_DIR}/cases/studies/packing_dry/study.py
+                 $<TARGET_FILE:cakeflow> ${CMAKE_CURRENT_BINARY_DIR}/out/packing_dry_study
+                 --check --jobs 2 --threads 1
+                 --png ${CMAKE_CURRENT_BINARY_DIR}/out/packing_dry_study/packing_dry_study.png)
+set_tests_properties(long.packing_dry_study PROPERTIES LABELS long TIMEOUT 36000)
+
 # The hand-computed drag values of test_coupling.cpp (DragLaws.MatchHandComputedValues) against the
 # independent Python transcription that produced them (tests/drag_values.py; 1e-12 relative).
 add_test(NAME DragLaws.HandValuesScript

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -154,6 +155,34 @@ TEST(Guards, OverlapBeyondHertzWarnsOnceAndAWholeDiameterStops)
   }
 }
 
+// The spin-damping limit (rate x time.dt < 2, the explicit step's stability for the decay that
+// kernels::spin_damping_rate gives): the peak is recorded with its time and particle; from 2 on the
+// run stops naming the particle, its rate and the stable time.dt; --force only records.
+TEST(Guards, SpinDampingAtTheExplicitLimitStopsNamingTheParticle)
+{
+  Scene s;
+  GuardRecord rec;
+  const double dt = 5e-7;
+  check_spin_damping({1.0e6, 2.2e6, 0.0}, s.p, dt, rec, false, 3, 0.03);  // 0.5 and 1.1: silent
+  EXPECT_DOUBLE_EQ(rec.peak_spin_damping_dt, 2.2e6 * dt);
+  EXPECT_EQ(rec.peak_spin_damping_time, 0.03);
+  EXPECT_EQ(rec.peak_spin_damping_id, 11);
+  check_spin_damping({1.0e6, 1.0e6, 0.0}, s.p, dt, rec, false, 4, 0.04);  // lower: peak kept
+  EXPECT_EQ(rec.peak_spin_damping_time, 0.03);
+  check_spin_damping({0.0, 0.0, 4.1e6}, s.p, dt, rec, true, 5, 0.05);  // forced: recorded only
+  EXPECT_DOUBLE_EQ(rec.peak_spin_damping_dt, 4.1e6 * dt);
+  EXPECT_EQ(rec.peak_spin_damping_id, 12);
+  try {
+    check_spin_damping({0.0, 4.2e6, 0.0}, s.p, dt, rec, false, 9, 0.09);  // 2.1: stops
+    ADD_FAILURE() << "no stop at rate x dt = 2.1";
+  } catch (const NumericalError& e) {
+    const std::string m = e.what();
+    EXPECT_TRUE(has(m, "step 9, t = 0.09 s: particle 11: its contacts' tangential dashpots")) << m;
+    EXPECT_TRUE(has(m, "4.2e+06 1/s, above the explicit limit 2 / time.dt = 4e+06 1/s")) << m;
+    EXPECT_TRUE(has(m, "Reduce time.dt below 4.76e-07 s (or pass --force)")) << m;
+  }
+}
+
 TEST(Guards, FluidCellWithANonFiniteOrRunawayValueIsNamed)
 {
   FluidGrid g;
@@ -290,6 +319,34 @@ TEST(GuardsCli, ParticleLeavingTheBoxExitsThree)
 // Issue 24.1, the fluid: the sedimentation case (cases/packing_liquid.toml) with a fluid step of
 // 0.1 s (500x its own, above the Eq. 2.66 limit) and --force; 300 spheres keep it short. Before,
 // it ended with exit code 0 at fluid speeds of metres per second.
+// The spin-damping limit in an experiment other than consolidation (issue 22): a dry pour of 200
+// spheres under 100 g at time.dt 1e-6 s (which the Rayleigh check allows) loads its contacts until
+// a sphere's spin damping reaches 2.09e6 1/s at t = 2.4 ms; the run stops with exit code 3 naming
+// the particle, the time and the stable step. At 5e-7 s the same pour runs, its peak recorded.
+TEST(GuardsCli, DryPourBeyondTheSpinDampingLimitExitsThree)
+{
+  const std::string sets =
+      " --quiet --set species.particle.count=200 --set domain.gravity=[0.0,0.0,-1000.0] "
+      "--set time.end=0.005 --set output.snapshot_interval=0.001 --out ";
+  const std::string pour = src("cases/studies/packing_dry/packing_dry_small.toml");
+  const cftest::CliResult r = cftest::run_cli(
+      "run " + pour + sets + out("guards_spin") + " --set time.dt=1e-6", "guards_spin.txt");
+  EXPECT_EQ(r.code, 3) << r.err;
+  EXPECT_TRUE(has(r.err, "run stopped at step ") && has(r.err, " s: particle ")) << r.err;
+  EXPECT_TRUE(has(r.err, "tangential dashpots (Eq. 2.49) damp its spin at ")) << r.err;
+  EXPECT_TRUE(has(r.err, "above the explicit limit 2 / time.dt = 2e+06 1/s")) << r.err;
+  const cftest::CliResult ok = cftest::run_cli(
+      "run " + pour + sets + out("guards_spin_ok") + " --set time.dt=5e-7", "guards_spin_ok.txt");
+  ASSERT_EQ(ok.code, 0) << ok.err;
+  const std::string summary = read(out("guards_spin_ok/summary.json"));
+  const auto at = summary.find("\"peak_spin_damping_dt\": ");
+  ASSERT_NE(at, std::string::npos) << summary;
+  const double peak = std::strtod(summary.c_str() + at + 24, nullptr);
+  // Half the step, half the rate x dt of the stopped run (>= 1.05), and below the limit.
+  EXPECT_GT(peak, 0.5);
+  EXPECT_LT(peak, 2.0);
+}
+
 TEST(GuardsCli, RunawayFluidStepExitsThree)
 {
   const cftest::CliResult r = cftest::run_cli(
