@@ -9,7 +9,7 @@
         [--doc docs/validation.md] [--png FILE.png]
 
 The full study is `cakeflow sweep packing_dry_seed.toml --vary interaction.sliding_friction=
-0.1,0.3,0.6 --out OUT` (35,000 spheres, 0.716 g, a cake of about 55 d on 24 d x 24 d: the
+0.6,0.3,0.1 --out OUT` (35,000 spheres, 0.716 g, a cake of about 55 d on 24 d x 24 d: the
 reference's mass; its box is not given). --quick: the same sweep of packing_dry_small.toml (the
 `validation` version: 500 spheres on 7 d x 7 d, a cake of about 9 d). OUT/runs.csv is the sweep's
 (one row per run, every scalar of summary.json); OUT/packing_dry.csv is this study's table (mu_s,
@@ -39,14 +39,14 @@ END = "<!-- packing-dry-study:end -->"
 #    TOP_HI]: our measured values with their pour-to-pour scatter. The seed's +/- 0.005 on the top
 #    measure is reported beside it (met or not); where ours is outside it the bound asserts our
 #    measurement honestly and docs/validation.md says why. quick (500 spheres, a 9.1-9.8 d cake):
-#    mu_s 0.6 over 4 seeds top - seed +0.023 to +0.043, bulk - seed +0.010 to +0.019; mu_s 0.1 /
+#    mu_s 0.6 over 12 seeds top - seed +0.021 to +0.043, bulk - seed +0.005 to +0.019; mu_s 0.1 /
 #    0.3 (seed 1) top +0.034 / +0.024, bulk +0.002 / +0.008; full (35,000 spheres): not yet
 #    measured, the bounds are the prediction of docs/validation.md (top - seed +0.008 to +0.011
-#    from our 3000-sphere bulk and the measured top-layer term 0.32 d / H) with 0.005 either side
-#    and the seed's own +/- 0.005 inside;
+#    from our 3000-sphere bulk and the measured top-layer term 0.32 d / H) widened to hold the
+#    seed's own +/- 0.005 and 0.009 above the largest predicted value;
 #  * less friction packs denser: void_fraction_bulk (and, on the seed-sized bed, _top) rises from
 #    mu_s 0.1 to 0.6 (quick: only 0.1 against 0.6, measured +0.040 bulk against a pour-to-pour
-#    scatter of 0.006; the top particle of a 9 d cake scatters by 0.008, too much to order three
+#    sd of 0.005; the top particle of a 9 d cake scatters by 0.008, too much to order three
 #    single pours).
 BOUNDS = {
     "quick": {"top": (0.0, 0.055), "bulk": (-0.01, 0.03), "trend": ("bulk",), "pairs": "ends"},
