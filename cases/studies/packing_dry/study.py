@@ -34,7 +34,8 @@ END = "<!-- packing-dry-study:end -->"
 # Bounds of --check (docs/validation.md, "Dry packing study"), with their reasons:
 #  * every run settled (KE below N 1/2 m (1e-4 m/s)^2 before time.end), its largest overlap below
 #    2 % of d (sec. 4.3.3.2), and its spin-damping rate x dt below 1 (the guard stops at 2;
-#    measured 0.58-0.60 at dt 5e-7 s on both beds' pours);
+#    measured 0.55-0.67 on 12 pours of the small bed at dt 5e-7 s, 0.81 from a 2.5 x taller
+#    column);
 #  * void_fraction_bulk - seed in [BULK_LO, BULK_HI] and void_fraction_top - seed in [TOP_LO,
 #    TOP_HI]: our measured values with their pour-to-pour scatter. The seed's +/- 0.005 on the top
 #    measure is reported beside it (met or not); where ours is outside it the bound asserts our
