@@ -78,7 +78,8 @@ add_library(cakeflow_kernels OBJECT
   kernels/pressure_cg.cpp
   kernels/voidfraction.cpp
   kernels/integrate.cpp
-  kernels/rigid_body.cpp)
+  kernels/rigid_body.cpp
+  kernels/drag_bodies.cpp)
 target_include_directories(cakeflow_kernels PUBLIC ${CMAKE_SOURCE_DIR}/include
                                                    ${CMAKE_BINARY_DIR}/include)
 target_link_libraries(cakeflow_kernels PUBLIC OpenMP::OpenMP_CXX)
@@ -102,6 +103,7 @@ add_library(cakeflow_host OBJECT
   host/particles.cpp
   host/dem.cpp
   host/clump_properties.cpp
+  host/body_coupling.cpp
   host/fluid.cpp
   host/projection.cpp
   host/coupling.cpp

@@ -10,6 +10,7 @@
 
 #include <toml.hpp>
 
+#include "cakeflow/laws/lu_wei_wei.hpp"   // kMaxDiscs
 #include "cakeflow/laws/lubrication.hpp"  // kDefaultRange (the DEM skin)
 #include "clump_properties.hpp"
 #include "utf8.hpp"
@@ -45,11 +46,10 @@ constexpr Named<CollisionTarget> kTargets[] = {{CollisionTarget::Wall, "wall"},
                                                {CollisionTarget::Particle, "particle"}};
 constexpr Named<BedSource> kBedSources[] = {{BedSource::Prescribed, "prescribed"},
                                             {BedSource::Packing, "packing"}};
-constexpr Named<DragLaw> kDragLaws[] = {{DragLaw::Beetstra, "beetstra"},
-                                        {DragLaw::Ergun, "ergun"},
-                                        {DragLaw::ErgunFand, "ergun_fand"},
-                                        {DragLaw::DiFelice, "di_felice"},
-                                        {DragLaw::Gidaspow, "gidaspow"}};
+constexpr Named<DragLaw> kDragLaws[] = {
+    {DragLaw::Beetstra, "beetstra"},    {DragLaw::Ergun, "ergun"},
+    {DragLaw::ErgunFand, "ergun_fand"}, {DragLaw::DiFelice, "di_felice"},
+    {DragLaw::Gidaspow, "gidaspow"},    {DragLaw::LuWeiWei, "lu_wei_wei"}};
 constexpr Named<Preconditioner> kPreconditioners[] = {{Preconditioner::Multigrid, "multigrid"},
                                                       {Preconditioner::Jacobi, "jacobi"}};
 
@@ -373,6 +373,7 @@ constexpr KeyUse kKeyUses[] = {
     {"experiment.impact_angle", kCollision, false},
     {"experiment.initial_gap", kCollision, false},
     {"experiment.release_height", kCollision | kSettling, false},
+    {"experiment.tilt", kSettling, false},
     {"experiment.settle_velocity", kPours, false},
     {"experiment.settle_rotation", kPours, false},
     {"experiment.check_interval", kPours, false},
@@ -663,26 +664,35 @@ void read_shape(Reader& r, const std::string& p, SpeciesSpec& s)
   s.diameter = clump_properties(sub, s.density).volume_diameter;
 }
 
-// Multisphere species run in dry cases only in this build: every drag law here (Beetstra and the
-// others) is a law for spheres, and the clumps' Lu-Wei-Wei drag is not built; a drag option given
-// with a clump is named. (Which experiments insert clumps: host/run.cpp.)
+// Multisphere species in a liquid need drag.model = "lu_wei_wei" (Eqs. 2.17-2.31, with the body's
+// orientation): every other law here (Beetstra and the others) is a law for spheres, and so are
+// the options named below. (Which experiments insert clumps: host/run.cpp.)
 void check_clumps(Reader& r, const Case& c)
 {
+  const bool lww = c.drag.model == DragLaw::LuWeiWei;
+  if (lww && c.kind == ExperimentKind::FixedBed)
+    r.fail("drag.model",
+           "lu_wei_wei (the particles' drag) is not a fixed_bed closure in this build "
+           "(its cells take beetstra, ergun, ergun_fand, di_felice or gidaspow)");
   for (const auto& sp : c.species) {
-    if (!sp.clump()) continue;
+    if (!sp.clump() || !c.fluid.enabled) continue;
     const std::string key = "species." + sp.name + ".shape";
-    if (c.fluid.enabled) {
-      for (const char* k : {"drag.model", "drag.viscous_coefficient", "drag.inertial_coefficient",
-                            "drag.voidage_exponent", "drag.column_diameter", "drag.wall_exponent"})
-        if (r.has(k))
-          r.fail(k,
-                 "is an option of the sphere drag laws (Beetstra and the others); the "
-                 "multisphere species '" +
-                     sp.name + "' needs the Lu-Wei-Wei drag, not in this build");
-      r.fail(key,
-             "multisphere species run in dry cases only in this build (in a liquid they "
-             "need the Lu-Wei-Wei drag, not built yet)");
-    }
+    if (!lww)
+      r.fail("drag.model", std::string("is ") + name_of(c.drag.model) +
+                               ", a sphere drag; the multisphere species '" + sp.name +
+                               "' needs the Lu-Wei-Wei drag (drag.model = \"lu_wei_wei\")");
+    for (const char* k :
+         {"drag.viscous_coefficient", "drag.inertial_coefficient", "drag.voidage_exponent",
+          "drag.column_diameter", "drag.wall_exponent", "drag.self_induced"})
+      if (r.has(k))
+        r.fail(k,
+               "is an option of the sphere drag laws (Beetstra and the others), not of the "
+               "Lu-Wei-Wei drag that the multisphere species '" +
+                   sp.name + "' takes");
+    if (sp.spheres.size() > static_cast<std::size_t>(lww::kMaxDiscs))
+      r.fail(key, "has " + std::to_string(sp.spheres.size()) +
+                      " sub-spheres; the Lu-Wei-Wei drag's projected area takes at most " +
+                      std::to_string(lww::kMaxDiscs));
   }
 }
 
@@ -792,9 +802,6 @@ void read_lubrication_and_drag(Reader& r, Case& c)
   c.lubrication.cutoff = r.positive("lubrication.cutoff", c.lubrication.cutoff);
   c.lubrication.roughness = r.nonnegative("lubrication.roughness", c.lubrication.roughness);
   c.lubrication.amplification = r.boolean("lubrication.amplification", true);
-  if (r.has("drag.model") && r.string("drag.model", "") == "lu_wei_wei")
-    r.fail("drag.model",
-           "lu_wei_wei is the non-spherical (multisphere) drag, not in this build yet");
   c.drag.model = r.choice("drag.model", c.drag.model, kDragLaws);
   c.drag.ergun_viscous = r.positive("drag.viscous_coefficient", c.drag.ergun_viscous);
   c.drag.ergun_inertial = r.positive("drag.inertial_coefficient", c.drag.ergun_inertial);
@@ -893,6 +900,7 @@ void read_experiment(Reader& r, Case& c, bool in_diameters)
   c.experiment.impact_angle = r.in_range("experiment.impact_angle", 0.0, 0.0, 89.9, false);
   c.experiment.initial_gap = r.positive("experiment.initial_gap", c.experiment.initial_gap);
   c.experiment.release_height = r.nonnegative("experiment.release_height", 0.0);
+  c.experiment.tilt = r.in_range("experiment.tilt", c.experiment.tilt, 0.0, 90.0, false);
   c.experiment.settle_velocity =
       r.positive("experiment.settle_velocity", c.experiment.settle_velocity);
   c.experiment.settle_rotation =

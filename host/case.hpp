@@ -170,6 +170,9 @@ struct ExperimentSpec {  // [experiment] (besides kind)
   double impact_angle = 0.0;     // degrees from the normal
   double initial_gap = 1e-6;     // m, surface gap at the start
   double release_height = 0.0;   // m, used by the liquid collision case
+  // settling of a clump: its main axis (the smallest principal moment's) at this angle from the
+  // horizontal x axis, in the x-z plane, at the release [degrees]
+  double tilt = 45.0;
   // packing
   double settle_velocity = 1e-4;  // settled when KE < N 1/2 m v^2 with this v [m/s]
   bool settle_rotation = false;   // include the rotational KE in the settling criterion

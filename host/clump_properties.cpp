@@ -1,6 +1,8 @@
 // host/clump_properties.cpp -- mass properties of a union of sub-spheres (see the header).
 #include "clump_properties.hpp"
 
+#include "cakeflow/laws/lu_wei_wei.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <utility>
@@ -292,6 +294,102 @@ ClumpProperties clump_properties(const std::vector<SubSphere>& spheres, double d
         std::max(out.bounding_radius, std::sqrt(b.x * b.x + b.y * b.y + b.z * b.z) + a.r);
   }
   return out;
+}
+
+namespace {
+
+// The area of sphere a's surface inside sphere b: a cap 2 pi r_a h (the whole sphere when a lies
+// inside b, none when b lies inside a or they are apart).
+double cap_area(const SubSphere& a, const SubSphere& b)
+{
+  const double dx = b.x - a.x, dy = b.y - a.y, dz = b.z - a.z;
+  const double d = std::sqrt(dx * dx + dy * dy + dz * dz);
+  if (d >= a.r + b.r || d + b.r <= a.r) return 0.0;
+  if (d + a.r <= b.r) return 4.0 * M_PI * a.r * a.r;
+  const double along = (d * d + a.r * a.r - b.r * b.r) / (2.0 * d);  // the circle's plane
+  return 2.0 * M_PI * a.r * (a.r - along);
+}
+
+// Equal sub-spheres at one centre would each cover the other; the later one counts as covered.
+bool covers(const SubSphere& b, std::size_t jb, const SubSphere& a, std::size_t ja, double px,
+            double py, double pz)
+{
+  const double dx = px - b.x, dy = py - b.y, dz = pz - b.z;
+  const double d2 = dx * dx + dy * dy + dz * dz;
+  if (d2 < b.r * b.r) return true;
+  return d2 == b.r * b.r && b.x == a.x && b.y == a.y && b.z == a.z && b.r == a.r && jb < ja;
+}
+
+// The union's surface by n Fibonacci-lattice points per sub-sphere (equal areas 4 pi r^2 / n):
+// the share of points that no other sub-sphere covers.
+double lattice_surface(const std::vector<SubSphere>& s, int n)
+{
+  const double golden = M_PI * (3.0 - std::sqrt(5.0));
+  double area = 0.0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    long free = 0;
+    for (int k = 0; k < n; ++k) {
+      const double z = 1.0 - (2.0 * k + 1.0) / n, rho = std::sqrt(1.0 - z * z);
+      const double ph = golden * k;
+      const double px = s[i].x + s[i].r * rho * std::cos(ph),
+                   py = s[i].y + s[i].r * rho * std::sin(ph), pz = s[i].z + s[i].r * z;
+      bool in = false;
+      for (std::size_t j = 0; j < s.size() && !in; ++j)
+        in = j != i && covers(s[j], j, s[i], i, px, py, pz);
+      if (!in) ++free;
+    }
+    area += 4.0 * M_PI * s[i].r * s[i].r * static_cast<double>(free) / n;
+  }
+  return area;
+}
+
+}  // namespace
+
+ShapeDescriptors shape_descriptors(const std::vector<SubSphere>& s, int points, bool force_lattice)
+{
+  ShapeDescriptors out;
+  if (s.empty()) return out;
+  const ClumpProperties cp = clump_properties(s, 1.0);
+  out.volume = cp.volume;
+  out.volume_diameter = cp.volume_diameter;
+  out.volume_error = cp.error;
+  out.exact = !has_triangle(s) && !force_lattice;
+  if (out.exact) {
+    // No point of a sub-sphere's surface lies in two others (that would be a triple overlap):
+    // its caps are disjoint, and the union's surface is each sphere minus its caps.
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      double a = 4.0 * M_PI * s[i].r * s[i].r;
+      for (std::size_t j = 0; j < s.size(); ++j)
+        if (j != i) a -= cap_area(s[i], s[j]);
+      out.surface_area += std::max(a, 0.0);
+    }
+  } else {
+    const double coarse = lattice_surface(s, points);
+    out.surface_area = lattice_surface(s, 2 * points);
+    out.surface_error = 2.0 * std::fabs(out.surface_area - coarse) / out.surface_area;
+  }
+  // Eq. 2.23
+  out.sphericity = std::cbrt(M_PI) * std::pow(6.0 * out.volume, 2.0 / 3.0) / out.surface_area;
+  return out;
+}
+
+double projected_area(const std::vector<SubSphere>& s, const double dir[3])
+{
+  const int n = static_cast<int>(std::min<std::size_t>(s.size(), lww::kMaxDiscs));
+  double x[lww::kMaxDiscs], y[lww::kMaxDiscs], z[lww::kMaxDiscs], r[lww::kMaxDiscs];
+  for (int k = 0; k < n; ++k) x[k] = s[k].x, y[k] = s[k].y, z[k] = s[k].z, r[k] = s[k].r;
+  const double l = std::sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
+  return lww::projected_area(n, x, y, z, r, dir[0] / l, dir[1] / l, dir[2] / l);
+}
+
+double projected_diameter(const std::vector<SubSphere>& s, const double dir[3])
+{
+  return std::sqrt(4.0 * projected_area(s, dir) / M_PI);
+}
+
+double crosswise_sphericity(double volume_diameter, double projected_diameter)
+{
+  return volume_diameter * volume_diameter / (projected_diameter * projected_diameter);
 }
 
 }  // namespace cakeflow

@@ -60,4 +60,30 @@ int disconnected_sphere(const std::vector<SubSphere>& spheres);
 // the unit eigenvector of values[k], rows forming a right-handed frame.
 void symmetric_eigen(const double a[3][3], double values[3], double vectors[3][3]);
 
+// Shape descriptors of a clump (sec. 2.3.4.2): the volume-equivalent diameter (Eq. 2.18) and the
+// sphericity (Eq. 2.23) from the union's volume and surface. The surface is exact (each sub-sphere
+// minus the caps the others cut from it) when no three sub-spheres overlap one another, as for the
+// volume; otherwise n Fibonacci-lattice points per sub-sphere count the share of its surface no
+// other covers, at n and 2n, with `surface_error` twice their relative difference.
+struct ShapeDescriptors {
+  double volume = 0.0;           // of the union [m^3]
+  double volume_diameter = 0.0;  // d_pv [m]
+  double surface_area = 0.0;     // of the union [m^2]
+  double sphericity = 1.0;       // psi = pi^(1/3) (6 V)^(2/3) / A
+  bool exact = false;
+  double volume_error = 0.0;   // ClumpProperties::error
+  double surface_error = 0.0;  // stated relative error of the surface (and of psi)
+};
+ShapeDescriptors shape_descriptors(const std::vector<SubSphere>& spheres, int points = 20000,
+                                   bool force_lattice = false);
+
+// The area of the clump's projection along `dir` (any length): the union of its sub-spheres' discs
+// on the plane normal to dir, exact (cakeflow/laws/lu_wei_wei.hpp, up to lww::kMaxDiscs
+// sub-spheres) [m^2]; the projected-area diameter d_prj = sqrt(4 A / pi) of Eq. 2.21 [m].
+double projected_area(const std::vector<SubSphere>& spheres, const double dir[3]);
+double projected_diameter(const std::vector<SubSphere>& spheres, const double dir[3]);
+// The crosswise sphericity: the cross-section of the volume-equivalent sphere over the projected
+// area normal to the motion, (d_pv / d_prj)^2.
+double crosswise_sphericity(double volume_diameter, double projected_diameter);
+
 }  // namespace cakeflow

@@ -67,6 +67,7 @@ ParticleFluidView Coupling::particle_view()
   v.fy = device_ptr(fy.data());
   v.fz = device_ptr(fz.data());
   v.beta = device_ptr(beta.data());
+  if (bodies) v.volume = bodies->id_volume.data();  // host only: bodies run on the host
   return v;
 }
 
@@ -98,7 +99,9 @@ void Coupling::deposit()
   const CellParticles cp{cell_start_.data(), order_.data()};
   ParticleView pv = dem_.particles.view();
   // Eqs. 2.71-2.73 and 2.15: void fraction and <d> per cell.
-  kernels::deposit_volume(pv, g, cp, linear_weights, solid.data(), mass.data(), mass_over_d.data());
+  kernels::deposit_volume(pv, g, cp, linear_weights, solid.data(), mass.data(), mass_over_d.data(),
+                          bodies ? bodies->id_volume.data() : nullptr,
+                          bodies ? bodies->id_mass.data() : nullptr);
   const double vcell = g.volume();
   fluid_.eps_old = fluid_.eps;
   for (Index c = 0; c < nc; ++c) {
@@ -116,7 +119,7 @@ void Coupling::deposit()
                         fluid_.eps.data(), cell_dmean.data(), gpx_.data(), gpy_.data(), gpz_.data(),
                         particle_view());
   correct_self_induced();
-  kernels::drag_coefficients(pv, particle_view(), drag);
+  drag_coefficients();
   kernels::deposit_drag(pv, particle_view(), g, cp, linear_weights, beta_sum.data(),
                         beta_v[0].data(), beta_v[1].data(), beta_v[2].data(), self_u[0].data(),
                         self_u[1].data(), self_u[2].data());
@@ -141,7 +144,7 @@ void Coupling::sample()
                         gpy_.data(), gpz_.data(), particle_view());
   correct_self_induced();
   // The coefficient the next N_c DEM steps use, at the new fluid velocity.
-  kernels::drag_coefficients(dem_.particles.view(), particle_view(), drag);
+  drag_coefficients();
   to_device();
 }
 
@@ -152,6 +155,12 @@ void Coupling::correct_self_induced()
     kernels::correct_self_induced(dem_.particles.view(), fluid_.grid, linear_weights, drag,
                                   particle_view(), self_u[0].data(), self_u[1].data(),
                                   self_u[2].data(), self_eps.data());
+}
+
+void Coupling::drag_coefficients()
+{
+  if (bodies) bodies->coefficients(dem_.particles, dem_.bodies, particle_view(), drag);
+  else kernels::drag_coefficients(dem_.particles.view(), particle_view(), drag);
 }
 
 void Coupling::fluid_step(double dt_f)

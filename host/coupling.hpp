@@ -14,8 +14,10 @@
 // The fluid receives -sum(drag) through the same coefficients the particles use.
 #pragma once
 
+#include <memory>
 #include <vector>
 
+#include "body_coupling.hpp"
 #include "cakeflow/coupling_kernels.hpp"
 #include "dem.hpp"
 #include "fluid.hpp"
@@ -37,6 +39,9 @@ class Coupling {
   void sample();
 
   DragParams drag;
+  // drag.model = "lu_wei_wei": the law's constants and the deposited volumes (host/body_coupling.hpp);
+  // set by Simulation::add_fluid, in place of the sphere drag kernel.
+  std::unique_ptr<BodyCoupling> bodies;
   bool linear_weights = true;  // fluid.void_fraction = "divided_linear" (default) or "divided"
   // Per-particle state by id (see ParticleFluidView).
   std::vector<double> ux, uy, uz, eps, dmean, fx, fy, fz, beta;
@@ -60,6 +65,7 @@ class Coupling {
  private:
   void sort_by_cell();
   void correct_self_induced();
+  void drag_coefficients();  // pf.beta by the case's law
   DemSystem& dem_;
   FluidSolver& fluid_;
   std::vector<int> cell_of_;

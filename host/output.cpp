@@ -556,7 +556,31 @@ void ResultWriter::snapshot(double time, long step, const ParticleSoA& p,
 
   // A crash later in the run still leaves every snapshot so far readable in the .part file.
   check(H5Fflush(file_, H5F_SCOPE_LOCAL), file, "cannot flush");
-  snapshots_.push_back({time, step, n, coordination != nullptr});
+  snapshots_.push_back({time, step, n, coordination != nullptr, -1});
+}
+
+void ResultWriter::bodies(const Bodies& b)
+{
+  require_open("bodies()");
+  if (snapshots_.empty() || snapshots_.back().bodies >= 0) return;
+  quiet_hdf5();
+  const std::string& file = part_path_;
+  const auto nb = static_cast<hsize_t>(b.species.size());
+  const std::string name = "snapshots/" + snapshot_name(snapshots_.size() - 1) + "/bodies";
+  Handle group(create_group(file_, name, file), H5Gclose);
+  const hid_t g = group.get();
+  write_dataset(g, "position", b.position, nb, 3, file);
+  write_dataset(g, "velocity", b.velocity, nb, 3, file);
+  write_dataset(g, "main_axis", b.main_axis, nb, 3, file);
+  write_dataset(g, "quaternion", b.quaternion, nb, 4, file);
+  write_dataset(g, "species", b.species, nb, 0, file);
+  write_dataset(g, "volume_diameter", b.volume_diameter, nb, 0, file);
+  write_dataset(g, "sphericity", b.sphericity, nb, 0, file);
+  write_dataset(g, "projected_diameter", b.projected_diameter, nb, 0, file);
+  write_dataset(g, "crosswise_sphericity", b.crosswise_sphericity, nb, 0, file);
+  check(group.close(), file, "cannot close group " + name);
+  check(H5Fflush(file_, H5F_SCOPE_LOCAL), file, "cannot flush");
+  snapshots_.back().bodies = static_cast<Index>(nb);
 }
 
 void ResultWriter::series_row(double time,
@@ -653,7 +677,7 @@ void ResultWriter::close(FileSet* set)
     // one shared 0..max_n-1 index array instead of storing connectivity per snapshot.
     {
       Index max_n = 0;
-      for (const SnapshotInfo& sn : snapshots_) max_n = std::max(max_n, sn.n);
+      for (const SnapshotInfo& sn : snapshots_) max_n = std::max({max_n, sn.n, sn.bodies});
       std::vector<Id> index(static_cast<std::size_t>(max_n));
       std::iota(index.begin(), index.end(), Id(0));
       Handle g(create_group(file_, "xdmf", file), H5Gclose);
@@ -703,12 +727,66 @@ void ResultWriter::preload_series(const Series& s)
   series_values_ = s.values;
 }
 
+// The bodies' temporal collection (ResultWriter::bodies), beside the particles': the snapshots
+// that have bodies, each a Polyvertex over a slice of /xdmf/vertex_index (max_n long).
+void ResultWriter::bodies_xdmf(std::ostream& s, const std::string& h5, Index max_n) const
+{
+  bool any = false;
+  for (const SnapshotInfo& sn : snapshots_) any = any || sn.bodies > 0;
+  if (!any) return;
+  s << "    <Grid Name=\"bodies\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  for (std::size_t k = 0; k < snapshots_.size(); ++k) {
+    const SnapshotInfo& sn = snapshots_[k];
+    if (sn.bodies <= 0) continue;
+    const std::string where = h5 + ":/snapshots/" + snapshot_name(k) + "/bodies/";
+    const std::string n = std::to_string(sn.bodies);
+    auto item = [&](const std::string& dims, const char* type, int precision,
+                    const std::string& dataset) {
+      s << "          <DataItem Dimensions=\"" << dims << "\" NumberType=\"" << type
+        << "\" Precision=\"" << precision << "\" Format=\"HDF\">" << where << dataset
+        << "</DataItem>\n";
+    };
+    auto attribute = [&](const char* aname, const char* atype, const std::string& dims,
+                         const char* type, int precision) {
+      s << "        <Attribute Name=\"" << aname << "\" AttributeType=\"" << atype
+        << "\" Center=\"Node\">\n";
+      item(dims, type, precision, aname);
+      s << "        </Attribute>\n";
+    };
+    s << "      <Grid Name=\"bodies_" << snapshot_name(k) << "\" GridType=\"Uniform\">\n"
+      << "        <Time Value=\"" << fmt_double(sn.time) << "\"/>\n"
+      << "        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n
+      << "\" NodesPerElement=\"1\">\n"
+      << "          <DataItem ItemType=\"HyperSlab\" Type=\"HyperSlab\" Dimensions=\"" << n
+      << "\">\n"
+      << "            <DataItem Dimensions=\"3 1\" Format=\"XML\">0 1 " << n << "</DataItem>\n"
+      << "            <DataItem Dimensions=\"" << max_n
+      << "\" NumberType=\"Int\" Precision=\"8\" Format=\"HDF\">" << h5
+      << ":/xdmf/vertex_index</DataItem>\n"
+      << "          </DataItem>\n"
+      << "        </Topology>\n"
+      << "        <Geometry GeometryType=\"XYZ\">\n";
+    item(n + " 3", "Float", 8, "position");
+    s << "        </Geometry>\n";
+    attribute("main_axis", "Vector", n + " 3", "Float", 8);
+    attribute("velocity", "Vector", n + " 3", "Float", 8);
+    attribute("quaternion", "Matrix", n + " 4", "Float", 8);
+    attribute("species", "Scalar", n, "Int", 4);
+    attribute("volume_diameter", "Scalar", n, "Float", 8);
+    attribute("sphericity", "Scalar", n, "Float", 8);
+    attribute("projected_diameter", "Scalar", n, "Float", 8);
+    attribute("crosswise_sphericity", "Scalar", n, "Float", 8);
+    s << "      </Grid>\n";
+  }
+  s << "    </Grid>\n";
+}
+
 std::string ResultWriter::xdmf() const
 {
   // Paths are relative to the XDMF file, so the output folder can be moved or copied.
   const std::string h5 = fs::path(final_path_).filename().string();
   Index max_n = 0;
-  for (const SnapshotInfo& sn : snapshots_) max_n = std::max(max_n, sn.n);
+  for (const SnapshotInfo& sn : snapshots_) max_n = std::max({max_n, sn.n, sn.bodies});
   std::ostringstream s;
   s << "<?xml version=\"1.0\" encoding=\"utf-8\"?>\n"
        "<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
@@ -759,8 +837,9 @@ std::string ResultWriter::xdmf() const
     if (sn.coordination) attribute("coordination", "Scalar", n, "Int", 4);
     s << "      </Grid>\n";
   }
-  s << "    </Grid>\n"
-       "  </Domain>\n"
+  s << "    </Grid>\n";
+  bodies_xdmf(s, h5, max_n);
+  s << "  </Domain>\n"
        "</Xdmf>\n";
   return s.str();
 }

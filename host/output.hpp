@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <iosfwd>
 #include <string>
 #include <utility>
 #include <vector>
@@ -72,6 +73,18 @@ class ResultWriter {
   // A second call for the step of the last snapshot does nothing (one frame per step and time).
   void snapshot(double time, long step, const ParticleSoA& p,
                 const std::vector<int>* coordination = nullptr);
+  // The multisphere bodies at the last snapshot (host/body_coupling.hpp `body_records`): group
+  // /snapshots/NNNNNN/bodies with position, velocity, main_axis (nb x 3 double), quaternion
+  // (nb x 4 double, body -> space, scalar first), species (nb int32), volume_diameter, sphericity,
+  // projected_diameter and crosswise_sphericity (nb double; the last two normal to the body's
+  // velocity, z at rest); in result.xdmf a second temporal collection "bodies" (main_axis a
+  // Vector for ParaView's glyphs). Call after snapshot(); nothing if that snapshot was skipped.
+  struct Bodies {
+    std::vector<double> position, velocity, main_axis, quaternion;
+    std::vector<int> species;
+    std::vector<double> volume_diameter, sphericity, projected_diameter, crosswise_sphericity;
+  };
+  void bodies(const Bodies& b);
   // One row of scalar time series; the names must be the same (same order) every call, the first
   // call fixes them. Names must be non-empty, unique, contain no '/' and not be "time".
   void series_row(double time, const std::vector<std::pair<std::string, double>>& values);
@@ -116,9 +129,11 @@ class ResultWriter {
     long step;
     Index n;
     bool coordination;
+    Index bodies = -1;  // bodies written with the snapshot; -1: none
   };
 
   std::string xdmf() const;
+  void bodies_xdmf(std::ostream& s, const std::string& h5, Index max_n) const;
   void require_open(const char* what) const;
 
   std::string dir_, part_path_, final_path_, xdmf_path_;

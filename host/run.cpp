@@ -56,10 +56,12 @@ constexpr ExperimentEntry kExperiments[] = {
     {ExperimentKind::Suspension, nullptr, run_suspension},
 };
 
-// Multisphere clumps are integrated by DemSystem (kernels/rigid_body.cpp), but no experiment
-// inserts and measures them yet (issue 23): refused before anything is written.
+// Multisphere clumps are integrated by DemSystem (kernels/rigid_body.cpp); the experiments that
+// insert and measure them: settling (one clump in a liquid, Lu-Wei-Wei drag). Others refuse them
+// before anything is written.
 void check_clump_support(const Case& c)
 {
+  if (c.kind == ExperimentKind::Settling && c.fluid.enabled) return;
   for (const auto& sp : c.species)
     if (sp.clump())
       throw CaseError(c.file, "species." + sp.name + ".shape",

@@ -223,6 +223,11 @@ FluidSolver& Simulation::add_fluid(ZBoundary bottom, ZBoundary top, bool hydrost
   fluid = std::make_unique<FluidSolver>(make_fluid(c, bottom, top, hydrostatic));
   coupling = std::make_unique<Coupling>(dem, *fluid, drag_params(c));
   coupling->linear_weights = c.fluid.void_fraction == VoidFractionMethod::DividedLinear;
+  if (c.drag.model == DragLaw::LuWeiWei)
+    coupling->bodies = std::make_unique<BodyCoupling>(
+        c, dem.particles, dem.bodies, fluid->props.rho, fluid->props.mu,
+        std::sqrt(fluid->props.g[0] * fluid->props.g[0] + fluid->props.g[1] * fluid->props.g[1] +
+                  fluid->props.g[2] * fluid->props.g[2]));
   return *fluid;
 }
 

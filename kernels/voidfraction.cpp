@@ -277,14 +277,16 @@ void zero(Index n, double* a, double* b, double* c)
 }  // namespace
 
 void deposit_volume(const ParticleView& p, const FluidGrid& g, CellParticles s, bool linear,
-                    double* solid, double* mass, double* mass_over_d)
+                    double* solid, double* mass, double* mass_over_d, const double* volume,
+                    const double* pmass)
 {
   zero(g.ncell(), solid, mass, mass_over_d);
   for_particles_coloured(p, g, s, linear, [=](Index i) {
     // Eq. 2.71: each point carries V_p / 29 (and m / 29, m / (29 d) for Eqs. 2.15-2.16).
     const double r = p.radius[i];
-    const double v = sphere_volume(r) / kDividedPoints;
-    const double m = p.mass[i] / kDividedPoints, md = m / (2.0 * r);
+    const Id id = p.id[i];
+    const double v = (volume ? volume[id] : sphere_volume(r)) / kDividedPoints;
+    const double m = (pmass ? pmass[id] : p.mass[i]) / kDividedPoints, md = m / (2.0 * r);
     for_points(g, linear, p.x[i], p.y[i], p.z[i], r, [&](Index c, double w) {
       solid[c] += v * w;
       mass[c] += m * w;
@@ -340,7 +342,7 @@ void sample_fluid(const ParticleView& p, const FluidGrid& g, bool linear, const 
     pf.eps[id] = e * w;
     pf.dmean[id] = dm * w;
     // Eqs. 2.8-2.9 (Model A): -V_p grad p (Archimedes and fluid acceleration) + V_p div tau.
-    const double vp = sphere_volume(r);
+    const double vp = pf.volume ? pf.volume[id] : sphere_volume(r);
     pf.fx[id] = -vp * gx * w;
     pf.fy[id] = -vp * gy * w;
     pf.fz[id] = -vp * gz * w;

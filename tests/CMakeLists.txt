@@ -49,6 +49,7 @@ cakeflow_test(test_incline unit test_incline.cpp)
 cakeflow_test(test_adhesion unit test_adhesion.cpp)
 cakeflow_test(test_momentum unit test_momentum.cpp)
 cakeflow_test(test_clump unit test_clump.cpp)
+cakeflow_test(test_lu_wei_wei unit test_lu_wei_wei.cpp)
 cakeflow_test(test_rigid_body unit test_rigid_body.cpp)
 cakeflow_test(test_determinism unit test_determinism.cpp)
 cakeflow_test(test_loop_split unit test_loop_split.cpp)
@@ -155,6 +156,16 @@ add_test(NAME long.settling_drag_laws_range
          COMMAND validate_settling_laws full ${CMAKE_CURRENT_BINARY_DIR}/out/laws_full)
 set_tests_properties(long.settling_drag_laws_range PROPERTIES LABELS long TIMEOUT 3600)
 
+# Issue 23: one multisphere clump settling in water, Lu-Wei-Wei drag (Table 4.10: A within 3 % of
+# Eq. 2.28, B broadside within 5 degrees); the full columns with the orientation plots are `long`.
+cakeflow_driver(validate_clump_settling validate_clump_settling.cpp)
+add_test(NAME validation.clump_settling
+         COMMAND validate_clump_settling quick ${CMAKE_CURRENT_BINARY_DIR}/out/clump_quick)
+set_tests_properties(validation.clump_settling PROPERTIES LABELS validation TIMEOUT 300)
+add_test(NAME long.clump_settling_orientation
+         COMMAND validate_clump_settling study ${CMAKE_CURRENT_BINARY_DIR}/out/clump_study)
+set_tests_properties(long.clump_settling_orientation PROPERTIES LABELS long TIMEOUT 3600)
+
 # Validation (issue 4 (c), (e)): flow through a DEM-made bed; the h/d_p table is `long`.
 cakeflow_driver(validate_fixed_bed validate_fixed_bed.cpp)
 add_test(NAME validation.fixed_bed_dem COMMAND validate_fixed_bed dem ${CMAKE_CURRENT_BINARY_DIR}/out)
@@ -236,6 +247,13 @@ add_test(NAME DragLaws.HandValuesScript
          COMMAND ${CAKEFLOW_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/drag_values.py --check
                  ${CMAKE_CURRENT_SOURCE_DIR}/test_coupling.cpp)
 set_tests_properties(DragLaws.HandValuesScript PROPERTIES LABELS unit)
+
+# Issue 23: the multisphere bodies in result.h5 (orientation, shape descriptors) and result.xdmf,
+# read with h5py (tests/test_body_output.py; a 20 ms run, about a second).
+add_test(NAME Output.BodiesReadWithH5py
+         COMMAND ${CAKEFLOW_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_body_output.py
+                 $<TARGET_FILE:cakeflow> ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/out/body_output)
+set_tests_properties(Output.BodiesReadWithH5py PROPERTIES LABELS unit SKIP_RETURN_CODE 77)
 
 # The result files through their real consumers: h5py and ParaView's Xdmf3ReaderS, Xdmf3ReaderT and
 # legacy XDMFReader at every time step (tests/test_output_readers.py). Skipped (exit 77) where

@@ -367,7 +367,8 @@ shape = { spheres = [[0, 0, 0, 100e-6], [150e-6, 0, 0, 100e-6], [300e-6, 0, 0, 8
                {"species.grain.shape.spheres", "[x, y, z, r]"});
   expect_error(p, {"species.grain.shape={sub_diameter=250e-6,center_distance=1e-4,spin=1}"},
                {"species.grain.shape.spin", "unknown key"});
-  // In a liquid: the sphere drag options are named, else the shape (no clump drag yet).
+  // In a liquid: a sphere drag law or a sphere drag option is named; lu_wei_wei loads, except in
+  // a fixed bed (its cells take the sphere laws).
   const std::string q = write_case("clump_liquid.toml", R"(
 [experiment]
 kind = "settling"
@@ -378,6 +379,13 @@ count = 1
 shape = { sub_diameter = 250e-6, center_distance = 150e-6 }
 )");
   expect_error(q, {"drag.model=\"beetstra\""}, {"drag.model", "sphere drag", "Lu-Wei-Wei"});
-  expect_error(q, {"drag.column_diameter=0.01"}, {"drag.column_diameter", "Lu-Wei-Wei"});
-  expect_error(q, {}, {"species.grain.shape", "dry cases only"});
+  expect_error(q, {}, {"drag.model", "beetstra", "lu_wei_wei"});  // the default is Beetstra
+  const std::string lww = "drag.model=\"lu_wei_wei\"";
+  expect_error(q, {lww, "drag.column_diameter=0.01"}, {"drag.column_diameter", "Lu-Wei-Wei"});
+  expect_error(q, {lww, "drag.self_induced=true"}, {"drag.self_induced", "Lu-Wei-Wei"});
+  const Case ok = load_case(q, {lww});
+  EXPECT_EQ(ok.drag.model, DragLaw::LuWeiWei);
+  EXPECT_EQ(ok.experiment.tilt, 45.0);
+  EXPECT_EQ(load_case(q, {lww, "experiment.tilt=10"}).experiment.tilt, 10.0);
+  expect_error(q, {lww, "experiment.tilt=91"}, {"experiment.tilt"});
 }

@@ -36,6 +36,9 @@ struct ParticleFluidView {
   double* __restrict fy = nullptr;
   double* __restrict fz = nullptr;
   double* __restrict beta = nullptr;  // drag coefficient: f_d = beta (u - v) [kg/s]
+  // The volume a particle deposits and feels the pressure gradient on [m^3], by id; nullptr: its
+  // sphere's. A multisphere sub-sphere's is w_se V_p (Eq. 2.74; host/body_coupling.hpp).
+  const double* __restrict volume = nullptr;
 };
 
 CAKEFLOW_KERNEL_BEGIN
@@ -56,7 +59,16 @@ inline FluidForce fluid_force(const ParticleFluidView& pf, Id id, double vx, dou
 CAKEFLOW_KERNEL_END
 
 // Drag closure and fluid properties for the particle forces.
-enum class DragLaw : int { Beetstra = 0, Ergun = 1, ErgunFand = 2, DiFelice = 3, Gidaspow = 4 };
+// LuWeiWei: multisphere bodies (and lone spheres) by kernels::body_drag_coefficients
+// (cakeflow/body_coupling.hpp), not by drag_coefficients.
+enum class DragLaw : int {
+  Beetstra = 0,
+  Ergun = 1,
+  ErgunFand = 2,
+  DiFelice = 3,
+  Gidaspow = 4,
+  LuWeiWei = 5
+};
 struct DragParams {
   DragLaw law = DragLaw::Beetstra;
   double rho = 1000.0, mu = 1e-3;
@@ -102,8 +114,11 @@ namespace kernels {
 // linear = true: each point is shared between the 8 nearest cell centres with trilinear weights, so
 // eps changes continuously as particles move (no jumps of V_p / 29 when a point crosses a face,
 // which would demand a spurious fluid displacement through d eps/dt).
+// volume, pmass (by id, or nullptr: the sphere's volume and p.mass): what each particle deposits
+// (a multisphere sub-sphere: w_se V_p and w_se m of its body, Eq. 2.74).
 void deposit_volume(const ParticleView& p, const FluidGrid& g, CellParticles s, bool linear,
-                    double* solid, double* mass, double* mass_over_d);
+                    double* solid, double* mass, double* mass_over_d,
+                    const double* volume = nullptr, const double* pmass = nullptr);
 // Eq. 2.75 hooks: sum over points of beta_p / 29 and beta_p v_p / 29 per cell [kg/s, kg m/s^2].
 // du*: the self-induced velocity correction by id (correct_self_induced) or nullptr: the fluid
 // exchanges beta_p (v_p - du_p - u), the reaction to what the particle takes.
