@@ -164,7 +164,7 @@ TEST(CliInputs, BadMultisphereShapesAreRefusedNamingTheKey)
       {"species.pair.shape={spheres=[[0,0,0,1e-4],[1.5e-4,0,0,1e-4],[3e-3,0,0,1e-4]]}",
        "species.pair.shape.spheres: sub-sphere 3 is disconnected"},
       {"fluid.enabled=true --set experiment.kind=\"settling\" --set drag.model=\"beetstra\"",
-       "--set drag.model: is an option of the sphere drag laws"},
+       "--set drag.model: is beetstra, a sphere drag"},
       {"experiment.kind=\"packing\"",
        "species.pair.shape: multisphere species are not run by experiment kind packing"},
   };
