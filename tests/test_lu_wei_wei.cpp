@@ -1,17 +1,25 @@
 // The Lu-Wei-Wei drag (cakeflow/laws/lu_wei_wei.hpp, Eqs. 2.17-2.31) against hand evaluations of
 // the printed equations, the projected area of clumps (Eqs. 2.21-2.22 generalised) and the shape
-// descriptors (Eqs. 2.18, 2.23; host/clump_properties.cpp) against closed forms, and the body drag
-// kernel (kernels/drag_bodies.cpp) against the law for a clump in a uniform stream.
+// descriptors (Eqs. 2.18, 2.23; host/clump_properties.cpp) against closed forms, the body drag
+// kernel (kernels/drag_bodies.cpp) against the law for a clump in a uniform stream, and the
+// coupling with clumps (Eq. 2.74's deposited volume, the momentum exchanged).
 #include <gtest/gtest.h>
 #include <omp.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <memory>
+#include <random>
 #include <vector>
 
+#include "body_coupling.hpp"
 #include "cakeflow/body_coupling.hpp"
 #include "cakeflow/laws/lu_wei_wei.hpp"
 #include "clump_properties.hpp"
+#include "coupling.hpp"
+#include "dem.hpp"
+#include "fluid.hpp"
 #include "particles.hpp"
 
 using namespace cakeflow;
@@ -310,6 +318,97 @@ TEST(BodyDrag, SameBitsForAnyThreadCountAndSharedByWeight)
     EXPECT_NEAR(bk[1] / bk[0], weight[1] / weight[0], 1e-14);
     EXPECT_NEAR(bk[2] / bk[0], weight[2] / weight[0], 1e-14);
   }
+}
+
+}  // namespace
+
+namespace {
+
+// The coupling with clumps (Coupling + BodyCoupling, drag.model = "lu_wei_wei"): 30 two-sphere
+// clumps (B's shape, moving) and 20 lone spheres in a uniform flow. The fluid's cells hold the
+// union's volume of every clump once (Eq. 2.74: w_se V_p per sub-sphere; the sum of the
+X and lose through their coefficients exactly what the
+// particles gain (sum_c beta_c V_c (<V> - u) = -sum_p beta_p (u - v_p)). 1e-12 relative:
+// summation orders.
+TEST(BodyDrag, CouplingDepositsTheUnionAndExchangesMomentumExactly)
+{
+  DemSystem dem;
+  for (int a = 0; a < 3; ++a) {
+    dem.box.lo[a] = 0.0;
+    dem.box.len[a] = a < 2 ? 3e-3 : 6e-3;
+    dem.box.hi[a] = dem.box.len[a];
+    dem.box.periodic[a] = a < 2;
+  }
+  Case c;
+  SpeciesSpec b;
+  b.name = "b";
+  b.density = 2500.0;
+  b.spheres = {{-70.5e-6, 0, 0, 125e-6}, {70.5e-6, 0, 0, 125e-6}};
+  SpeciesSpec s;
+  s.name = "s";
+  s.diameter = 200e-6;
+  s.density = 2500.0;
+  c.species = {b, s};
+  const ShapeDescriptors sd =
+      shape_descriptors({{-70.5e-6, 0, 0, 125e-6}, {70.5e-6, 0, 0, 125e-6}});
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> ux(2e-4, 2.8e-3), uz(2e-4, 5.8e-3), uq(-1.0, 1.0);
+  Id next = 0;
+  for (int k = 0; k < 30; ++k) {
+    double q[4] = {uq(rng), uq(rng), uq(rng), uq(rng)};
+    const double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    for (double& e : q) e /= n;
+    const double pos[3] = {ux(rng), ux(rng), uz(rng)}, inertia[3] = {1e-13, 3e-13, 3e-13};
+    const Index first = dem.particles.size();
+    dem.bodies.add(dem.particles, next, 0, pos, q, 2500.0 * sd.volume, inertia,
+                   {{-70.5e-6, 0, 0, 125e-6}, {70.5e-6, 0, 0, 125e-6}});
+    dem.bodies.vz.back() = -0.02 * (k % 3);
+    for (int m = 0; m < 2; ++m) {  // x = X + R b (R's first column: the body x axis)
+      const double sgn = m ? 70.5e-6 : -70.5e-6;
+      dem.particles.x[first + m] = pos[0] + sgn * (1 - 2 * (q[2] * q[2] + q[3] * q[3]));
+      dem.particles.y[first + m] = pos[1] + sgn * 2 * (q[1] * q[2] + q[0] * q[3]);
+      dem.particles.z[first + m] = pos[2] + sgn * 2 * (q[1] * q[3] - q[0] * q[2]);
+      dem.particles.vz[first + m] = -0.02 * (k % 3);
+    }
+  }
+  for (int k = 0; k < 20; ++k)
+    dem.particles.add(next++, 1, ux(rng), ux(rng), uz(rng), 1e-4, 2500.0);
+  FluidGrid g;
+  g.nx = g.ny = 4;
+  g.nz = 8;
+  for (double& h : g.h) h = 7.5e-4;
+  g.bottom = ZBoundary::Wall;
+  g.top = ZBoundary::Outlet;
+  FluidProps pr;
+  pr.rho = 1000.0;
+  pr.mu = 1e-3;
+  FluidSolver fluid(g, pr, CgOptions{});
+  std::fill(fluid.w.begin(), fluid.w.end(), -0.01);
+  std::fill(fluid.u.begin(), fluid.u.end(), 0.004);
+  DragParams dp;
+  dp.law = DragLaw::LuWeiWei;
+  Coupling cp(dem, fluid, dp);
+  cp.bodies = std::make_unique<BodyCoupling>(c, dem.particles, dem.bodies, 1000.0, 1e-3, 9.81);
+  cp.deposit();
+  double solid = 0.0;
+  for (double v : cp.solid) solid += v;
+  const double want = 30 * sd.volume + 20 * 4.0 / 3.0 * kPi * 1e-12;
+  EXPECT_NEAR(solid / want, 1.0, 1e-12);
+  double fluid_side[3] = {0, 0, 0}, part[3] = {0, 0, 0};
+  const double vc = g.volume();
+  for (Index k = 0; k < g.ncell(); ++k) {
+    fluid_side[0] += fluid.beta[k] * vc * (fluid.upx[k] - 0.004);
+    fluid_side[2] += fluid.beta[k] * vc * (fluid.upz[k] - (-0.01));
+  }
+  const auto& p = dem.particles;
+  for (Index i = 0; i < p.size(); ++i) {
+    const Id id = p.id[i];
+    EXPECT_GT(cp.beta[id], 0.0);
+    part[0] += cp.beta[id] * (cp.ux[id] - p.vx[i]);
+    part[2] += cp.beta[id] * (cp.uz[id] - p.vz[i]);
+  }
+  EXPECT_NEAR(-fluid_side[0] / part[0], 1.0, 1e-12);
+  EXPECT_NEAR(-fluid_side[2] / part[2], 1.0, 1e-12);
 }
 
 }  // namespace
