@@ -327,7 +327,7 @@ namespace {
 // The coupling with clumps (Coupling + BodyCoupling, drag.model = "lu_wei_wei"): 30 two-sphere
 // clumps (B's shape, moving) and 20 lone spheres in a uniform flow. The fluid's cells hold the
 // union's volume of every clump once (Eq. 2.74: w_se V_p per sub-sphere; the sum of the
-X and lose through their coefficients exactly what the
+// sub-spheres' spheres would be 14 % more) and lose through their coefficients exactly what the
 // particles gain (sum_c beta_c V_c (<V> - u) = -sum_p beta_p (u - v_p)). 1e-12 relative:
 // summation orders.
 TEST(BodyDrag, CouplingDepositsTheUnionAndExchangesMomentumExactly)
