@@ -378,7 +378,7 @@ void write_bodies(hid_t loc, const std::string& name, const BodySoA& b, const st
     d[4 * k + 2] = b.q2[k];
     d[4 * k + 3] = b.q3[k];
   }
-  write_dataset(g, "orientation", d, nb, 4, file);
+  write_dataset(g, "quaternion", d, nb, 4, file);
   write_dataset(g, "inv_mass", b.inv_mass, nb, 0, file);
   write_dataset(g, "species", b.species, nb, 0, file);
   write_dataset(g, "member_offset", b.member_offset, nb + 1, 0, file);
@@ -613,7 +613,43 @@ void ResultWriter::snapshot(double time, long step, const ParticleSoA& p,
 
   // A crash later in the run still leaves every snapshot so far readable in the .part file.
   check(H5Fflush(file_, H5F_SCOPE_LOCAL), file, "cannot flush");
-  snapshots_.push_back({time, step, n, coordination != nullptr});
+  snapshots_.push_back({time, step, n, coordination != nullptr, -1});
+}
+
+void ResultWriter::bodies(const Bodies& b)
+{
+  require_open("bodies()");
+  if (snapshots_.empty() || snapshots_.back().bodies >= 0) return;
+  quiet_hdf5();
+  const std::string& file = part_path_;
+  const auto nb = static_cast<hsize_t>(b.species.size());
+  const std::string name = "snapshots/" + snapshot_name(snapshots_.size() - 1) + "/bodies";
+  // The snapshot may already hold the group (snapshot() with a BodySoA: the full body state);
+  // then only the descriptors it lacks are added, so one group describes each body.
+  const bool exists = H5Lexists(file_, name.c_str(), H5P_DEFAULT) > 0;
+  H5Eclear2(H5E_DEFAULT);
+  Handle group(exists ? check_id(H5Gopen2(file_, name.c_str(), H5P_DEFAULT), file,
+                                 "cannot open group " + name)
+                      : create_group(file_, name, file),
+               H5Gclose);
+  const hid_t g = group.get();
+  auto missing = [&](const char* d) {
+    const bool has = H5Lexists(g, d, H5P_DEFAULT) > 0;
+    H5Eclear2(H5E_DEFAULT);
+    return !has;
+  };
+  if (missing("position")) write_dataset(g, "position", b.position, nb, 3, file);
+  if (missing("velocity")) write_dataset(g, "velocity", b.velocity, nb, 3, file);
+  write_dataset(g, "main_axis", b.main_axis, nb, 3, file);
+  if (missing("quaternion")) write_dataset(g, "quaternion", b.quaternion, nb, 4, file);
+  if (missing("species")) write_dataset(g, "species", b.species, nb, 0, file);
+  write_dataset(g, "volume_diameter", b.volume_diameter, nb, 0, file);
+  write_dataset(g, "sphericity", b.sphericity, nb, 0, file);
+  write_dataset(g, "projected_diameter", b.projected_diameter, nb, 0, file);
+  write_dataset(g, "crosswise_sphericity", b.crosswise_sphericity, nb, 0, file);
+  check(group.close(), file, "cannot close group " + name);
+  check(H5Fflush(file_, H5F_SCOPE_LOCAL), file, "cannot flush");
+  snapshots_.back().bodies = static_cast<Index>(nb);
 }
 
 void ResultWriter::series_row(double time,
@@ -710,7 +746,7 @@ void ResultWriter::close(FileSet* set)
     // one shared 0..max_n-1 index array instead of storing connectivity per snapshot.
     {
       Index max_n = 0;
-      for (const SnapshotInfo& sn : snapshots_) max_n = std::max(max_n, sn.n);
+      for (const SnapshotInfo& sn : snapshots_) max_n = std::max({max_n, sn.n, sn.bodies});
       std::vector<Id> index(static_cast<std::size_t>(max_n));
       std::iota(index.begin(), index.end(), Id(0));
       Handle g(create_group(file_, "xdmf", file), H5Gclose);
@@ -760,12 +796,66 @@ void ResultWriter::preload_series(const Series& s)
   series_values_ = s.values;
 }
 
+// The bodies' temporal collection (ResultWriter::bodies), beside the particles': the snapshots
+// that have bodies, each a Polyvertex over a slice of /xdmf/vertex_index (max_n long).
+void ResultWriter::bodies_xdmf(std::ostream& s, const std::string& h5, Index max_n) const
+{
+  bool any = false;
+  for (const SnapshotInfo& sn : snapshots_) any = any || sn.bodies > 0;
+  if (!any) return;
+  s << "    <Grid Name=\"bodies\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  for (std::size_t k = 0; k < snapshots_.size(); ++k) {
+    const SnapshotInfo& sn = snapshots_[k];
+    if (sn.bodies <= 0) continue;
+    const std::string where = h5 + ":/snapshots/" + snapshot_name(k) + "/bodies/";
+    const std::string n = std::to_string(sn.bodies);
+    auto item = [&](const std::string& dims, const char* type, int precision,
+                    const std::string& dataset) {
+      s << "          <DataItem Dimensions=\"" << dims << "\" NumberType=\"" << type
+        << "\" Precision=\"" << precision << "\" Format=\"HDF\">" << where << dataset
+        << "</DataItem>\n";
+    };
+    auto attribute = [&](const char* aname, const char* atype, const std::string& dims,
+                         const char* type, int precision) {
+      s << "        <Attribute Name=\"" << aname << "\" AttributeType=\"" << atype
+        << "\" Center=\"Node\">\n";
+      item(dims, type, precision, aname);
+      s << "        </Attribute>\n";
+    };
+    s << "      <Grid Name=\"bodies_" << snapshot_name(k) << "\" GridType=\"Uniform\">\n"
+      << "        <Time Value=\"" << fmt_double(sn.time) << "\"/>\n"
+      << "        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n
+      << "\" NodesPerElement=\"1\">\n"
+      << "          <DataItem ItemType=\"HyperSlab\" Type=\"HyperSlab\" Dimensions=\"" << n
+      << "\">\n"
+      << "            <DataItem Dimensions=\"3 1\" Format=\"XML\">0 1 " << n << "</DataItem>\n"
+      << "            <DataItem Dimensions=\"" << max_n
+      << "\" NumberType=\"Int\" Precision=\"8\" Format=\"HDF\">" << h5
+      << ":/xdmf/vertex_index</DataItem>\n"
+      << "          </DataItem>\n"
+      << "        </Topology>\n"
+      << "        <Geometry GeometryType=\"XYZ\">\n";
+    item(n + " 3", "Float", 8, "position");
+    s << "        </Geometry>\n";
+    attribute("main_axis", "Vector", n + " 3", "Float", 8);
+    attribute("velocity", "Vector", n + " 3", "Float", 8);
+    attribute("quaternion", "Matrix", n + " 4", "Float", 8);
+    attribute("species", "Scalar", n, "Int", 4);
+    attribute("volume_diameter", "Scalar", n, "Float", 8);
+    attribute("sphericity", "Scalar", n, "Float", 8);
+    attribute("projected_diameter", "Scalar", n, "Float", 8);
+    attribute("crosswise_sphericity", "Scalar", n, "Float", 8);
+    s << "      </Grid>\n";
+  }
+  s << "    </Grid>\n";
+}
+
 std::string ResultWriter::xdmf() const
 {
   // Paths are relative to the XDMF file, so the output folder can be moved or copied.
   const std::string h5 = fs::path(final_path_).filename().string();
   Index max_n = 0;
-  for (const SnapshotInfo& sn : snapshots_) max_n = std::max(max_n, sn.n);
+  for (const SnapshotInfo& sn : snapshots_) max_n = std::max({max_n, sn.n, sn.bodies});
   std::ostringstream s;
   s << "<?xml version=\"1.0\" encoding=\"utf-8\"?>\n"
        "<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
@@ -816,8 +906,9 @@ std::string ResultWriter::xdmf() const
     if (sn.coordination) attribute("coordination", "Scalar", n, "Int", 4);
     s << "      </Grid>\n";
   }
-  s << "    </Grid>\n"
-       "  </Domain>\n"
+  s << "    </Grid>\n";
+  bodies_xdmf(s, h5, max_n);
+  s << "  </Domain>\n"
        "</Xdmf>\n";
   return s.str();
 }
@@ -984,7 +1075,7 @@ void read_bodies(hid_t fid, const std::string& path, hsize_t n, BodySoA& b)
   split3(d, b.tx, b.ty, b.tz);
   read_dataset(g, "moments", nb, 3, d, path);
   split3(d, b.i1, b.i2, b.i3);
-  read_dataset(g, "orientation", nb, 4, d, path);
+  read_dataset(g, "quaternion", nb, 4, d, path);
   for (auto* v : {&b.q0, &b.q1, &b.q2, &b.q3}) v->resize(nb);
   for (std::size_t k = 0; k < nb; ++k) {
     b.q0[k] = d[4 * k];

@@ -58,11 +58,12 @@ constexpr ExperimentEntry kExperiments[] = {
 };
 
 // Multisphere clumps are integrated by DemSystem (kernels/rigid_body.cpp); the experiments that
-// insert and measure them: the dry packing (host/experiment_packing.cpp). Others refuse them
-// before anything is written.
+// insert and measure them: the dry packing (host/experiment_packing.cpp) and settling (one clump
+// in a liquid, Lu-Wei-Wei drag). Others refuse them before anything is written.
 void check_clump_support(const Case& c)
 {
-  const bool runs_clumps = c.kind == ExperimentKind::Packing && !c.fluid.enabled;
+  const bool runs_clumps = (c.kind == ExperimentKind::Packing && !c.fluid.enabled) ||
+                           (c.kind == ExperimentKind::Settling && c.fluid.enabled);
   for (const auto& sp : c.species)
     if (sp.clump() && runs_clumps && device::present())  // DemSystem::place_bodies
       throw CaseError(c.file, "species." + sp.name + ".shape",

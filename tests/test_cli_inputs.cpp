@@ -171,7 +171,7 @@ TEST(CliInputs, BadMultisphereShapesAreRefusedNamingTheKey)
       {"fluid.enabled=true --set experiment.kind=\"settling\" --set drag.column_diameter=0.01",
        "--set drag.column_diameter: is an option of the sphere drag laws"},
       {"fluid.enabled=true --set experiment.kind=\"settling\" --set drag.model=\"beetstra\"",
-       "--set drag.model: is an option of the sphere drag laws"},
+       "--set drag.model: is beetstra, a sphere drag"},
       {"experiment.kind=\"collision\"",
        "species.pair.shape: multisphere species are not run by experiment kind collision"},
   };

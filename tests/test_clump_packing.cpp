@@ -239,7 +239,7 @@ checkpoint_interval = 0.004
   };
   EXPECT_EQ(rows("snapshots/000002/radius"), 160u);
   EXPECT_EQ(rows("snapshots/000002/body"), 160u);
-  EXPECT_EQ(rows("snapshots/000002/bodies/orientation"), 60u);
+  EXPECT_EQ(rows("snapshots/000002/bodies/quaternion"), 60u);
   EXPECT_EQ(rows("snapshots/000002/bodies/position"), 60u);
   H5Fclose(f);
 }
