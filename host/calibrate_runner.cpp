@@ -15,6 +15,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "child_run.hpp"
 #include "json.hpp"
 #include "progress.hpp"
 
@@ -95,21 +96,13 @@ std::string Runner::key(const std::vector<std::string>& s)
 
 bool Runner::spawn(const std::vector<std::string>& sets, const std::string& dir, pid_t* pid) const
 {
-  std::vector<std::string> args = {opt_.exe, "run",     case_,       "--out",
-                                   dir,      "--quiet", "--threads", "1"};
-  for (const auto& s : sets) {
-    args.push_back("--set");
-    args.push_back(s);
-  }
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
+  const ChildRunArgv argv(opt_.exe, case_, dir, 1, sets);
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
   const std::string log = dir + "/log.txt";
   posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   posix_spawn_file_actions_adddup2(&fa, 1, 2);
-  const int rc = posix_spawn(pid, opt_.exe.c_str(), &fa, nullptr, argv.data(), environ);
+  const int rc = posix_spawn(pid, opt_.exe.c_str(), &fa, nullptr, argv.argv(), environ);
   posix_spawn_file_actions_destroy(&fa);
   return rc == 0;
 }

@@ -29,6 +29,14 @@ int coarsen_factor(int n)
   return 1;
 }
 
+// One CG iteration done: its count, the relative residual sqrt(rr) / |b| and its history.
+void count_iteration(CgStats& st, double rr, double bnorm)
+{
+  ++st.iterations;
+  st.relative_residual = bnorm > 0.0 ? std::sqrt(rr) / bnorm : 0.0;
+  st.history.push_back(st.relative_residual);
+}
+
 }  // namespace
 
 double* PressureSolver::dp(const std::vector<double>& v) const
@@ -314,9 +322,7 @@ CgStats PressureSolver::solve_jacobi(const double* b, double* x)
     const double pap = delta - beta * gamma_new / alpha;
     alpha = gamma_new / pap;
     gamma = gamma_new;
-    ++st.iterations;
-    st.relative_residual = bnorm > 0.0 ? std::sqrt(gamma) / bnorm : 0.0;
-    st.history.push_back(st.relative_residual);
+    count_iteration(st, gamma, bnorm);
   }
   st.converged = std::sqrt(gamma) <= target;
   // x = D^-1/2 y, with the last pass's y update if it is still pending (p holds that pass's p).
@@ -324,6 +330,25 @@ CgStats PressureSolver::solve_jacobi(const double* b, double* x)
   parallel_for(n, [=](Index c) { x[c] = (y[c] + ap * p[c]) / sd[c]; });
   if (singular_) remove_mean(n, x);
   return st;
+}
+
+PressureSolver::CgStart PressureSolver::cg_start(const StencilView& a, const double* b,
+                                                 const double* x, CgStats& st)
+{
+  const Index n = a.g.ncell();
+  double* r = dp(r_);
+  double* blk = dp(blocks_);
+  double* p = dp(p0_);
+  CgStart s;
+  kernels::dot_blocks(n, b, b, blk);
+  s.bnorm = std::sqrt(block_sum(n));
+  kernels::stencil_residual(a, x, b, r);
+  kernels::dot_blocks(n, r, r, blk);
+  s.rr = block_sum(n);
+  s.target = opt_.tolerance * (s.bnorm > 0.0 ? s.bnorm : 1.0);
+  st.relative_residual = s.bnorm > 0.0 ? std::sqrt(s.rr) / s.bnorm : 0.0;
+  parallel_for(n, [=](Index c) { p[c] = 0.0; });
+  return s;
 }
 
 // PCG with one multigrid V-cycle as the preconditioner. The same kernels and the same order of
@@ -347,16 +372,11 @@ CgStats PressureSolver::solve_multigrid(const double* b, double* x)
     bp = bb.data();
   }
   if (singular_) remove_mean(n, bp);
-  kernels::dot_blocks(n, bp, bp, blk);
-  const double bnorm = std::sqrt(block_sum(n));
-  kernels::stencil_residual(a, x, bp, r);
-  kernels::dot_blocks(n, r, r, blk);
-  double rr = block_sum(n);
-  const double target = opt_.tolerance * (bnorm > 0.0 ? bnorm : 1.0);
-  st.relative_residual = bnorm > 0.0 ? std::sqrt(rr) / bnorm : 0.0;
+  const CgStart s0 = cg_start(a, bp, x, st);
+  const double bnorm = s0.bnorm, target = s0.target;
+  double rr = s0.rr;
   double* pold = dp(p0_);
   double* pnew = dp(p1_);
-  parallel_for(n, [=](Index c) { pold[c] = 0.0; });
   double beta = 0.0, rz = 0.0;
   while (std::sqrt(rr) > target && st.iterations < opt_.max_iterations) {
     vcycle(0);  // z = M^-1 r
@@ -371,9 +391,7 @@ CgStats PressureSolver::solve_multigrid(const double* b, double* x)
     kernels::cg_update(n, alpha, pnew, q, x, r, blk);
     rr = block_sum(n);
     std::swap(pold, pnew);
-    ++st.iterations;
-    st.relative_residual = bnorm > 0.0 ? std::sqrt(rr) / bnorm : 0.0;
-    st.history.push_back(st.relative_residual);
+    count_iteration(st, rr, bnorm);
   }
   st.converged = std::sqrt(rr) <= target;
   if (singular_) remove_mean(n, x);
@@ -401,16 +419,11 @@ CgStats PressureSolver::solve_jacobi_device(const double* b, double* x)
     bs[c] = bs[c] / sd[c];
     y[c] = sd[c] * x[c];
   });
-  kernels::dot_blocks(n, bs, bs, blk);
-  const double bnorm = std::sqrt(block_sum(n));
-  kernels::stencil_residual(a, y, bs, r);
-  kernels::dot_blocks(n, r, r, blk);
-  double rr = block_sum(n);
-  const double target = opt_.tolerance * (bnorm > 0.0 ? bnorm : 1.0);
-  st.relative_residual = bnorm > 0.0 ? std::sqrt(rr) / bnorm : 0.0;
+  const CgStart s0 = cg_start(a, bs, y, st);
+  const double bnorm = s0.bnorm, target = s0.target;
+  double rr = s0.rr;
   double* pold = dp(p0_);
   double* pnew = dp(p1_);
-  parallel_for(n, [=](Index c) { pold[c] = 0.0; });
   double rr_old = rr;
   while (std::sqrt(rr) > target && st.iterations < opt_.max_iterations) {
     const double beta = st.iterations == 0 ? 0.0 : rr / rr_old;
@@ -420,9 +433,7 @@ CgStats PressureSolver::solve_jacobi_device(const double* b, double* x)
     rr_old = rr;
     rr = block_sum(n);
     std::swap(pold, pnew);
-    ++st.iterations;
-    st.relative_residual = bnorm > 0.0 ? std::sqrt(rr) / bnorm : 0.0;
-    st.history.push_back(st.relative_residual);
+    count_iteration(st, rr, bnorm);
   }
   st.converged = std::sqrt(rr) <= target;
   parallel_for(n, [=](Index c) { x[c] = y[c] / sd[c]; });

@@ -110,6 +110,12 @@ class PressureSolver {
   CgStats solve_jacobi(const double* b, double* x);
   CgStats solve_jacobi_device(const double* b, double* x);
   CgStats solve_multigrid(const double* b, double* x);
+  // The opening of the block-reduction CG paths (multigrid, device Jacobi): |b|, r = b - A x and
+  // (r, r), the stopping target, the first relative residual into st, and p0 = 0.
+  struct CgStart {
+    double bnorm, rr, target;
+  };
+  CgStart cg_start(const StencilView& a, const double* b, const double* x, CgStats& st);
   // The address kernels use: the device's on the device path, else the host's.
   double* dp(const std::vector<double>& v) const;
   // The device path, and kernels called now run on the device (not inside a HostScope).

@@ -22,6 +22,7 @@
 #include <thread>
 
 #include "case.hpp"
+#include "child_run.hpp"
 #include "output.hpp"
 #include "preflight.hpp"
 #include "progress.hpp"
@@ -357,15 +358,7 @@ extern "C" void on_stop_signal(int sig) { g_stop = sig; }
 pid_t spawn_run(const SweepOptions& opt, const std::vector<std::string>& sets,
                 const std::string& dir, int threads)
 {
-  std::vector<std::string> args = {opt.exe, "run",       opt.case_file,           "--out",
-                                   dir,     "--threads", std::to_string(threads), "--quiet"};
-  for (const auto& s : sets) {
-    args.push_back("--set");
-    args.push_back(s);
-  }
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
+  const ChildRunArgv argv(opt.exe, opt.case_file, dir, threads, sets);
   const std::string log = (fs::path(dir) / "log.txt").string();
   const pid_t parent = getpid();
   const pid_t pid = fork();
@@ -382,7 +375,7 @@ pid_t spawn_run(const SweepOptions& opt, const std::vector<std::string>& sets,
   }
   signal(SIGINT, SIG_DFL);
   signal(SIGTERM, SIG_DFL);
-  execv(opt.exe.c_str(), argv.data());
+  execv(opt.exe.c_str(), argv.argv());
   _exit(127);
 }
 

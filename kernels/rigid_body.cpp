@@ -42,6 +42,18 @@ struct Rot {
   }
 };
 
+// The point (x, y, z), wrapped into the box along its periodic axes, stored at index i.
+inline void store_wrapped(const Box& bx, double x, double y, double z, double* px, double* py,
+                          double* pz, Index i)
+{
+  if (bx.periodic[0]) x = wrap_position(x, bx.lo[0], bx.len[0]);
+  if (bx.periodic[1]) y = wrap_position(y, bx.lo[1], bx.len[1]);
+  if (bx.periodic[2]) z = wrap_position(z, bx.lo[2], bx.len[2]);
+  px[i] = x;
+  py[i] = y;
+  pz[i] = z;
+}
+
 inline Quat load_q(const BodyView& b, Index i) { return {b.q0[i], b.q1[i], b.q2[i], b.q3[i]}; }
 
 // One sub-flow of the splitting: the rotation about body axis k for time h at the rate
@@ -116,13 +128,8 @@ void body_open(const BodyView& b, const Box& box, double dt_k, double dt, double
     b.q1[i] = q.x * norm;
     b.q2[i] = q.y * norm;
     b.q3[i] = q.z * norm;
-    double x = b.x[i] + dt * b.vx[i], y = b.y[i] + dt * b.vy[i], z = b.z[i] + dt * b.vz[i];
-    if (bx.periodic[0]) x = wrap_position(x, bx.lo[0], bx.len[0]);
-    if (bx.periodic[1]) y = wrap_position(y, bx.lo[1], bx.len[1]);
-    if (bx.periodic[2]) z = wrap_position(z, bx.lo[2], bx.len[2]);
-    b.x[i] = x;
-    b.y[i] = y;
-    b.z[i] = z;
+    store_wrapped(bx, b.x[i] + dt * b.vx[i], b.y[i] + dt * b.vy[i], b.z[i] + dt * b.vz[i], b.x, b.y,
+                  b.z, i);
     store_w(b, i, Rot(load_q(b, i)));
   });
 }
@@ -148,13 +155,7 @@ void body_place(const BodyView& b, const ParticleView& p, const Box& box)
       const double o[3] = {b.bx[m], b.by[m], b.bz[m]};
       double d[3];
       r.apply(o, d);
-      double x = b.x[i] + d[0], y = b.y[i] + d[1], z = b.z[i] + d[2];
-      if (bx.periodic[0]) x = wrap_position(x, bx.lo[0], bx.len[0]);
-      if (bx.periodic[1]) y = wrap_position(y, bx.lo[1], bx.len[1]);
-      if (bx.periodic[2]) z = wrap_position(z, bx.lo[2], bx.len[2]);
-      p.x[k] = x;
-      p.y[k] = y;
-      p.z[k] = z;
+      store_wrapped(bx, b.x[i] + d[0], b.y[i] + d[1], b.z[i] + d[2], p.x, p.y, p.z, k);
       p.vx[k] = b.vx[i] + (wy * d[2] - wz * d[1]);
       p.vy[k] = b.vy[i] + (wz * d[0] - wx * d[2]);
       p.vz[k] = b.vz[i] + (wx * d[1] - wy * d[0]);
