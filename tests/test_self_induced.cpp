@@ -94,7 +94,8 @@ std::vector<double> mac_stokes_w(const FluidGrid& g, const std::vector<double>& 
 
 // One sphere held at (x, y, z) in a fully periodic box of kN^3 cells, its 29-point deposition
 // carrying the force F e_z (and -F / V_box everywhere: no net force), the fluid run to its steady
-// Stokes flow; returns the fluid and the sphere (for sampling).
+// Stokes flow unless `solve` is false (then only exact() and exact_sampled() have a flow to give);
+// returns the fluid and the sphere (for sampling).
 struct PointForce {
   // the deposition and the fluid kernels called here directly run on the host (as in
   // Coupling::deposit); first member, so it outlives every use
@@ -103,7 +104,8 @@ struct PointForce {
   FluidGrid g;
   std::unique_ptr<FluidSolver> fluid;
   int axis;
-  PointForce(double x, double y, double z, int force_axis = 2, double stream = 0.0, int nz = kN)
+  PointForce(double x, double y, double z, bool solve = true, int force_axis = 2,
+             double stream = 0.0, int nz = kN)
       : axis(force_axis)
   {
     for (int a = 0; a < 3; ++a) {
@@ -134,6 +136,7 @@ struct PointForce {
     for (Index c = 0; c < nc; ++c) f[c] = kForce * (solid[c] / (vp * g.volume()) - 1.0 / vbox);
     share.assign(nc, 0.0);
     for (Index c = 0; c < nc; ++c) share[c] = solid[c] / vp;  // the particle's weight per cell
+    if (!solve) return;
     // steady state: the slowest mode decays as exp(-nu (2 pi / L)^2 t); 10 e-folds (5e-5)
     std::fill(fluid->w.begin(), fluid->w.end(), stream);  // a uniform stream along z
     const double dt =
@@ -213,22 +216,32 @@ double model_U(PointForce& f)
 // kSelfInduced* are this measurement: the sphere's own steady Stokes disturbance, sampled at its 29
 // points, at five positions in its cell (centre, z face, x-y edge, corner, a generic one): 0.092 to
 // 0.056 F / (mu h) unbounded, 1.7 x more at the centre than at the edge. The coefficients are the least-squares
-// fit of U_z = a O_x O_y + b O_z + c to these five (docs/physics.md). Tolerance 3 % per position:
-// the fit's residuals are <= 2 % (three coefficients, five positions), and a 3 % error in U is a
-// 0.3 % error of the settling velocity where the correction is 10 %.
+// fit of U_z = a O_x O_y + b O_z + c to these five (docs/physics.md). The disturbance is the exact
+// discrete solution of the solver's MAC Stokes problem (mac_stokes_w), which the solver reproduces:
+// SolverIsTheExactDiscreteStokeslet at the centre, and here at the generic position (the one
+// solver run), within 0.5 % (its tolerance there). Tolerance 3 % per position: the fit's residuals
+// are <= 2 % (three coefficients, five positions), and a 3 % error in U is a 0.3 % error of the
+// settling velocity where the correction is 10 %.
 TEST(SelfInduced, StokesSelfInducedVelocityMatchesTheModel)
 {
   const double pos[][3] = {
       {0.5, 0.5, 0.5}, {0.5, 0.5, 0.0}, {0.0, 0.0, 0.5}, {0.0, 0.0, 0.0}, {0.31, 0.77, 0.12}};
   for (const auto& q : pos) {
     const double c = kN / 2;
-    PointForce pf((c + q[0]) * kH, (c + q[1]) * kH, (c + q[2]) * kH);
-    const double U = unbounded_U(pf.sampled_uz()), M = model_U(pf);
+    const bool generic = &q == &pos[4];
+    PointForce pf((c + q[0]) * kH, (c + q[1]) * kH, (c + q[2]) * kH, /*solve=*/generic);
+    const double exact = pf.exact_sampled();
+    const double U = unbounded_U(exact), M = model_U(pf);
     std::printf(
         "position (%.2f, %.2f, %.2f) h in its cell: U_self %.5f F/(mu h) (unbounded), "
         "model %.5f (%+.2f %%)\n",
         q[0], q[1], q[2], U, M, 100.0 * (M / U - 1.0));
     EXPECT_NEAR(M / U, 1.0, 0.03);
+    if (!generic) continue;
+    const double solved = pf.sampled_uz();
+    std::printf("  solver %.6e, exact discrete %.6e m/s (%+.3f %%)\n", solved, exact,
+                100.0 * (solved / exact - 1.0));
+    EXPECT_NEAR(solved / exact, 1.0, 0.005);
   }
 }
 
