@@ -230,6 +230,22 @@ add_test(NAME long.consolidation_study_re_sweep
                  --png ${CMAKE_CURRENT_BINARY_DIR}/out/consolidation_study/consolidation_study.png)
 set_tests_properties(long.consolidation_study_re_sweep PROPERTIES LABELS long TIMEOUT 14400)
 
+# Issue 22, 4 (c): friction in liquid (Table 4.6, Fig. 4.4, Eq. 4.3), cases/studies/friction_liquid/
+# (its driver states the bounds and their reasons). The small version: mu_s 0.03 and 0.6 at mu_r
+# 0.002 on a 375-sphere bed, the two runs at once (one thread each); the full grid (5 mu_s x 3 mu_r
+# on 750 spheres, Eq. 4.3 fitted to it) is long.
+add_test(NAME validation.friction_liquid_study_small
+         COMMAND ${CAKEFLOW_PYTHON3} ${CMAKE_SOURCE_DIR}/cases/studies/friction_liquid/study.py
+                 $<TARGET_FILE:cakeflow> ${CMAKE_CURRENT_BINARY_DIR}/out/friction_liquid_study_small
+                 --quick --check --jobs 2 --threads 1)
+set_tests_properties(validation.friction_liquid_study_small PROPERTIES LABELS validation TIMEOUT 900)
+add_test(NAME long.friction_liquid_study_grid
+         COMMAND ${CAKEFLOW_PYTHON3} ${CMAKE_SOURCE_DIR}/cases/studies/friction_liquid/study.py
+                 $<TARGET_FILE:cakeflow> ${CMAKE_CURRENT_BINARY_DIR}/out/friction_liquid_study
+                 --check --jobs 2 --threads 1
+                 --png ${CMAKE_CURRENT_BINARY_DIR}/out/friction_liquid_study/friction_liquid.png)
+set_tests_properties(long.friction_liquid_study_grid PROPERTIES LABELS long TIMEOUT 14400)
+
 # The hand-computed drag values of test_coupling.cpp (DragLaws.MatchHandComputedValues) against the
 # independent Python transcription that produced them (tests/drag_values.py; 1e-12 relative).
 add_test(NAME DragLaws.HandValuesScript
