@@ -135,8 +135,9 @@ def fit(eps, rows=FIT_ROWS):
 #  * FULL_TOL: at mu_r 0.002 and 0.02, void_fraction_top within 0.025 of Eq. 4.3 with the
 #    reference's coefficients and of its three stated values. Measured: +0.004 to +0.018 above
 #    Eq. 4.3 (our cakes are looser, as the shipped liquid case's 0.4417 against Onoda-Liniger's
-#    0.43); the bound is the largest measured offset plus 0.007, the seed-to-seed sd of the small
-#    bed at mu_s 0.03 (0.010) over sqrt(2) for this bed's twice as many spheres;
+#    0.43); the bound is the largest measured offset plus 0.007, about one seed-to-seed sd at
+#    mu_s 0.03 (this bed, random.seed 1 / 2: 0.3951 / 0.3818 at mu_r 0.002, 0.3874 / 0.3782 at
+#    0.2, pooled sd 0.008; the small bed's 0.010 over sqrt(2) for twice the spheres: 0.007);
 #  * mu_r 0.2: Eq. 4.3 is NOT reproduced on that row, and the reference's statement that below
 #    mu_s 0.6 the rolling friction has a negligible effect holds in ours only at mu_s 0.03-0.1.
 #    Eq. 4.3 makes mu_r 0.2 act as mu_s + 0.2 at every mu_s; in ours it does nothing where the
