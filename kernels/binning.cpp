@@ -91,6 +91,118 @@ void counting_sort(const int* cell_of, Index n, Index ncell, Index* cell_start, 
   cell_start[0] = 0;
 }
 
+// --- the device-capable stable sort ---------------------------------------------------------
+// An LSD radix sort over 8-bit digits of the key: per digit, every block of kSortBlock positions
+// counts its digits into its own column of the histogram (one writer per block), an exclusive scan
+// over the histogram in (digit, block) order gives each block its first position per digit, and
+// each block scatters its elements in position order from there (one writer per block: the
+// positions of distinct blocks are disjoint). Each pass is a stable sort by its digit, so the
+// result is the stable sort by key: exactly counting_sort's order, on any device and any thread
+// count. No atomics.
+
+namespace {
+constexpr int kRadixBits = 8;
+constexpr Index kRadix = Index(1) << kRadixBits;
+constexpr Index kSortBlock = 1024;
+
+inline Index sort_blocks(Index n) { return (n + kSortBlock - 1) / kSortBlock; }
+
+// 8-bit digits needed for keys in [0, nkey), at least one.
+inline int radix_passes(Index nkey)
+{
+  int p = 1;
+  for (Index v = (nkey - 1) >> kRadixBits; v > 0; v >>= kRadixBits) ++p;
+  return p;
+}
+}  // namespace
+
+Index exclusive_scan_scratch(Index m) { return reduction_blocks(m) + 1; }
+
+void exclusive_scan(const Index* in, Index m, Index* out, Index* scratch)
+{
+  const Index nb = reduction_blocks(m);
+  Index* sums = scratch;
+  parallel_for(nb, [=](Index b) {
+    const Index i1 = (b + 1) * kReductionBlock < m ? (b + 1) * kReductionBlock : m;
+    Index s = 0;
+    for (Index i = b * kReductionBlock; i < i1; ++i) s += in[i];
+    sums[b] = s;
+  });
+  // The block totals in block order: one pass (serial, a few thousand blocks at most per 10^6).
+  parallel_for(1, [=](Index) {
+    Index run = 0;
+    for (Index b = 0; b < nb; ++b) {
+      const Index s = sums[b];
+      sums[b] = run;
+      run += s;
+    }
+    sums[nb] = run;
+    out[m] = run;
+  });
+  parallel_for(nb, [=](Index b) {
+    const Index i1 = (b + 1) * kReductionBlock < m ? (b + 1) * kReductionBlock : m;
+    Index run = sums[b];
+    for (Index i = b * kReductionBlock; i < i1; ++i) {
+      const Index v = in[i];
+      out[i] = run;
+      run += v;
+    }
+  });
+}
+
+Index sort_by_key_scratch(Index n)
+{
+  const Index hist = kRadix * sort_blocks(n) + 1;
+  return 3 * n + hist + exclusive_scan_scratch(hist);
+}
+
+void sort_by_key(const int* key, Index n, Index nkey, Index* start, Index* order, Index* scratch)
+{
+  const Index nb = sort_blocks(n);
+  const Index nh = kRadix * nb;
+  Index* const ka = scratch;
+  Index* const kb = scratch + n;
+  Index* const ia = scratch + 2 * n;
+  Index* const hist = scratch + 3 * n;
+  Index* const scan = hist + nh + 1;
+  const int passes = radix_passes(nkey);
+  const Index* skey = nullptr;  // the keys in the order of the last pass (ka or kb)
+  for (int pass = 0; pass < passes; ++pass) {
+    const int shift = kRadixBits * pass;
+    // Sources: the input (pass 0: key[i], index i), else the previous pass's output.
+    const Index* src_k = pass == 0 ? nullptr : (pass % 2 == 1 ? ka : kb);
+    const Index* src_i = pass == 0 ? nullptr : ((passes - pass) % 2 == 0 ? order : ia);
+    Index* dst_k = pass % 2 == 0 ? ka : kb;
+    Index* dst_i = (passes - 1 - pass) % 2 == 0 ? order : ia;  // the last pass writes order
+    parallel_for(nb, [=](Index b) {
+      for (Index d = 0; d < kRadix; ++d) hist[d * nb + b] = 0;
+      const Index i1 = (b + 1) * kSortBlock < n ? (b + 1) * kSortBlock : n;
+      for (Index i = b * kSortBlock; i < i1; ++i) {
+        const Index k = src_k ? src_k[i] : static_cast<Index>(key[i]);
+        ++hist[((k >> shift) & (kRadix - 1)) * nb + b];
+      }
+    });
+    exclusive_scan(hist, nh, hist, scan);
+    parallel_for(nb, [=](Index b) {
+      const Index i1 = (b + 1) * kSortBlock < n ? (b + 1) * kSortBlock : n;
+      for (Index i = b * kSortBlock; i < i1; ++i) {
+        const Index k = src_k ? src_k[i] : static_cast<Index>(key[i]);
+        const Index at = hist[((k >> shift) & (kRadix - 1)) * nb + b]++;
+        dst_k[at] = k;
+        dst_i[at] = src_i ? src_i[i] : i;
+      }
+    });
+    skey = dst_k;
+  }
+  // start[c]: the first position with a key >= c. Position q (q = n: past the end) writes the
+  // keys (key[q-1], key[q]], so every c in [0, nkey] is written once.
+  parallel_for(n + 1, [=](Index q) {
+    const Index lo = q > 0 ? skey[q - 1] + 1 : 0;
+    const Index hi = q < n ? skey[q] : nkey;
+    for (Index c = lo; c <= hi; ++c) start[c] = q;
+  });
+}
+
 void neighbor_count(const ParticleView& p, const Box& box, const BinGrid& g,
                     const Index* cell_start, double skin, Index* count)
 {

@@ -5,6 +5,7 @@
 #include <array>
 #include <random>
 #include <set>
+#include <vector>
 
 #include "dem.hpp"
 
@@ -54,6 +55,65 @@ TEST(Binning, CountingSortIsStableAndComplete)
   const Index want_order[] = {3, 7, 1, 4, 5, 0, 2, 6};  // stable inside each bin
   for (int c = 0; c < 5; ++c) EXPECT_EQ(start[c], want_start[c]);
   for (int k = 0; k < 8; ++k) EXPECT_EQ(order[k], want_order[k]);
+}
+
+// The device-capable sort (kernels::sort_by_key) against the serial counting sort, on the device
+// when one is in use (the arrays mapped there, as DemSystem keeps them), else on the host threads.
+// Sizes across the sort's blocks (1024) and keys of one, two and three 8-bit digits, with many
+// equal keys (stability). Tolerance: none (integer orders).
+TEST(Binning, SortByKeyEqualsCountingSort)
+{
+  struct Size {
+    Index n, nkey;
+  };
+  std::mt19937 gen(7);
+  for (const Size sz : {Size{0, 5}, Size{1, 1}, Size{1000, 1}, Size{3000, 7}, Size{5000, 300},
+                        Size{4097, 70000}, Size{20000, 1 << 20}}) {
+    const Index n = sz.n, nkey = sz.nkey;
+    std::vector<int> key(std::max<Index>(1, n));
+    std::uniform_int_distribution<int> u(0, static_cast<int>(nkey - 1));
+    for (Index i = 0; i < n; ++i) key[i] = u(gen);
+    std::vector<Index> want_start(nkey + 1), want_order(std::max<Index>(1, n));
+    kernels::counting_sort(key.data(), n, nkey, want_start.data(), want_order.data());
+    std::vector<Index> start(nkey + 1, -7), order(want_order.size(), -7),
+        scratch(kernels::sort_by_key_scratch(n), -7);
+    device::enter(key.data(), static_cast<Index>(key.size()));
+    for (auto* v : {&start, &order, &scratch})
+      device::enter(v->data(), static_cast<Index>(v->size()));
+    kernels::sort_by_key(device::device_ptr(key.data()), n, nkey, device::device_ptr(start.data()),
+                         device::device_ptr(order.data()), device::device_ptr(scratch.data()));
+    for (auto* v : {&start, &order}) device::to_host(v->data(), static_cast<Index>(v->size()));
+    device::exit(key.data(), static_cast<Index>(key.size()));
+    for (auto* v : {&start, &order, &scratch})
+      device::exit(v->data(), static_cast<Index>(v->size()));
+    EXPECT_EQ(start, want_start) << "n " << n << ", keys " << nkey;
+    if (n > 0) EXPECT_EQ(order, want_order) << "n " << n << ", keys " << nkey;
+  }
+}
+
+TEST(Binning, ExclusiveScanSumsInOrder)
+{
+  // Across several scan blocks (1024), in place and not. Tolerance: none (integers).
+  for (const Index m : {Index(0), Index(1), Index(1024), Index(5000)}) {
+    std::vector<Index> in(std::max<Index>(1, m)), want(m + 1, 0);
+    for (Index i = 0; i < m; ++i) {
+      in[i] = (i * 7919) % 13;
+      want[i + 1] = want[i] + in[i];
+    }
+    std::vector<Index> out(m + 1, -1), inplace = in, scratch(kernels::exclusive_scan_scratch(m));
+    inplace.resize(m + 1);
+    for (auto* v : {&in, &out, &inplace, &scratch})
+      device::enter(v->data(), static_cast<Index>(v->size()));
+    kernels::exclusive_scan(device::device_ptr(in.data()), m, device::device_ptr(out.data()),
+                            device::device_ptr(scratch.data()));
+    kernels::exclusive_scan(device::device_ptr(inplace.data()), m,
+                            device::device_ptr(inplace.data()), device::device_ptr(scratch.data()));
+    for (auto* v : {&out, &inplace}) device::to_host(v->data(), static_cast<Index>(v->size()));
+    for (auto* v : {&in, &out, &inplace, &scratch})
+      device::exit(v->data(), static_cast<Index>(v->size()));
+    EXPECT_EQ(out, want) << "m " << m;
+    EXPECT_EQ(inplace, want) << "in place, m " << m;
+  }
 }
 
 TEST(Binning, ParticlesAreSortedByBin)

@@ -42,6 +42,19 @@ void bin_particles(const ParticleView& p, const BinGrid& g, int* cell_of);
 // Stable counting sort by bin. Serial and deterministic; cell_start has ncell+1 entries, order[k] is
 // the old index of the particle that goes to position k. O(n + ncell).
 void counting_sort(const int* cell_of, Index n, Index ncell, Index* cell_start, Index* order);
+// The device-capable stable sort (kernels run where parallel_for runs: host threads, or the device
+// with the arrays resident there). sort_by_key gives exactly counting_sort's result: order[k] is
+// the old index of the element that goes to position k (stable: equal keys keep their relative
+// order), start[c] (nkey + 1 entries) the first position of key c, start[nkey] = n. Keys in
+// [0, nkey). An LSD radix sort over 8-bit digits with per-block histograms and a block-ordered
+// scan: no atomics, the same output for any thread count. scratch: sort_by_key_scratch(n) entries.
+Index sort_by_key_scratch(Index n);
+void sort_by_key(const int* key, Index n, Index nkey, Index* start, Index* order, Index* scratch);
+// Exclusive prefix sum: out[i] = in[0] + ... + in[i-1] for i <= m (out has m + 1 entries; out may
+// be in). Blocks of kReductionBlock, their totals scanned in block order. scratch:
+// exclusive_scan_scratch(m) entries.
+Index exclusive_scan_scratch(Index m);
+void exclusive_scan(const Index* in, Index m, Index* out, Index* scratch);
 // Neighbour candidates j within r_i + r_j + skin with id_j > id_i (half list), for particles
 // sorted by bin (cell_start from counting_sort after the permutation is applied). Pass 1 counts,
 // pass 2 fills at `offset`.
