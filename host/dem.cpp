@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <stdexcept>
 #include <utility>
 
@@ -70,7 +72,7 @@ kernels::PairView DemSystem::pair_view()
 {
   using device::device_ptr;
   kernels::PairView v;
-  v.n = particles.size();
+  v.n = list_n_;
   v.offset = device_ptr(nb_offset_.data());
   v.j = device_ptr(nb_j_.data());
   v.rev_offset = device_ptr(rev_offset_.data());
@@ -104,7 +106,7 @@ kernels::WallHistoryView DemSystem::wall_history_view()
 {
   using device::device_ptr;
   return {device_ptr(wall_sx_.data()), device_ptr(wall_sy_.data()), device_ptr(wall_sz_.data()),
-          particles.size()};
+          list_n_};
 }
 
 void DemSystem::near_writeback()
@@ -116,17 +118,25 @@ void DemSystem::near_writeback()
 void DemSystem::hot_sync()
 {
   if (!hot_ahead_) return;
-  kernels::hot_unpack(particles.view(), device::device_ptr(hot_.data()));
+  ParticleView v = particles.view();
+  v.n = std::min<Index>(v.n, static_cast<Index>(hot_.size()) / kernels::kHotRecord);
+  kernels::hot_unpack(v, device::device_ptr(hot_.data()));
   hot_ahead_ = false;
 }
 
-void DemSystem::pack_history()
+void DemSystem::pack_slots()
 {
   hot_sync();
   near_writeback();
   if (have_list_)
     kernels::history_pack(particles.view(), pair_view(), wall_history_view(), walls.n,
                           particles.slot_view());
+}
+
+void DemSystem::pack_history()
+{
+  adopt_new_particles();
+  pack_slots();
   sync_host();
 }
 
@@ -136,12 +146,23 @@ void DemSystem::rebuild_neighbors()
   build_neighbors();
 }
 
-DemSystem::~DemSystem() { map_to_device(false); }
+DemSystem::~DemSystem()
+{
+  // CAKEFLOW_DEM_SYNCS=1: the copies of the device path on stderr (tests/test_device.cpp).
+  const char* e = std::getenv("CAKEFLOW_DEM_SYNCS");
+  if (!nb_offset_.empty() && device::present() && e && e[0] == '1')  // not a moved-from system
+    std::fprintf(stderr,
+                 "cakeflow: dem syncs: builds %ld, maps %ld, size reads %ld, list down %ld, state "
+                 "down %ld\n",
+                 builds_, syncs_.maps, syncs_.size_reads, syncs_.list_down, syncs_.state_down);
+  map_to_device(false);
+}
 
 void DemSystem::map_to_device(bool enter)
 {
   if (!device::present() || mapped_ == enter) return;
   mapped_ = enter;
+  if (enter) ++syncs_.maps;
   auto op = [enter](auto& v) {
     if (enter) device::enter(v.data(), static_cast<Index>(v.size()));
     else device::exit(v.data(), static_cast<Index>(v.size()));
@@ -154,6 +175,68 @@ void DemSystem::map_to_device(bool enter)
   op(near_sx_), op(near_sy_), op(near_sz_), op(near_touch_), op(near_halo_);
   op(wall_sx_), op(wall_sy_), op(wall_sz_), op(x0_), op(y0_), op(z0_), op(blocks_a_), op(blocks_b_);
   op(xr_), op(yr_), op(zr_), op(blocks_m_), op(blocks_r_), op(hot_);
+  op(cell_rank_), op(cell_of_), op(order_), op(cell_start_), op(nb_count_), op(sort_scratch_),
+      op(halo_key_), op(halo_order_);
+  if (enter) list_on_host_ = true;  // mapped from the host copies
+}
+
+template <class V>
+void DemSystem::resize_resident(V& v, Index n)
+{
+  if (static_cast<Index>(v.size()) == n) return;
+  if (mapped_) device::exit(v.data(), static_cast<Index>(v.size()));
+  v.resize(static_cast<std::size_t>(n));
+  if (mapped_) device::alloc(v.data(), n);
+}
+
+Index DemSystem::read_size(std::vector<Index>& v, Index at)
+{
+  if (mapped_) {
+    device::to_host(v.data() + at, 1);
+    ++syncs_.size_reads;
+  }
+  return v[static_cast<std::size_t>(at)];
+}
+
+void DemSystem::fit_sort_scratch(Index n)
+{
+  const Index need = kernels::sort_by_key_scratch(n);
+  if (static_cast<Index>(sort_scratch_.size()) < need) resize_resident(sort_scratch_, need);
+}
+
+void DemSystem::list_to_host()
+{
+  if (list_on_host_ || !mapped_) return;
+  for (auto* a : {&nb_offset_, &nb_j_, &rev_offset_, &rev_k_, &cell_start_})
+    device::to_host(a->data(), static_cast<Index>(a->size()));
+  ++syncs_.list_down;
+  list_on_host_ = true;
+}
+
+BinGrid DemSystem::device_grid()
+{
+  BinGrid g = grid_;
+  g.rank = device::device_ptr(cell_rank_.data());
+  return g;
+}
+
+void DemSystem::adopt_new_particles()
+{
+  if (!have_list_ || particles.size() == list_n_) return;
+  list_to_host();  // the state came down with the sync_host before the edit; the list now
+  {
+    device::HostScope on_host;
+    ParticleView v = particles.view();
+    v.n = list_n_;
+    const kernels::PairView pv = pair_view();
+    if (!mapped_ && near_live_) kernels::contact_near_writeback(v, pv);  // sync_host did it there
+    kernels::history_pack(v, pv, wall_history_view(), walls.n, particles.slot_view());
+  }
+  near_live_ = false;
+  have_list_ = false;  // the slots hold the history; x0_ no longer fits: the next pass rebuilds
+  if (!mapped_) return;
+  map_to_device(false);
+  map_to_device(true);  // the particles' host arrays may have moved
 }
 
 void DemSystem::sync_host()
@@ -161,6 +244,7 @@ void DemSystem::sync_host()
   hot_sync();
   if (!device::present()) return;
   near_writeback();
+  ++syncs_.state_down;
   particles.to_host();
   for (auto* v : {&hist_sx_, &hist_sy_, &hist_sz_, &wall_sx_, &wall_sy_, &wall_sz_})
     device::to_host(v->data(), static_cast<Index>(v->size()));
@@ -169,49 +253,80 @@ void DemSystem::sync_host()
 
 void DemSystem::build_neighbors()
 {
-  const Index n = particles.size();
+  adopt_new_particles();
   // The live history goes into the particles' slots, which move with them through the re-sort.
-  pack_history();
-  // Offload runs: the re-sort and the list building happen on the host copies (pack_history
-  // brought them up to date), then every array goes back to the device with its new size.
-  map_to_device(false);
-  device::HostScope on_host;
-  // Counting sort into bins (deterministic), then reorder every array for locality.
-  cell_of_.resize(n);
-  order_.resize(n);
-  cell_start_.resize(grid_.ncell() + 1);
-  ParticleView v = particles.view();
-  kernels::bin_particles(v, grid_, cell_of_.data());
-  kernels::counting_sort(cell_of_.data(), n, grid_.ncell(), cell_start_.data(), order_.data());
-  particles.permute(order_);
-  bodies.renumber(order_);
-  v = particles.view();
+  pack_slots();
+  // Inside a HostScope (a test that calls host kernels around a DemSystem) the rebuild works on
+  // the host copies, and every array goes up after it; otherwise on the arrays where they are,
+  // mapped at the first build.
+  const bool host_copies = device::present() && !device::active();
+  map_to_device(!host_copies);
+  list_n_ = particles.size();
+  sort_particles();
+  const Index entries = make_list();
+  make_halo_list(entries);
+  reset_list_state(entries);
+  need_build_ = false;
+  ++builds_;
+  list_on_host_ = !mapped_;
+  map_to_device(true);
+}
 
-  nb_count_.resize(n);
-  kernels::neighbor_count(v, box, grid_, cell_start_.data(), skin, nb_count_.data());
-  nb_offset_.resize(n + 1);
-  nb_offset_[0] = 0;
-  for (Index i = 0; i < n; ++i) nb_offset_[i + 1] = nb_offset_[i] + nb_count_[i];
-  const Index entries = nb_offset_[n];
-  nb_j_.resize(std::max<Index>(1, entries));
-  kernels::neighbor_fill(v, box, grid_, cell_start_.data(), skin, nb_offset_.data(), nb_j_.data());
+void DemSystem::sort_particles()
+{
+  using device::device_ptr;
+  const Index n = particles.size(), nc = grid_.ncell();
+  // Counting sort into bins (deterministic), then every array re-ordered for locality.
+  resize_resident(cell_of_, n);
+  resize_resident(order_, std::max<Index>(1, n));
+  resize_resident(cell_start_, nc + 1);
+  fit_sort_scratch(n);
+  kernels::bin_particles(particles.view(), device_grid(), device_ptr(cell_of_.data()));
+  kernels::sort_by_key(device_ptr(cell_of_.data()), n, nc, device_ptr(cell_start_.data()),
+                       device_ptr(order_.data()), device_ptr(sort_scratch_.data()));
+  particles.permute_resident(device_ptr(order_.data()));
+  bodies.renumber(order_);  // host runs only (DemSystem refuses bodies with a device in use)
+}
 
-  // Reverse list: the entries in which each particle is the partner, in entry order (a stable
-  // counting sort by partner: deterministic).
-  rev_offset_.assign(n + 1, 0);
-  for (Index k = 0; k < entries; ++k) ++rev_offset_[nb_j_[k] + 1];
-  for (Index i = 0; i < n; ++i) rev_offset_[i + 1] += rev_offset_[i];
-  rev_k_.resize(std::max<Index>(1, entries));
-  {
-    std::vector<Index> cursor(rev_offset_.begin(), rev_offset_.end() - 1);
-    for (Index k = 0; k < entries; ++k) rev_k_[cursor[nb_j_[k]]++] = k;
-  }
-  for (auto* a : {&hist_sx_, &hist_sy_, &hist_sz_}) a->assign(std::max<Index>(1, entries), 0.0);
-  touch_.assign(std::max<Index>(1, entries), 1);
-  for (auto* a : {&wall_sx_, &wall_sy_, &wall_sz_}) a->assign(n * kMaxWalls, 0.0);
+Index DemSystem::make_list()
+{
+  using device::device_ptr;
+  const Index n = particles.size();
+  const ParticleView v = particles.view();
+  const BinGrid g = device_grid();
+  resize_resident(nb_count_, std::max<Index>(1, n));
+  resize_resident(nb_offset_, n + 1);
+  Index* const offset = device_ptr(nb_offset_.data());
+  Index* const scratch = device_ptr(sort_scratch_.data());
+  kernels::neighbor_count(v, box, g, device_ptr(cell_start_.data()), skin,
+                          device_ptr(nb_count_.data()));
+  kernels::exclusive_scan(device_ptr(nb_count_.data()), n, offset, scratch);
+  const Index entries = read_size(nb_offset_, n);
+  if (entries > INT32_MAX || n > INT32_MAX)
+    throw std::runtime_error("neighbour list too large for 32-bit contact indices");
+  const Index ne = std::max<Index>(1, entries);
+  resize_resident(nb_j_, ne);
+  kernels::neighbor_fill(v, box, g, device_ptr(cell_start_.data()), skin, offset,
+                         device_ptr(nb_j_.data()));
+  resize_resident(owner_, ne);
+  resize_resident(partner_, ne);
+  kernels::list_owners(n, offset, device_ptr(nb_j_.data()), device_ptr(owner_.data()),
+                       device_ptr(partner_.data()));
+  // Reverse list: the entries in which each particle is the partner, in entry order (the stable
+  // sort of the entries by partner: deterministic).
+  fit_sort_scratch(entries);
+  resize_resident(rev_offset_, n + 1);
+  resize_resident(rev_k_, ne);
+  kernels::sort_by_key(device_ptr(partner_.data()), entries, n, device_ptr(rev_offset_.data()),
+                       device_ptr(rev_k_.data()), device_ptr(sort_scratch_.data()));
+  return entries;
+}
 
-  // Contact blocks and the halo list: the entries whose partner lies in another block than the
-  // owner, grouped by partner in entry order (a stable counting sort: deterministic).
+void DemSystem::make_halo_list(Index entries)
+{
+  using device::device_ptr;
+  const Index n = particles.size(), ne = std::max<Index>(1, entries);
+  // Every particle's species (the host copy is a permutation of the device's: the same answer).
   uniform_species_ = n > 0 ? particles.species[0] : -1;
   for (Index i = 1; i < n && uniform_species_ >= 0; ++i)
     if (particles.species[i] != uniform_species_) uniform_species_ = -1;
@@ -219,61 +334,65 @@ void DemSystem::build_neighbors()
   // LoopSplit) down to 128 particles: a function of n only, never of the thread count.
   block_ = contact_block > 0 ? contact_block
                              : (device::present() ? 64 : std::clamp<Index>(n / 8, 128, 2048));
-  if (entries > INT32_MAX || n > INT32_MAX)
-    throw std::runtime_error("neighbour list too large for 32-bit contact indices");
-  owner_.resize(std::max<Index>(1, entries));
-  partner_.resize(std::max<Index>(1, entries));
-  for (Index i = 0; i < n; ++i)
-    for (Index k = nb_offset_[i]; k < nb_offset_[i + 1]; ++k) {
-      owner_[k] = static_cast<std::int32_t>(i);
-      partner_[k] = static_cast<std::int32_t>(nb_j_[k]);
-    }
-  halo_pos_.assign(std::max<Index>(1, entries), -1);
-  halo_offset_.assign(n + 1, 0);
-  for (Index i = 0; i < n; ++i)
-    for (Index k = nb_offset_[i]; k < nb_offset_[i + 1]; ++k)
-      if (nb_j_[k] / block_ != i / block_) ++halo_offset_[nb_j_[k] + 1];
-  for (Index i = 0; i < n; ++i) halo_offset_[i + 1] += halo_offset_[i];
-  {
-    std::vector<Index> cursor(halo_offset_.begin(), halo_offset_.end() - 1);
-    for (Index i = 0; i < n; ++i)
-      for (Index k = nb_offset_[i]; k < nb_offset_[i + 1]; ++k)
-        if (nb_j_[k] / block_ != i / block_)
-          halo_pos_[k] = static_cast<std::int32_t>(cursor[nb_j_[k]]++);
-  }
-  halo_rec_.assign(std::max<Index>(1, halo_offset_[n]) * kernels::kHaloRecord, 0.0);
+  // The halo list: the entries whose partner lies in another block than the owner, grouped by
+  // partner in entry order (the stable sort of the entries by that key, the others last).
+  resize_resident(halo_key_, ne);
+  resize_resident(halo_order_, ne);
+  resize_resident(halo_offset_, n + 2);
+  resize_resident(halo_pos_, ne);
+  const Index* offset = device_ptr(nb_offset_.data());
+  kernels::halo_keys(n, offset, device_ptr(nb_j_.data()), block_, device_ptr(halo_key_.data()));
+  kernels::sort_by_key(device_ptr(halo_key_.data()), entries, n + 1,
+                       device_ptr(halo_offset_.data()), device_ptr(halo_order_.data()),
+                       device_ptr(sort_scratch_.data()));
+  kernels::halo_slots(n, entries, device_ptr(halo_offset_.data()), device_ptr(halo_order_.data()),
+                      device_ptr(halo_pos_.data()));
+  const Index cross = read_size(halo_offset_, n);
+  resize_resident(halo_rec_, std::max<Index>(1, cross) * kernels::kHaloRecord);
+  kernels::fill_values(device_ptr(halo_rec_.data()), static_cast<Index>(halo_rec_.size()), 0.0);
   pass_stamp_ = 1.0;  // every record starts stale (stamp 0)
-  for (auto* a : {&near_, &near_i_, &near_j_, &near_halo_})
-    a->assign(std::max<Index>(1, entries), 0);
-  for (auto* a : {&near_sx_, &near_sy_, &near_sz_}) a->assign(std::max<Index>(1, entries), 0.0);
-  near_touch_.assign(std::max<Index>(1, entries), 0);
+}
+
+void DemSystem::reset_list_state(Index entries)
+{
+  using device::device_ptr;
+  const Index n = particles.size(), ne = std::max<Index>(1, entries);
+  const Index nblocks = (n + block_ - 1) / block_;
+  // Written before they are read: the history and flags by history_unpack, the near arrays by
+  // contact_near_list.
+  for (auto* a : {&hist_sx_, &hist_sy_, &hist_sz_, &near_sx_, &near_sy_, &near_sz_})
+    resize_resident(*a, ne);
+  for (auto* a : {&touch_, &near_touch_}) resize_resident(*a, ne);
+  for (auto* a : {&near_, &near_i_, &near_j_, &near_halo_}) resize_resident(*a, ne);
+  resize_resident(near_n_, std::max<Index>(1, nblocks));
+  for (auto* a : {&wall_sx_, &wall_sy_, &wall_sz_}) resize_resident(*a, n * kMaxWalls);
   near_live_ = false;  // the entries hold the history now (history_unpack below)
-  near_n_.assign(std::max<Index>(1, (n + block_ - 1) / block_), 0);
   near_valid_ = false;
   near_disp_ = 0.0;
   // The new list picks its history up from the slots by partner id.
+  const ParticleView v = particles.view();
   kernels::history_unpack(v, pair_view(), wall_history_view(), walls.n, particles.slot_view());
   have_list_ = true;
-
-  x0_ = particles.x;
-  y0_ = particles.y;
-  z0_ = particles.z;
-  blocks_a_.assign(reduction_blocks(n), 0.0);
-  blocks_b_.assign(reduction_blocks(n), 0.0);
-  const Index nblocks = (n + block_ - 1) / block_;
-  blocks_m_.assign(std::max<Index>(1, nblocks), 0.0);
-  blocks_r_.assign(std::max<Index>(1, nblocks), 0.0);
-  xr_ = x0_;
-  yr_ = y0_;
-  zr_ = z0_;
-  hot_.resize(std::max<Index>(1, n) * kernels::kHotRecord);
+  // The positions of the build, from which the skin and the near list measure displacements.
+  for (auto* a : {&x0_, &y0_, &z0_, &xr_, &yr_, &zr_}) resize_resident(*a, n);
+  const double* from[3] = {v.x, v.y, v.z};
+  std::vector<double>* const at_build[3] = {&x0_, &y0_, &z0_};
+  std::vector<double>* const at_near[3] = {&xr_, &yr_, &zr_};
+  for (int d = 0; d < 3; ++d) {
+    kernels::copy_values(from[d], n, device_ptr(at_build[d]->data()));
+    kernels::copy_values(from[d], n, device_ptr(at_near[d]->data()));
+  }
+  resize_resident(blocks_a_, reduction_blocks(n));
+  resize_resident(blocks_b_, reduction_blocks(n));
+  resize_resident(blocks_m_, std::max<Index>(1, nblocks));
+  resize_resident(blocks_r_, std::max<Index>(1, nblocks));
+  for (auto* a : {&blocks_a_, &blocks_b_, &blocks_m_, &blocks_r_})
+    kernels::fill_values(device_ptr(a->data()), static_cast<Index>(a->size()), 0.0);
+  resize_resident(hot_, std::max<Index>(1, n) * kernels::kHotRecord);
   // One split of the blocks for the passes of a step; timed: the contact pass (phase 0) and the
   // fused end-and-open pass (phase 1).
   split_.prepare(nblocks, 2);
-  kernels::hot_pack(v, hot_.data());
-  need_build_ = false;
-  ++builds_;
-  map_to_device(true);
+  kernels::hot_pack(v, device_ptr(hot_.data()));
 }
 
 bool DemSystem::displacement_exceeds_skin()
@@ -411,6 +530,7 @@ void DemSystem::step_impl(bool open_next)
     step_bodies();
     return;
   }
+  adopt_new_particles();  // particles added on the host since the list was built
   ParticleView v = particles.view();
   const Index n = particles.size();
   // Opening half-kick and drift (done already when the last step ended with them); with a
@@ -443,7 +563,7 @@ StepStats DemSystem::energies()
   const Index n = particles.size();
   StepStats s;
   if (n == 0) return s;
-  if (need_build_) build_neighbors();  // sizes the block arrays
+  if (need_build_ || static_cast<Index>(x0_.size()) != n) build_neighbors();  // sizes the blocks
   kernels::kinetic_energy_blocks(particles.view(), device::device_ptr(blocks_a_.data()),
                                  device::device_ptr(blocks_b_.data()));
   device::to_host(blocks_a_.data(), static_cast<Index>(blocks_a_.size()));
@@ -468,8 +588,9 @@ void DemSystem::contact_stats(std::vector<int>& coordination, std::vector<double
   const Index n = particles.size();
   coordination.assign(n, 0);
   overlap_ratio.assign(n, 0.0);
-  if (need_build_) build_neighbors();
+  if (need_build_ || static_cast<Index>(x0_.size()) != n) build_neighbors();
   sync_host();
+  list_to_host();
   device::HostScope on_host;  // diagnostics at output time: on the host copies
   kernels::contact_stats(particles.view(), pair_view(), box, walls, coordination.data(),
                          overlap_ratio.data());
@@ -478,8 +599,9 @@ void DemSystem::contact_stats(std::vector<int>& coordination, std::vector<double
 void DemSystem::spin_damping_rate(std::vector<double>& rate)
 {
   rate.assign(particles.size(), 0.0);
-  if (need_build_) build_neighbors();
+  if (need_build_ || static_cast<Index>(x0_.size()) != particles.size()) build_neighbors();
   sync_host();
+  list_to_host();
   device::HostScope on_host;
   kernels::spin_damping_rate(particles.view(), pair_view(), box, walls, table, rate.data());
 }

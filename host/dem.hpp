@@ -102,8 +102,14 @@ class DemSystem {
   StepStats energies();
   // Per-particle coordination (particle-particle contacts) and max overlap ratio.
   const BinGrid& grid() const { return grid_; }
-  // The current half neighbour list (valid after a force pass).
-  NeighborView neighbors() const { return {particles.size(), nb_offset_.data(), nb_j_.data()}; }
+  // The current half neighbour list (valid after a force pass), on the host: in an offload run it
+  // comes down once after each rebuild, when first asked for (DeviceSyncs::list_down). Its n is
+  // the particle count it was built for.
+  NeighborView neighbors()
+  {
+    list_to_host();
+    return {list_n_, nb_offset_.data(), nb_j_.data()};
+  }
   // Copies the live contact history into the particles' slots (before a checkpoint is written).
   void pack_history();
   // Rebuilds the neighbour list now (re-sorting the particles), as after a checkpoint is read:
@@ -111,9 +117,28 @@ class DemSystem {
   // the same state at the same step and continues bit for bit like the run that wrote it.
   void rebuild_neighbors();
   // Makes the host copies of the particle arrays current (offload runs keep them on the device
-  // between neighbour-list rebuilds); call before reading particles on the host. No-op otherwise.
+  // through rebuilds); call before reading particles on the host, and before editing them there:
+  // particles added on the host after sync_host() (a pour's next batch) are taken up by the next
+  // step or force pass, whose rebuild maps every array afresh. No-op otherwise.
   void sync_host();
-  const std::vector<Index>& cell_start() const { return cell_start_; }
+  // The bin starts of the last re-sort (host copy, as neighbors()).
+  const std::vector<Index>& cell_start()
+  {
+    list_to_host();
+    return cell_start_;
+  }
+  // The host <-> device copies of the DEM's device path (CAKEFLOW_DEM_SYNCS=1 prints them at the
+  // end of a run; tests/test_device.cpp): full maps of every array (the first build, or after the
+  // host changed the particle count), the sizes a rebuild reads back (the list's entry count and
+  // its cross-block count, one integer each), the list brought down for host readers (the guards,
+  // output diagnostics), and the particle state brought down by sync_host.
+  struct DeviceSyncs {
+    long maps = 0;
+    long size_reads = 0;
+    long list_down = 0;
+    long state_down = 0;
+  };
+  const DeviceSyncs& device_syncs() const { return syncs_; }
   void contact_stats(std::vector<int>& coordination, std::vector<double>& overlap_ratio);
   // kernels::spin_damping_rate of every particle (host copies, as contact_stats).
   void spin_damping_rate(std::vector<double>& rate);
@@ -148,7 +173,26 @@ class DemSystem {
   void compute_forces();
 
  private:
+  // The rebuild, in kernels over the arrays where they are (the device's in an offload run):
+  // the history to the slots, the bin sort and the re-order, the half list with its owners,
+  // reverse and halo lists, the history back and the per-build state. The host reads back only
+  // the two sizes it allocates by.
   void build_neighbors();
+  void pack_slots();      // the live history into the particles' slots
+  void sort_particles();  // bins, sort_by_key, permute_resident
+  Index make_list();      // the half list, its owners and the reverse list; entries
+  void make_halo_list(Index entries);
+  void reset_list_state(Index entries);
+  // Particles added or removed on the host since the list was built (after sync_host): the old
+  // list's history goes to the slots of the particles it knew, then every array is mapped again.
+  void adopt_new_particles();
+  Index read_size(std::vector<Index>& v, Index at);  // v[at], from the device where resident
+  void fit_sort_scratch(Index n);
+  void list_to_host();  // the list's host copies current (offload runs)
+  BinGrid device_grid();
+  // Resizes an array that is resident while mapped_, its device copy reallocated uncopied.
+  template <class V>
+  void resize_resident(V& v, Index n);
   // Device residency (offload builds with a device): enter or leave every array kernels use.
   void map_to_device(bool enter);
   bool displacement_exceeds_skin();
@@ -178,6 +222,11 @@ class DemSystem {
   kernels::WallHistoryView wall_history_view();
 
   std::vector<Index> cell_start_, order_, nb_offset_, nb_j_, nb_count_, rev_offset_, rev_k_;
+  std::vector<Index> sort_scratch_, halo_order_;  // sort_by_key's scratch; the halo sort's order
+  std::vector<int> halo_key_;                     // per entry: its key in the halo sort
+  Index list_n_ = 0;                              // particles the list was built for
+  bool list_on_host_ = true;                      // the host copies of the list are current
+  DeviceSyncs syncs_;
   // Per neighbour-list entry: tangential history and the interaction flag; the halo list of the
   // cross-block entries by partner, with their records (kernels/contact_pass.cpp).
   std::vector<double> hist_sx_, hist_sy_, hist_sz_;

@@ -1,31 +1,12 @@
 // host/particles.cpp -- ParticleSoA storage management (host only: allocation lives here).
 #include "particles.hpp"
 
+#include "cakeflow/kernels.hpp"
+
 #include <cmath>
 #include <utility>
 
 namespace cakeflow {
-
-namespace {
-
-template <class T>
-void permute_vec(std::vector<T>& v, const std::vector<Index>& perm, std::vector<T>& scratch)
-{
-  scratch.resize(v.size());
-  for (std::size_t k = 0; k < perm.size(); ++k) scratch[k] = v[static_cast<std::size_t>(perm[k])];
-  v.swap(scratch);
-}
-
-template <class T>
-void permute_slots(std::vector<T>& v, const std::vector<Index>& perm, int cap)
-{
-  std::vector<T> out(v.size());
-  for (std::size_t k = 0; k < perm.size(); ++k)
-    for (int s = 0; s < cap; ++s) out[k * cap + s] = v[static_cast<std::size_t>(perm[k]) * cap + s];
-  v.swap(out);
-}
-
-}  // namespace
 
 void ParticleSoA::reserve(Index n)
 {
@@ -80,25 +61,63 @@ void ParticleSoA::add(Id pid, int sp, double px, double py, double pz, double r,
   hist_overflow.push_back(0);
 }
 
-void ParticleSoA::permute(const std::vector<Index>& perm)
+void ParticleSoA::device_enter()
 {
-  std::vector<double> sd;
+  if (!device::present() || !mapped_.empty()) return;
+  for_each_array([this](auto* p, Index n) {
+    device::enter(p, n);
+    if (n > 0)
+      mapped_.push_back({reinterpret_cast<unsigned char*>(p), n * static_cast<Index>(sizeof(*p))});
+  });
+  if (mapped_.empty()) return;
+  device::alloc(scratch_d_.data(), static_cast<Index>(scratch_d_.size()));
+  device::alloc(scratch_id_.data(), static_cast<Index>(scratch_id_.size()));
+  device::alloc(scratch_i_.data(), static_cast<Index>(scratch_i_.size()));
+}
+
+void ParticleSoA::device_exit()
+{
+  if (mapped_.empty()) return;
+  for (const Mapped& m : mapped_) device::exit(m.at, m.bytes);
+  mapped_.clear();
+  device::exit(scratch_d_.data(), static_cast<Index>(scratch_d_.size()));
+  device::exit(scratch_id_.data(), static_cast<Index>(scratch_id_.size()));
+  device::exit(scratch_i_.data(), static_cast<Index>(scratch_i_.size()));
+}
+
+template <class T>
+void ParticleSoA::fit_scratch(std::vector<T>& v, Index n)
+{
+  if (static_cast<Index>(v.size()) == n) return;
+  const bool on = !mapped_.empty();
+  if (on) device::exit(v.data(), static_cast<Index>(v.size()));
+  v.resize(static_cast<std::size_t>(n));
+  if (on) device::alloc(v.data(), n);
+}
+
+void ParticleSoA::permute_resident(const Index* order)
+{
+  using device::device_ptr;
+  const Index n = size();
+  const int cap = hist_cap_;
+  fit_scratch(scratch_d_, n * cap);
+  fit_scratch(scratch_id_, n * cap);
+  fit_scratch(scratch_i_, n);
+  double* sd = device_ptr(scratch_d_.data());
+  Id* sid = device_ptr(scratch_id_.data());
+  int* si = device_ptr(scratch_i_.data());
   for (auto* v : {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &radius,
                   &mass, &inv_mass, &inv_inertia})
-    permute_vec(*v, perm, sd);
-  std::vector<Id> si;
-  permute_vec(id, perm, si);
-  std::vector<int> sint;
-  permute_vec(species, perm, sint);
-  permute_vec(body, perm, sint);
-  permute_vec(hist_overflow, perm, sint);
+    kernels::permute_in_place(device_ptr(v->data()), order, n, 1, sd);
+  kernels::permute_in_place(device_ptr(id.data()), order, n, 1, sid);
+  for (auto* v : {&species, &body, &hist_overflow})
+    kernels::permute_in_place(device_ptr(v->data()), order, n, 1, si);
   // Only the current history buffer carries state between steps.
   const int c = hist_cur;
-  permute_vec(hist_n[c], perm, sint);
-  permute_slots(hist_id[c], perm, hist_cap_);
-  permute_slots(hist_sx[c], perm, hist_cap_);
-  permute_slots(hist_sy[c], perm, hist_cap_);
-  permute_slots(hist_sz[c], perm, hist_cap_);
+  kernels::permute_in_place(device_ptr(hist_n[c].data()), order, n, 1, si);
+  kernels::permute_in_place(device_ptr(hist_id[c].data()), order, n, cap, sid);
+  for (auto* v : {&hist_sx[c], &hist_sy[c], &hist_sz[c]})
+    kernels::permute_in_place(device_ptr(v->data()), order, n, cap, sd);
 }
 
 ParticleView ParticleSoA::view()

@@ -33,8 +33,10 @@ class ParticleSoA {
   void clear();
   void reserve(Index n);
 
-  // Applies a permutation: new index k holds old particle perm[k] (all fields, history included).
-  void permute(const std::vector<Index>& perm);
+  // Applies a permutation: new index k holds old particle order[k] (all fields, the current
+  // history buffer included), on the arrays where they are (the device's copies while resident,
+  // else the host's); `order` (size() entries) is an address there. kernels::permute_in_place.
+  void permute_resident(const Index* order);
 
   ParticleView view();
   SlotView slot_view();
@@ -57,14 +59,10 @@ class ParticleSoA {
         f(v->data(), static_cast<Index>(v->size()));
     }
   }
-  void device_enter()
-  {
-    for_each_array([](auto* p, Index n) { device::enter(p, n); });
-  }
-  void device_exit()
-  {
-    for_each_array([](auto* p, Index n) { device::exit(p, n); });
-  }
+  // device_exit releases what device_enter mapped, by the addresses it mapped: a host edit that
+  // reallocated an array (particles added after sync_host) leaves no stale mapping behind.
+  void device_enter();
+  void device_exit();
   void to_host()
   {
     for_each_array([](auto* p, Index n) { device::to_host(p, n); });
@@ -90,6 +88,17 @@ class ParticleSoA {
 
  private:
   int hist_cap_;
+  struct Mapped {
+    unsigned char* at;
+    Index bytes;
+  };
+  std::vector<Mapped> mapped_;  // what device_enter mapped (empty: nothing resident)
+  // permute_resident's scratch, resident alongside while mapped_ is not empty.
+  std::vector<double> scratch_d_;
+  std::vector<Id> scratch_id_;
+  std::vector<int> scratch_i_;
+  template <class T>
+  void fit_scratch(std::vector<T>& v, Index n);
 };
 
 // Multisphere rigid bodies (sec. 2.4.3): one entry per clump, never re-sorted (its index is the

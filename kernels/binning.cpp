@@ -4,6 +4,8 @@
 // or one of the 26 around it (periodic axes wrap). The sort is a stable counting sort, serial and
 // O(n + bins), so the particle order -- and with it every later summation order -- is the same for
 // any thread count. The neighbour passes are gathers: particle i writes only its own entries.
+// sort_by_key is the same sort in parallel passes (host threads or a device, no atomics), and
+// permute_in_place applies its order to a resident array.
 #include <cmath>
 
 #include "cakeflow/kernels.hpp"
@@ -39,10 +41,11 @@ inline int axis_stencil(const BinGrid& g, int d, int c, int* out)
   return m;
 }
 
-// Visits every candidate j != i in the stencil of i's bin within r_i + r_j + skin.
-template <class Visit>
-inline void for_each_candidate(const ParticleView& p, const Box& box, const BinGrid& g,
-                               const Index* cell_start, double skin, Index i, Visit&& visit)
+// The candidates j != i in the stencil of i's bin within r_i + r_j + skin: counted, and written
+// to out[0 ..) unless out is null. Plain locals, no lambda capturing one by reference (clang 14's
+// device optimizer miscompiles that; kernels/contact_list.cpp).
+inline Index candidates(const ParticleView& p, const Box& box, const BinGrid& g,
+                        const Index* cell_start, double skin, Index i, Index* out)
 {
   const double xi = p.x[i], yi = p.y[i], zi = p.z[i], ri = p.radius[i];
   const Id idi = p.id[i];
@@ -51,6 +54,7 @@ inline void for_each_candidate(const ParticleView& p, const Box& box, const BinG
   const int mx = axis_stencil(g, 0, bin_coord(xi, g, 0), sx);
   const int my = axis_stencil(g, 1, bin_coord(yi, g, 1), sy);
   const int mz = axis_stencil(g, 2, bin_coord(zi, g, 2), sz);
+  Index m = 0;
   for (int c = 0; c < mz; ++c)
     for (int b = 0; b < my; ++b)
       for (int a = 0; a < mx; ++a) {
@@ -62,9 +66,13 @@ inline void for_each_candidate(const ParticleView& p, const Box& box, const BinG
           const double dy = min_image(yi - p.y[j], box, 1);
           const double dz = min_image(zi - p.z[j], box, 2);
           const double cut = ri + p.radius[j] + skin;
-          if (dx * dx + dy * dy + dz * dz < cut * cut) visit(j);
+          if (dx * dx + dy * dy + dz * dz < cut * cut) {
+            if (out) out[m] = j;
+            ++m;
+          }
         }
       }
+  return m;
 }
 
 }  // namespace
@@ -207,21 +215,52 @@ void neighbor_count(const ParticleView& p, const Box& box, const BinGrid& g,
                     const Index* cell_start, double skin, Index* count)
 {
   const Index n = p.n;
-  parallel_for(n, [=](Index i) {
-    Index m = 0;
-    for_each_candidate(p, box, g, cell_start, skin, i, [&](Index) { ++m; });
-    count[i] = m;
-  });
+  parallel_for(n, [=](Index i) { count[i] = candidates(p, box, g, cell_start, skin, i, nullptr); });
 }
 
 void neighbor_fill(const ParticleView& p, const Box& box, const BinGrid& g, const Index* cell_start,
                    double skin, const Index* offset, Index* j_out)
 {
   const Index n = p.n;
-  parallel_for(n, [=](Index i) {
-    Index k = offset[i];
-    for_each_candidate(p, box, g, cell_start, skin, i, [&](Index j) { j_out[k++] = j; });
+  parallel_for(n, [=](Index i) { candidates(p, box, g, cell_start, skin, i, j_out + offset[i]); });
+}
+
+namespace {
+// a[k * per + s] = a[order[k] * per + s] for k < n, s < per, through scratch (n * per entries).
+template <class T>
+void permute_through(T* a, const Index* order, Index n, int per, T* scratch)
+{
+  parallel_for(n, [=](Index k) {
+    const Index from = order[k] * per;
+    for (int s = 0; s < per; ++s) scratch[k * per + s] = a[from + s];
   });
+  parallel_for(n, [=](Index k) {
+    for (int s = 0; s < per; ++s) a[k * per + s] = scratch[k * per + s];
+  });
+}
+}  // namespace
+
+void permute_in_place(double* a, const Index* order, Index n, int per, double* scratch)
+{
+  permute_through(a, order, n, per, scratch);
+}
+void permute_in_place(Id* a, const Index* order, Index n, int per, Id* scratch)
+{
+  permute_through(a, order, n, per, scratch);
+}
+void permute_in_place(int* a, const Index* order, Index n, int per, int* scratch)
+{
+  permute_through(a, order, n, per, scratch);
+}
+
+void copy_values(const double* src, Index n, double* dst)
+{
+  parallel_for(n, [=](Index i) { dst[i] = src[i]; });
+}
+
+void fill_values(double* dst, Index n, double value)
+{
+  parallel_for(n, [=](Index i) { dst[i] = value; });
 }
 
 }  // namespace cakeflow::kernels

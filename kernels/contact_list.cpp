@@ -234,6 +234,33 @@ void history_unpack(const ParticleView& p, const PairView& pv, const WallHistory
   });
 }
 
+void list_owners(Index n, const Index* offset, const Index* j, std::int32_t* owner,
+                 std::int32_t* partner)
+{
+  parallel_for(n, [=](Index i) {
+    for (Index k = offset[i]; k < offset[i + 1]; ++k) {
+      owner[k] = static_cast<std::int32_t>(i);
+      partner[k] = static_cast<std::int32_t>(j[k]);
+    }
+  });
+}
+
+void halo_keys(Index n, const Index* offset, const Index* j, Index block, int* key)
+{
+  parallel_for(n, [=](Index i) {
+    for (Index k = offset[i]; k < offset[i + 1]; ++k)
+      key[k] = j[k] / block != i / block ? static_cast<int>(j[k]) : static_cast<int>(n);
+  });
+}
+
+void halo_slots(Index n, Index entries, const Index* halo_offset, const Index* order,
+                std::int32_t* halo_pos)
+{
+  parallel_for(entries, [=](Index q) {
+    halo_pos[order[q]] = q < halo_offset[n] ? static_cast<std::int32_t>(q) : -1;
+  });
+}
+
 void contact_stats(const ParticleView& p, const PairView& pv, const Box& box, const WallSet& walls,
                    int* coordination, double* max_overlap_ratio)
 {

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "dem.hpp"
+#include "test_support.hpp"
 
 using namespace cakeflow;
 
@@ -119,6 +120,7 @@ TEST(Binning, ExclusiveScanSumsInOrder)
 TEST(Binning, ParticlesAreSortedByBin)
 {
   DemSystem dem = random_system(400, 1);
+  dem.sync_host();
   const auto& g = dem.grid();
   const auto& start = dem.cell_start();
   for (Index c = 0; c < g.ncell(); ++c)
@@ -163,6 +165,7 @@ TEST(Binning, MortonRankIsAPermutation)
 TEST(Binning, HalfNeighbourListMatchesBruteForce)
 {
   DemSystem dem = random_system(300, 3);
+  dem.sync_host();
   const ParticleSoA& p = dem.particles;
   const NeighborView nl = dem.neighbors();
   std::set<std::pair<Id, Id>> listed;
@@ -185,4 +188,94 @@ TEST(Binning, HalfNeighbourListMatchesBruteForce)
     }
   EXPECT_GT(want.size(), 100u);
   EXPECT_EQ(listed, want);
+}
+
+namespace {
+
+// Eight rows of eight spheres, each row a chain along x pressed between the walls x = 0 (wall 0)
+// and x = L (wall 1), every sphere overlapping its neighbours and the end ones the walls, sliding
+// and spinning without gravity: after 100 steps every contact carries tangential history.
+void pressed_rows(DemSystem& dem)
+{
+  const double r = 100e-6;
+  cftest::set_box(dem, 15.68 * r, 2e-3, 4e-3, 0, 1, 0);
+  cftest::add_wall(dem, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1);
+  cftest::add_wall(dem, 15.68 * r, 0.0, 0.0, -1.0, 0.0, 0.0, 1);
+  cftest::single_material_table(dem, 1e8, 0.3, cftest::interaction(0.5, 0.5, 0.0));
+  dem.dt = 2e-7;
+  dem.gravity[2] = 0.0;
+  std::mt19937 gen(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int k = 0; k < 64; ++k) {
+    dem.particles.add(k, 0, (0.98 + 1.96 * (k % 8)) * r, (1.0 + 2.5 * (k / 8)) * r, 5e-4, r,
+                      2500.0);
+    dem.particles.vy[k] = 0.05 * u(gen);
+    dem.particles.vz[k] = 0.05 * u(gen);
+    dem.particles.wx[k] = 500.0 * u(gen);
+  }
+  dem.finalize();
+  dem.advance(100);
+}
+
+struct Slot {
+  Id partner;
+  double sx, sy, sz;
+  bool operator==(const Slot& o) const
+  {
+    return partner == o.partner && sx == o.sx && sy == o.sy && sz == o.sz;
+  }
+};
+
+// The history slots of every particle by id (after pack_history).
+std::vector<std::vector<Slot>> slots_by_id(const ParticleSoA& p)
+{
+  std::vector<std::vector<Slot>> out(static_cast<std::size_t>(p.size()));
+  const int c = p.hist_cur, cap = p.hist_cap();
+  for (Index i = 0; i < p.size(); ++i)
+    for (int s = 0; s < p.hist_n[c][i]; ++s) {
+      const Index q = i * cap + s;
+      out[static_cast<std::size_t>(p.id[i])].push_back(
+          {p.hist_id[c][q], p.hist_sx[c][q], p.hist_sy[c][q], p.hist_sz[c][q]});
+    }
+  return out;
+}
+
+}  // namespace
+
+TEST(Binning, SecondBatchAfterARebuildKeepsTheHistory)
+{
+  // A pour's next batch: spheres added on the host (after sync_host) once the list exists. The
+  // rebuild that takes them up must carry the old list's history through the slots of the
+  // particles that list knew (its own count and wall stride, not the new count). Against the same
+  // layer stepped without the batch, far below it: the old spheres' history after one more step
+  // is bit for bit the same (a pair's history update reads only the pair and the opening
+  // half-kick, both unchanged), the contacts with wall 1 included (stored at w * n + i: the stride
+  // must be the old n); the new spheres, far above the rows, have none.
+  DemSystem ref, poured;
+  pressed_rows(ref);
+  pressed_rows(poured);
+  poured.sync_host();
+  for (int k = 0; k < 16; ++k)
+    poured.particles.add(64 + k, 0, (1.0 + 4.0 * (k % 4)) * 100e-6, (1.0 + 4.0 * (k / 4)) * 100e-6,
+                         3e-3, 100e-6, 2500.0);
+  const long builds = poured.neighbor_builds();
+  ref.step();
+  poured.step();
+  EXPECT_EQ(poured.neighbor_builds(), builds + 1) << "the batch is taken up by a rebuild";
+  EXPECT_EQ(poured.neighbors().n, 80);
+  ref.pack_history();
+  poured.pack_history();
+  const auto want = slots_by_id(ref.particles), got = slots_by_id(poured.particles);
+  ASSERT_EQ(got.size(), 80u);
+  long pairs = 0, far_wall = 0;
+  for (std::size_t id = 0; id < 64; ++id) {
+    EXPECT_TRUE(got[id] == want[id]) << "history of particle " << id;
+    for (const Slot& s : want[id]) {
+      pairs += s.partner >= 0;
+      far_wall += s.partner == wall_partner_id(1);
+    }
+  }
+  for (std::size_t id = 64; id < 80; ++id) EXPECT_TRUE(got[id].empty()) << "new particle " << id;
+  EXPECT_EQ(pairs, 56) << "the test must carry the history of every pair in the rows";
+  EXPECT_EQ(far_wall, 8) << "and of every row's contact with wall 1";
 }

@@ -49,11 +49,13 @@ std::string run_case(const std::string& env, const std::string& cs, const std::s
   return r.err;
 }
 
-// The counts of the line "cakeflow: fluid syncs: map M, inputs up U, fields down coupling C output
-// O check K, reduction copies R" (CAKEFLOW_FLUID_SYNCS=1, host/fluid.cpp), in that order.
-std::vector<long> fluid_syncs(const std::string& err)
+// The numbers of the line that starts with `head` in err, in order: "cakeflow: fluid syncs: map M,
+// inputs up U, fields down coupling C output O check K, reduction copies R"
+// (CAKEFLOW_FLUID_SYNCS=1, host/fluid.cpp) or "cakeflow: dem syncs: builds B, maps M, size reads
+// S, list down L, state down D" (CAKEFLOW_DEM_SYNCS=1, host/dem.cpp).
+std::vector<long> sync_counts(const std::string& err, const std::string& head)
 {
-  const auto at = err.find("cakeflow: fluid syncs:");
+  const auto at = err.find(head);
   std::vector<long> v;
   if (at == std::string::npos) return v;
   const std::string line = err.substr(at, err.find('\n', at) - at);
@@ -80,6 +82,30 @@ double max_rel_diff(const std::vector<double>& a, const std::vector<double>& b, 
 }
 
 // summary.json without the lines that depend on the machine (wall time, rate, threads).
+std::vector<long> fluid_syncs(const std::string& err)
+{
+  return sync_counts(err, "cakeflow: fluid syncs:");
+}
+
+// The DEM's copies of a device run: one map of every array (the first build), then per rebuild
+// only the two sizes it allocates by (the entry count and the cross-block count): no particle or
+// list array crosses for the re-sort and the list building. The list comes down at most once per
+// rebuild, for the host's overlap guard (Simulation::check_particles), and the particle state
+// once per sync_host of the experiment (its output and settling checks). Returns the builds.
+long expect_dem_syncs(const std::string& err)
+{
+  const std::vector<long> n = sync_counts(err, "cakeflow: dem syncs:");
+  EXPECT_EQ(n.size(), 5u) << err;
+  if (n.size() != 5u) return 0;
+  std::printf("dem syncs: builds %ld, maps %ld, size reads %ld, list down %ld, state down %ld\n",
+              n[0], n[1], n[2], n[3], n[4]);
+  EXPECT_EQ(n[1], 1) << "maps";
+  EXPECT_EQ(n[2], 2 * n[0]) << "size reads: two per build";
+  EXPECT_LE(n[3], n[0]) << "the list down at most once per build";
+  EXPECT_GT(n[4], 0) << "state down for the experiment's output";
+  return n[0];
+}
+
 std::string summary(const std::string& dir)
 {
   std::ifstream in(dir + "/summary.json");
@@ -165,7 +191,7 @@ TEST(Device, DeterminismPackingEqualsHostBitwise)
 {
   // The determinism pour (tests/test_determinism.cpp) shortened to 300 spheres and 25 ms: the first
   // layer on the floor, rolling and sliding contacts, contacts across blocks, rebuilds and re-sorts
-  // (whose history crosses to the host and back), the near list's remakes.
+  // (on the device, with the copies counted: expect_dem_syncs), the near list's remakes.
   const std::string sets =
       "--set species.particle.count=300 --set domain.size=[2e-3,2e-3,4e-3] "
       "--set insertion.region_max=[2e-3,2e-3,3.9e-3] --set time.end=0.025 "
@@ -173,8 +199,10 @@ TEST(Device, DeterminismPackingEqualsHostBitwise)
   const std::string h = out("device_pack_host"), g1 = out("device_pack_gpu1"),
                     g2 = out("device_pack_gpu2");
   run_case(kHost, "cases/packing.toml", sets, h);
-  run_case(kDevice, "cases/packing.toml", sets, g1);
+  const std::string e1 =
+      run_case(kDevice + " CAKEFLOW_DEM_SYNCS=1", "cases/packing.toml", sets, g1);
   run_case(kDevice, "cases/packing.toml", sets, g2);
+  EXPECT_GT(expect_dem_syncs(e1), 3) << "the test must rebuild (on the device)";
   EXPECT_GT(expect_same_checkpoint(h, g1), 100) << "the test must exercise contacts";
   expect_same_checkpoint(g1, g2);
   for (const char* s : {"kinetic_energy", "rotational_energy", "z_top"}) {
@@ -196,8 +224,9 @@ TEST(Device, CoupledSettlingEqualsHostBitwise)
   const std::string h = out("device_settle_host"), g1 = out("device_settle_gpu1"),
                     g2 = out("device_settle_gpu2");
   run_case(kHost, "cases/settling.toml", sets, h);
-  const std::string e1 =
-      run_case(kDevice + " CAKEFLOW_FLUID_SYNCS=1", "cases/settling.toml", sets, g1);
+  const std::string e1 = run_case(kDevice + " CAKEFLOW_FLUID_SYNCS=1 CAKEFLOW_DEM_SYNCS=1",
+                                  "cases/settling.toml", sets, g1);
+  EXPECT_GE(expect_dem_syncs(e1), 1);
   run_case(kDevice, "cases/settling.toml", sets, g2);
   for (const char* s : {"velocity_z", "z", "cg_iterations"}) {
     expect_same_series(h, g1, s);

@@ -111,7 +111,7 @@ Momentum momentum(const ParticleSoA& p)
 
 // The touching particle-particle pairs (overlap > 0) of the half neighbour list, as (owner id,
 // partner id); the list holds every pair within r_i + r_j + skin, so no contact is missed.
-std::set<std::pair<Id, Id>> contact_pairs(const DemSystem& dem)
+std::set<std::pair<Id, Id>> contact_pairs(DemSystem& dem)
 {
   std::set<std::pair<Id, Id>> out;
   const ParticleSoA& p = dem.particles;

@@ -63,6 +63,15 @@ void neighbor_count(const ParticleView& p, const Box& box, const BinGrid& g,
 void neighbor_fill(const ParticleView& p, const Box& box, const BinGrid& g, const Index* cell_start,
                    double skin, const Index* offset, Index* j_out);
 
+// The re-sort of resident arrays (the order from sort_by_key, a device address where the arrays
+// are resident): a[k * per + s] becomes a[order[k] * per + s], through scratch (n * per entries);
+// one writer per k. copy_values and fill_values: dst[i] = src[i], dst[i] = value.
+void permute_in_place(double* a, const Index* order, Index n, int per, double* scratch);
+void permute_in_place(Id* a, const Index* order, Index n, int per, Id* scratch);
+void permute_in_place(int* a, const Index* order, Index n, int per, int* scratch);
+void copy_values(const double* src, Index n, double* dst);
+void fill_values(double* dst, Index n, double value);
+
 // --- contact_pass.cpp, contact_list.cpp --------------------------------------------------------
 // The half neighbour list with its per-entry state, and the contact blocks.
 //
@@ -183,6 +192,17 @@ void history_pack(const ParticleView& p, const PairView& pv, const WallHistoryVi
                   const SlotView& slots);
 void history_unpack(const ParticleView& p, const PairView& pv, const WallHistoryView& wh,
                     int n_walls, const SlotView& slots);
+
+// The list's bookkeeping after neighbor_fill (n particles, one writer per particle or position):
+// the owner and partner of every entry in 32 bits; the key of every entry for the halo sort
+// (its partner when that lies in another block of `block` particles, else n); and from that
+// sort (sort_by_key with n + 1 keys: halo_offset, order) the halo slot of every entry, its
+// position in the order for a cross-block entry (q < halo_offset[n]), else -1.
+void list_owners(Index n, const Index* offset, const Index* j, std::int32_t* owner,
+                 std::int32_t* partner);
+void halo_keys(Index n, const Index* offset, const Index* j, Index block, int* key);
+void halo_slots(Index n, Index entries, const Index* halo_offset, const Index* order,
+                std::int32_t* halo_pos);
 
 // Diagnostics at output time: number of particle-particle contacts of each particle and the
 // largest overlap / min(d_i, d_j) over its contacts (walls included). Gather form.

@@ -157,6 +157,20 @@ inline void enter(T* p, Index n)
 #endif
 }
 
+// Device storage for a host array without copying it (its contents are written there first).
+template <class T>
+inline void alloc(T* p, Index n)
+{
+#if CAKEFLOW_OFFLOAD
+  if (n > 0 && present()) {
+    CAKEFLOW_PRAGMA(omp target enter data map(alloc : p [0:n]))
+  }
+#else
+  (void)p;
+  (void)n;
+#endif
+}
+
 template <class T>
 inline void exit(T* p, Index n)
 {
