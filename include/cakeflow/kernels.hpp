@@ -42,6 +42,19 @@ void bin_particles(const ParticleView& p, const BinGrid& g, int* cell_of);
 // Stable counting sort by bin. Serial and deterministic; cell_start has ncell+1 entries, order[k] is
 // the old index of the particle that goes to position k. O(n + ncell).
 void counting_sort(const int* cell_of, Index n, Index ncell, Index* cell_start, Index* order);
+// The device-capable stable sort (kernels run where parallel_for runs: host threads, or the device
+// with the arrays resident there). sort_by_key gives exactly counting_sort's result: order[k] is
+// the old index of the element that goes to position k (stable: equal keys keep their relative
+// order), start[c] (nkey + 1 entries) the first position of key c, start[nkey] = n. Keys in
+// [0, nkey). An LSD radix sort over 8-bit digits with per-block histograms and a block-ordered
+// scan: no atomics, the same output for any thread count. scratch: sort_by_key_scratch(n) entries.
+Index sort_by_key_scratch(Index n);
+void sort_by_key(const int* key, Index n, Index nkey, Index* start, Index* order, Index* scratch);
+// Exclusive prefix sum: out[i] = in[0] + ... + in[i-1] for i <= m (out has m + 1 entries; out may
+// be in). Blocks of kReductionBlock, their totals scanned in block order. scratch:
+// exclusive_scan_scratch(m) entries.
+Index exclusive_scan_scratch(Index m);
+void exclusive_scan(const Index* in, Index m, Index* out, Index* scratch);
 // Neighbour candidates j within r_i + r_j + skin with id_j > id_i (half list), for particles
 // sorted by bin (cell_start from counting_sort after the permutation is applied). Pass 1 counts,
 // pass 2 fills at `offset`.
@@ -49,6 +62,15 @@ void neighbor_count(const ParticleView& p, const Box& box, const BinGrid& g,
                     const Index* cell_start, double skin, Index* count);
 void neighbor_fill(const ParticleView& p, const Box& box, const BinGrid& g, const Index* cell_start,
                    double skin, const Index* offset, Index* j_out);
+
+// The re-sort of resident arrays (the order from sort_by_key, a device address where the arrays
+// are resident): a[k * per + s] becomes a[order[k] * per + s], through scratch (n * per entries);
+// one writer per k. copy_values and fill_values: dst[i] = src[i], dst[i] = value.
+void permute_in_place(double* a, const Index* order, Index n, int per, double* scratch);
+void permute_in_place(Id* a, const Index* order, Index n, int per, Id* scratch);
+void permute_in_place(int* a, const Index* order, Index n, int per, int* scratch);
+void copy_values(const double* src, Index n, double* dst);
+void fill_values(double* dst, Index n, double value);
 
 // --- contact_pass.cpp, contact_list.cpp --------------------------------------------------------
 // The half neighbour list with its per-entry state, and the contact blocks.
@@ -170,6 +192,17 @@ void history_pack(const ParticleView& p, const PairView& pv, const WallHistoryVi
                   const SlotView& slots);
 void history_unpack(const ParticleView& p, const PairView& pv, const WallHistoryView& wh,
                     int n_walls, const SlotView& slots);
+
+// The list's bookkeeping after neighbor_fill (n particles, one writer per particle or position):
+// the owner and partner of every entry in 32 bits; the key of every entry for the halo sort
+// (its partner when that lies in another block of `block` particles, else n); and from that
+// sort (sort_by_key with n + 1 keys: halo_offset, order) the halo slot of every entry, its
+// position in the order for a cross-block entry (q < halo_offset[n]), else -1.
+void list_owners(Index n, const Index* offset, const Index* j, std::int32_t* owner,
+                 std::int32_t* partner);
+void halo_keys(Index n, const Index* offset, const Index* j, Index block, int* key);
+void halo_slots(Index n, Index entries, const Index* halo_offset, const Index* order,
+                std::int32_t* halo_pos);
 
 // Diagnostics at output time: number of particle-particle contacts of each particle and the
 // largest overlap / min(d_i, d_j) over its contacts (walls included). Gather form.
