@@ -1,7 +1,16 @@
 // host/coupling.cpp -- the coupling schedule of host/coupling.hpp.
+//
+// Device path (on_device): every kernel of the schedule runs in target regions over arrays that
+// stay resident from the constructor on (the coupling's own) or from the first step (the DEM's and
+// the fluid's); the fluid's inputs are written there (FluidSolver::inputs_written_on_device) and
+// the per-particle samples stay there for the DEM's fluid force. The host copies are brought down
+// only when the host reads them (sync_host; output, checks, a particle source). Host path: the same
+// kernels on the host copies (HostScope), with the copies of an offload run's device kept current.
 #include "coupling.hpp"
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <stdexcept>
 
 namespace cakeflow {
@@ -25,124 +34,162 @@ Coupling::Coupling(DemSystem& dem, FluidSolver& fluid, const DragParams& d)
   cell_of_.assign(n, 0);
   cell_start_.assign(nc + 1, 0);
   order_.assign(n, 0);
-  // The 29 points must stay within the neighbouring cells: R < h on every axis.
-  double rmax = 0.0;
-  for (double r : dem.particles.radius) rmax = std::max(rmax, r);
+  sort_scratch_.assign(kernels::sort_by_key_scratch(n), 0);
+  // The 29 points must stay within the neighbouring cells: R < h on every axis. The radii do not
+  // change in a run (the host's copy is theirs).
+  for (double r : dem.particles.radius) r_max_ = std::max(r_max_, r);
   for (int a = 0; a < 3; ++a)
-    if (rmax >= fluid.grid.h[a])
+    if (r_max_ >= fluid.grid.h[a])
       throw std::runtime_error("fluid cell size " + std::to_string(fluid.grid.h[a]) +
                                " m is not larger than the largest particle radius");
-  // The deposition, sampling and fluid kernels run on the host (under HostScope); with the DEM on
-  // an offload device (CAKEFLOW_DEVICE=gpu) the per-particle samples that its end-of-step pass
-  // reads are resident there, sized once here, and copied up after every change (to_device).
-  for (auto* a : {&ux, &uy, &uz, &eps, &dmean, &fx, &fy, &fz, &beta})
-    device::enter(a->data(), static_cast<Index>(a->size()));
+  map_arrays(true);  // resident for the coupling's life (a no-op without a device)
   dem.fluid_forces = particle_view();  // device addresses where the DEM runs on a device
-  fluid.use_device();  // the fluid step on the device too; u, v, w, p come down in sample()
+  fluid.use_device();                  // the fluid step on the device too
 }
 
 Coupling::~Coupling()
 {
+  // CAKEFLOW_FLUID_SYNCS=1: the coupling's copies and the DEM's particle syncs on stderr
+  // (tests/test_device.cpp), beside the fluid's (host/fluid.cpp).
+  const char* e = std::getenv("CAKEFLOW_FLUID_SYNCS");
+  if (device::present() && e && e[0] == '1')
+    std::fprintf(stderr,
+                 "cakeflow: coupling syncs: samples down %ld, samples up %ld, particles down %ld\n",
+                 syncs_.samples_down, syncs_.samples_up, dem_.host_syncs());
   dem_.fluid_forces = ParticleFluidView{};
-  for (auto* a : {&ux, &uy, &uz, &eps, &dmean, &fx, &fy, &fz, &beta})
-    device::exit(a->data(), static_cast<Index>(a->size()));
+  map_arrays(false);
 }
+
+void Coupling::map_arrays(bool enter)
+{
+  auto op = [enter](auto& v) {
+    if (enter) device::enter(v.data(), static_cast<Index>(v.size()));
+    else device::exit(v.data(), static_cast<Index>(v.size()));
+  };
+  for (auto* a : {&ux,   &uy,          &uz,         &eps,       &dmean,     &fx,        &fy,
+                  &fz,   &beta,        &self_u[0],  &self_u[1], &self_u[2], &self_eps,  &solid,
+                  &mass, &mass_over_d, &cell_dmean, &beta_sum,  &beta_v[0], &beta_v[1], &beta_v[2],
+                  &cux_, &cuy_,        &cuz_,       &gpx_,      &gpy_,      &gpz_})
+    op(*a);
+  op(cell_of_);
+  op(cell_start_);
+  op(order_);
+  op(sort_scratch_);
+}
+
+bool Coupling::on_device() const { return device::active() && dem_.resident(); }
 
 void Coupling::to_device()
 {
-  for (auto* a : {&ux, &uy, &uz, &eps, &dmean, &fx, &fy, &fz, &beta})
+  if (!device::present()) return;
+  for (auto* a : {&ux, &uy, &uz, &eps, &dmean, &fx, &fy, &fz, &beta, &self_u[0], &self_u[1],
+                  &self_u[2], &self_eps})
     device::to_device(a->data(), static_cast<Index>(a->size()));
+  ++syncs_.samples_up;
+  host_stale_ = false;
+}
+
+void Coupling::sync_host() const
+{
+  if (!host_stale_) return;
+  for (const auto* a : {&ux, &uy, &uz, &eps, &dmean, &fx, &fy, &fz, &beta, &self_u[0], &self_u[1],
+                        &self_u[2], &self_eps})
+    device::to_host(const_cast<double*>(a->data()), static_cast<Index>(a->size()));
+  ++syncs_.samples_down;
+  host_stale_ = false;
 }
 
 ParticleFluidView Coupling::particle_view()
 {
-  using device::device_ptr;
   ParticleFluidView v;
-  v.ux = device_ptr(ux.data());
-  v.uy = device_ptr(uy.data());
-  v.uz = device_ptr(uz.data());
-  v.eps = device_ptr(eps.data());
-  v.dmean = device_ptr(dmean.data());
-  v.fx = device_ptr(fx.data());
-  v.fy = device_ptr(fy.data());
-  v.fz = device_ptr(fz.data());
-  v.beta = device_ptr(beta.data());
+  v.ux = dev(ux);
+  v.uy = dev(uy);
+  v.uz = dev(uz);
+  v.eps = dev(eps);
+  v.dmean = dev(dmean);
+  v.fx = dev(fx);
+  v.fy = dev(fy);
+  v.fz = dev(fz);
+  v.beta = dev(beta);
   return v;
 }
 
 void Coupling::sort_by_cell()
 {
-  const ParticleSoA& p = dem_.particles;
+  const Index n = dem_.particles.size();
   const FluidGrid& g = fluid_.grid;
-  const Index n = p.size();
-  for (Index i = 0; i < n; ++i) {
-    int ci = static_cast<int>(std::floor((p.x[i] - g.lo[0]) / g.h[0]));
-    int cj = static_cast<int>(std::floor((p.y[i] - g.lo[1]) / g.h[1]));
-    int ck = static_cast<int>(std::floor((p.z[i] - g.lo[2]) / g.h[2]));
-    ci = std::clamp(ci, 0, g.nx - 1);
-    cj = std::clamp(cj, 0, g.ny - 1);
-    ck = std::clamp(ck, 0, g.nz - 1);
-    cell_of_[i] = static_cast<int>(g.cell(ci, cj, ck));
-  }
-  kernels::counting_sort(cell_of_.data(), n, g.ncell(), cell_start_.data(), order_.data());
+  kernels::particle_cells(dem_.particles.view(), g, dev(cell_of_));
+  // On the device the radix sort (kernels::sort_by_key, the same order as counting_sort); on the
+  // host the serial counting sort.
+  if (device::active())
+    kernels::sort_by_key(dev(cell_of_), n, g.ncell(), dev(cell_start_), dev(order_),
+                         dev(sort_scratch_));
+  else kernels::counting_sort(cell_of_.data(), n, g.ncell(), cell_start_.data(), order_.data());
 }
 
 void Coupling::deposit()
 {
-  device::HostScope host;
-  dem_.sync_host();
-  fluid_.sync_host(FluidSync::Coupling);  // cell_fields reads u, v, w, p (current after sample)
+  const bool on_dev = on_device();
+  std::optional<device::HostScope> host;
+  if (on_dev) {
+    dem_.sync_device();      // the particle arrays current on the device (hot records unpacked)
+    fluid_.make_resident();  // the fluid's arrays there from the first deposit on
+  } else {
+    host.emplace();
+    dem_.sync_host();
+    fluid_.sync_host(FluidSync::Coupling);  // cell_fields reads u, v, w, p
+  }
   const FluidGrid& g = fluid_.grid;
-  const Index nc = g.ncell();
   sort_by_cell();
-  const CellParticles cp{cell_start_.data(), order_.data()};
-  ParticleView pv = dem_.particles.view();
+  const CellParticles cp{dev(cell_start_), dev(order_), r_max_};
+  const ParticleView pv = dem_.particles.view();
+  const FluidView f = on_dev ? fluid_.device_view() : fluid_.view();
   // Eqs. 2.71-2.73 and 2.15: void fraction and <d> per cell.
-  kernels::deposit_volume(pv, g, cp, linear_weights, solid.data(), mass.data(), mass_over_d.data());
-  const double vcell = g.volume();
-  fluid_.eps_old = fluid_.eps;
-  for (Index c = 0; c < nc; ++c) {
-    fluid_.eps[c] = std::max(1.0 - solid[c] / vcell, drag.eps_min);
-    cell_dmean[c] = mass_over_d[c] > 0.0 ? mass[c] / mass_over_d[c] : 0.0;
-  }
-  if (first_) {
-    fluid_.eps_old = fluid_.eps;
-    first_ = false;
-  }
+  kernels::deposit_volume(pv, g, cp, linear_weights, dev(solid), dev(mass), dev(mass_over_d));
+  kernels::void_fraction_cells(g, drag.eps_min, first_, dev(solid), dev(mass), dev(mass_over_d),
+                               dev(fluid_.eps), dev(fluid_.eps_old), dev(cell_dmean));
+  first_ = false;
   // Drag coefficients at the fluid as it is now, then Eq. 2.75's cell coefficient and <V>.
-  kernels::cell_fields(fluid_.view(), fluid_.props, cux_.data(), cuy_.data(), cuz_.data(),
-                       gpx_.data(), gpy_.data(), gpz_.data());
-  kernels::sample_fluid(pv, g, linear_weights, cux_.data(), cuy_.data(), cuz_.data(),
-                        fluid_.eps.data(), cell_dmean.data(), gpx_.data(), gpy_.data(), gpz_.data(),
-                        particle_view());
-  correct_self_induced();
-  kernels::drag_coefficients(pv, particle_view(), drag);
-  kernels::deposit_drag(pv, particle_view(), g, cp, linear_weights, beta_sum.data(),
-                        beta_v[0].data(), beta_v[1].data(), beta_v[2].data(), self_u[0].data(),
-                        self_u[1].data(), self_u[2].data());
-  for (Index c = 0; c < nc; ++c) {
-    const double b = beta_sum[c];
-    fluid_.beta[c] = b / vcell;
-    fluid_.upx[c] = b > 0.0 ? beta_v[0][c] / b : 0.0;
-    fluid_.upy[c] = b > 0.0 ? beta_v[1][c] / b : 0.0;
-    fluid_.upz[c] = b > 0.0 ? beta_v[2][c] / b : 0.0;
+  sample_and_drag(f);
+  kernels::deposit_drag(pv, particle_view(), g, cp, linear_weights, dev(beta_sum), dev(beta_v[0]),
+                        dev(beta_v[1]), dev(beta_v[2]), dev(self_u[0]), dev(self_u[1]),
+                        dev(self_u[2]));
+  kernels::cell_drag_fields(g, dev(beta_sum), dev(beta_v[0]), dev(beta_v[1]), dev(beta_v[2]),
+                            dev(fluid_.beta), dev(fluid_.upx), dev(fluid_.upy), dev(fluid_.upz));
+  if (on_dev) {
+    host_stale_ = true;
+    fluid_.inputs_written_on_device();
+  } else {
+    to_device();
   }
-  to_device();
 }
 
 void Coupling::sample()
 {
-  device::HostScope host;
-  fluid_.sync_host(FluidSync::Coupling);  // the device path's new u, v, w, p for the sampling
-  kernels::cell_fields(fluid_.view(), fluid_.props, cux_.data(), cuy_.data(), cuz_.data(),
-                       gpx_.data(), gpy_.data(), gpz_.data());
-  kernels::sample_fluid(dem_.particles.view(), fluid_.grid, linear_weights, cux_.data(),
-                        cuy_.data(), cuz_.data(), fluid_.eps.data(), cell_dmean.data(), gpx_.data(),
-                        gpy_.data(), gpz_.data(), particle_view());
+  const bool on_dev = on_device();
+  std::optional<device::HostScope> host;
+  if (on_dev) {
+    dem_.sync_device();
+    fluid_.make_resident();
+  } else {
+    host.emplace();
+    fluid_.sync_host(FluidSync::Coupling);  // the device path's new u, v, w, p for the sampling
+  }
+  sample_and_drag(on_dev ? fluid_.device_view() : fluid_.view());
+  if (on_dev) host_stale_ = true;
+  else to_device();
+}
+
+void Coupling::sample_and_drag(const FluidView& f)
+{
+  const ParticleView pv = dem_.particles.view();
+  kernels::cell_fields(f, fluid_.props, dev(cux_), dev(cuy_), dev(cuz_), dev(gpx_), dev(gpy_),
+                       dev(gpz_));
+  kernels::sample_fluid(pv, fluid_.grid, linear_weights, dev(cux_), dev(cuy_), dev(cuz_), f.eps,
+                        dev(cell_dmean), dev(gpx_), dev(gpy_), dev(gpz_), particle_view());
   correct_self_induced();
   // The coefficient the next N_c DEM steps use, at the new fluid velocity.
-  kernels::drag_coefficients(dem_.particles.view(), particle_view(), drag);
-  to_device();
+  kernels::drag_coefficients(pv, particle_view(), drag);
 }
 
 void Coupling::correct_self_induced()
@@ -150,8 +197,8 @@ void Coupling::correct_self_induced()
   // pf.beta still holds the coefficient of the last interval: the drag the particle exerts
   if (drag.self_induced)
     kernels::correct_self_induced(dem_.particles.view(), fluid_.grid, linear_weights, drag,
-                                  particle_view(), self_u[0].data(), self_u[1].data(),
-                                  self_u[2].data(), self_eps.data());
+                                  particle_view(), dev(self_u[0]), dev(self_u[1]), dev(self_u[2]),
+                                  dev(self_eps));
 }
 
 void Coupling::fluid_step(double dt_f)
@@ -163,6 +210,8 @@ void Coupling::fluid_step(double dt_f)
 
 void Coupling::total_fluid_force(double out[3])
 {
+  sync_host();
+  dem_.sync_host();
   out[0] = out[1] = out[2] = 0.0;
   const ParticleSoA& p = dem_.particles;
   for (Index i = 0; i < p.size(); ++i) {

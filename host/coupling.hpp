@@ -14,6 +14,7 @@
 // The fluid receives -sum(drag) through the same coefficients the particles use.
 #pragma once
 
+#include <optional>
 #include <vector>
 
 #include "cakeflow/coupling_kernels.hpp"
@@ -51,21 +52,46 @@ class Coupling {
   // The per-particle state as kernels see it (device addresses outside a HostScope in an offload
   // run, host ones inside it).
   ParticleFluidView particle_view();
-  // Copies the per-particle state to the device after a host-side change (deposit and sample do
-  // it; a particle source calls it); a no-op without a device.
+  // Copies the per-particle state to the device after a host-side change (a particle source calls
+  // it); a no-op without a device. Counted (syncs()).
   void to_device();
+  // Device path: copies the per-particle state (u*, eps, <d>, f*, beta, the self-induced
+  // corrections) down if the device holds newer values; call before reading them on the host.
+  // Counted (syncs()). A no-op on the host path.
+  void sync_host() const;
+  // The coupling's kernels run on the device: an offload device is in use and the DEM's particles
+  // are resident there (DemSystem::resident()); else on the host copies as in a host build.
+  bool on_device() const;
+  struct SyncCounts {
+    long samples_down = 0;  // sync_host copies
+    long samples_up = 0;    // to_device copies
+  };
+  const SyncCounts& syncs() const { return syncs_; }
   // Total drag force on the particles at the current state [N] (diagnostic, host sum by id order).
   void total_fluid_force(double out[3]);
 
  private:
   void sort_by_cell();
   void correct_self_induced();
+  // cell_fields, sample_fluid, the self-induced correction and the drag coefficients at f.
+  void sample_and_drag(const FluidView& f);
+  // The arrays kernels use, by their device addresses (host ones on the host path).
+  template <class T>
+  static T* dev(std::vector<T>& a)
+  {
+    return device::device_ptr(a.data());
+  }
+  // Every array the coupling's kernels touch, entered (true) or released on the device.
+  void map_arrays(bool enter);
   DemSystem& dem_;
   FluidSolver& fluid_;
   std::vector<int> cell_of_;
-  std::vector<Index> cell_start_, order_;
+  std::vector<Index> cell_start_, order_, sort_scratch_;
   std::vector<double> cux_, cuy_, cuz_, gpx_, gpy_, gpz_;
+  double r_max_ = 0.0;  // the largest particle radius (the deposition's colour blocks)
   bool first_ = true;
+  mutable bool host_stale_ = false;  // the device holds newer per-particle state
+  mutable SyncCounts syncs_;
 };
 
 }  // namespace cakeflow

@@ -160,6 +160,7 @@ void DemSystem::sync_host()
 {
   hot_sync();
   if (!device::present()) return;
+  ++host_syncs_;
   near_writeback();
   particles.to_host();
   for (auto* v : {&hist_sx_, &hist_sy_, &hist_sz_, &wall_sx_, &wall_sy_, &wall_sz_})

@@ -113,6 +113,13 @@ class DemSystem {
   // Makes the host copies of the particle arrays current (offload runs keep them on the device
   // between neighbour-list rebuilds); call before reading particles on the host. No-op otherwise.
   void sync_host();
+  // The number of sync_host calls that copied (an offload run's device path; 0 on the host).
+  long host_syncs() const { return host_syncs_; }
+  // The particle arrays are resident on the device (an offload run with a device, from finalize on).
+  bool resident() const { return mapped_; }
+  // Makes the device's particle arrays current (the hot records unpacked there) for kernels other
+  // than the DEM's that read them on the device (the coupling's); copies nothing to the host.
+  void sync_device() { hot_sync(); }
   const std::vector<Index>& cell_start() const { return cell_start_; }
   void contact_stats(std::vector<int>& coordination, std::vector<double>& overlap_ratio);
   // kernels::spin_damping_rate of every particle (host copies, as contact_stats).
@@ -208,6 +215,7 @@ class DemSystem {
   std::vector<double> wall_sx_, wall_sy_, wall_sz_;  // [w * n + i]
   bool have_list_ = false;
   bool mapped_ = false;  // the arrays are resident on the device (map_to_device)
+  long host_syncs_ = 0;
   std::vector<double> x0_, y0_, z0_, blocks_a_, blocks_b_;  // energies, by kReductionBlock
   std::vector<double> blocks_m_;  // displacement maxima since the build, by contact block
   bool need_build_ = true;

@@ -355,6 +355,7 @@ ExperimentResult run_consolidation(const Case& c, const RunOptions& opt)
     for (int j = 0; j < g.ny; ++j)
       for (int i = 0; i < g.nx; ++i) fs.p[g.cell(i, j, k)] = pr.rho * pr.g[2] * (k + 0.5) * g.h[2];
   sim.coupling->deposit();
+  fs.sync_host(FluidSync::Check);  // the deposition's eps (device path)
   double emin = 1.0;
   for (double e : fs.eps) emin = std::min(emin, e);
   // The fluid step below the CFL limit (Eq. 2.66) at twice the interstitial speed in the densest

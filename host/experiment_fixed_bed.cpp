@@ -300,6 +300,7 @@ ExperimentResult run_fixed_bed_packed(const Case& c, const RunOptions& opt)
   const FluidProps& pr = fs.props;
   Coupling& coupling = *sim.coupling;
   coupling.deposit();
+  fs.sync_host(FluidSync::Check);  // the deposition's eps (device path)
   double emin = 1.0;
   for (double e : fs.eps) emin = std::min(emin, e);
   // Fluid step: time.fluid_dt, or half the stability limit (Eq. 2.66) at twice the interstitial

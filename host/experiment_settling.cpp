@@ -68,6 +68,7 @@ ExperimentResult run_settling(const Case& c, const RunOptions& opt)
     vmax = std::max(vmax, -vz);
     wsum += -vz;
     const Id id0 = dem.particles.id[0];
+    sim.coupling->sync_host();  // the samples below (device path: counted, once per interval)
     esum += sim.coupling->eps[id0] - sim.coupling->self_eps[id0];
     lsum += sim.coupling->eps[id0];
     usum += sim.coupling->uz[dem.particles.id[0]];

@@ -107,7 +107,8 @@ ExperimentResult run_suspension(const Case& c, const RunOptions& opt)
     }
     vz /= static_cast<double>(n);
     solid_flux /= box_volume;
-    double flux = 0.0;  // superficial fluid flux through the z-faces of one layer
+    fluid.sync_host(FluidSync::Output);  // eps and w below (device path: counted)
+    double flux = 0.0;                   // superficial fluid flux through the z-faces of one layer
     for (Index a = 0; a < nl; ++a)
       flux += 0.5 * (fluid.eps[a] + fluid.eps[a + nl * (g.nz - 1)]) * fluid.w[a];
     flux /= static_cast<double>(nl);

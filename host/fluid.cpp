@@ -74,35 +74,65 @@ FluidView FluidSolver::device_view()
   return f;
 }
 
-void FluidSolver::sync_host(FluidSync why) const
+std::vector<std::vector<double>*> FluidSolver::fields() { return {&u, &v, &w, &p}; }
+
+std::vector<std::vector<double>*> FluidSolver::inputs()
 {
-  if (!host_stale_) return;
-  for (const auto* a : {&u, &v, &w, &p})
-    device::to_host(const_cast<double*>(a->data()), static_cast<Index>(a->size()));
-  ++syncs_.down[static_cast<int>(why)];
-  host_stale_ = false;
+  return {&eps, &eps_old, &beta, &upx, &upy, &upz, &fx, &fy, &fz};
 }
 
-// The step of step() on the device: the host-written inputs up, then every kernel in target
-// regions; u, v, w, p stay there (host_stale_) until sync_host.
+void FluidSolver::sync_host(FluidSync why) const
+{
+  if (!host_stale_ && !inputs_host_stale_) return;
+  FluidSolver& self = const_cast<FluidSolver&>(*this);
+  if (host_stale_)
+    for (auto* a : self.fields()) device::to_host(a->data(), static_cast<Index>(a->size()));
+  if (inputs_host_stale_)
+    for (auto* a : self.inputs()) device::to_host(a->data(), static_cast<Index>(a->size()));
+  ++syncs_.down[static_cast<int>(why)];
+  host_stale_ = inputs_host_stale_ = false;
+}
+
+bool FluidSolver::make_resident()
+{
+  if (!use_device_) return false;
+  if (mirror_.empty()) {  // everything resident, with its host values
+    red_.assign(std::max<Index>(1, reduction_blocks(grid.nzface())), 0.0);
+    for (auto* a : fields()) mirror_.add(*a);
+    for (auto* a : inputs()) mirror_.add(*a);
+    for (auto* a : {&us_, &vs_, &ws_, &kx_, &ky_, &kz_, &rhs_, &red_}) mirror_.add(*a);
+    ++syncs_.map;
+    return true;
+  }
+  if (device_fields_stale_) {  // a host step ran (HostScope): its u, v, w, p up
+    for (auto* a : fields()) device::to_device(a->data(), static_cast<Index>(a->size()));
+    ++syncs_.inputs_up;
+    device_fields_stale_ = false;
+  }
+  return false;
+}
+
+void FluidSolver::inputs_written_on_device()
+{
+  inputs_on_device_ = true;
+  inputs_host_stale_ = true;
+}
+
+void FluidSolver::inputs_written_on_host()
+{
+  inputs_on_device_ = false;
+  inputs_host_stale_ = false;
+}
+
+// The step of step() on the device: the host-written inputs up (unless the coupling wrote them
+// there), then every kernel in target regions; u, v, w, p stay there (host_stale_) until sync_host.
 const CgStats& FluidSolver::step_device(double dt)
 {
-  if (mirror_.empty()) {  // first step: everything resident, with its host values
-    red_.assign(std::max<Index>(1, reduction_blocks(grid.nzface())), 0.0);
-    for (auto* a : {&u,  &v,  &w,   &p,   &eps, &eps_old, &beta, &upx, &upy,  &upz, &fx,
-                    &fy, &fz, &us_, &vs_, &ws_, &kx_,     &ky_,  &kz_, &rhs_, &red_})
-      mirror_.add(*a);
-    ++syncs_.map;
-  } else {
-    for (auto* a : {&eps, &eps_old, &beta, &upx, &upy, &upz, &fx, &fy, &fz})
-      device::to_device(a->data(), static_cast<Index>(a->size()));
+  if (!make_resident() && !inputs_on_device_) {
+    for (auto* a : inputs()) device::to_device(a->data(), static_cast<Index>(a->size()));
     ++syncs_.inputs_up;
-    if (device_fields_stale_) {
-      for (auto* a : {&u, &v, &w, &p}) device::to_device(a->data(), static_cast<Index>(a->size()));
-      ++syncs_.inputs_up;
-      device_fields_stale_ = false;
-    }
   }
+  inputs_on_device_ = false;  // the next step's inputs: the host's unless written there again
   FluidView f = device_view();
   double *us = dev(us_), *vs = dev(vs_), *ws = dev(ws_), *kx = dev(kx_), *ky = dev(ky_),
          *kz = dev(kz_), *rhs = dev(rhs_);

@@ -4,10 +4,10 @@
 //
 // Device path (use_device; the Coupling turns it on with CAKEFLOW_DEVICE=gpu in an offload build):
 // from the first step every field and scratch array is resident on the device and step() runs its
-// kernels in target regions there. The host owns the fields the deposition writes (eps, eps_old,
-// beta, upx, upy, upz, fx, fy, fz: copied up at the start of every step) and reads u, v, w, p only
-// after sync_host(), which copies them down when the device has newer ones. Every such copy is
-// counted (syncs()).
+// kernels in target regions there. The fields the deposition writes (eps, eps_old, beta, upx, upy,
+// upz, fx, fy, fz: the inputs) are copied up at the start of a step, unless the coupling wrote them
+// on the device (inputs_written_on_device); the host reads any field only after sync_host(), which
+// copies down what the device has newer. Every such copy is counted (syncs()).
 #pragma once
 
 #include <vector>
@@ -24,8 +24,8 @@ enum class FluidSync { Coupling = 0, Output = 1, Check = 2 };
 // The host <-> device copies of fluid data of one FluidSolver (device path only; all 0 on the host).
 struct FluidSyncCounts {
   long map = 0;         // target enter data of every array (the first step)
-  long inputs_up = 0;   // eps, eps_old, beta, upx, upy, upz, fx, fy, fz up (one per step)
-  long down[3] = {};    // u, v, w, p down, by FluidSync
+  long inputs_up = 0;   // the inputs up (host-written), or u, v, w, p after a host step
+  long down[3] = {};    // u, v, w, p and the device-written inputs down, by FluidSync
   long reductions = 0;  // block partials of a reduction down (CG inner products, the checks)
 };
 
@@ -76,8 +76,19 @@ class FluidSolver {
   void use_device();
   // The fields are resident on the device (from the first step on) and kernels called now run there.
   bool on_device() const { return use_device_ && !mirror_.empty() && device::active(); }
-  // Copies u, v, w, p to the host if the device holds newer ones (counted under `why`).
+  // Copies u, v, w, p and the inputs to the host where the device holds newer ones (counted under
+  // `why`).
   void sync_host(FluidSync why) const;
+  // Device path: maps every array (with its host values) on the first call, later brings the
+  // device's u, v, w, p up to date after a host step; returns true when it mapped. A no-op (false)
+  // on the host path.
+  bool make_resident();
+  // The coupling wrote this step's inputs on the device (the host's copies are behind), or the
+  // host wrote them (copied up at the next step; call after sync_host).
+  void inputs_written_on_device();
+  void inputs_written_on_host();
+  // The fields by their device addresses (make_resident first); kernels called now run there.
+  FluidView device_view();
   const FluidSyncCounts& syncs() const { return syncs_; }
   // Device path: true if a field has a non-finite entry or a face speed above limit h / dt_f (the
   // test of check_fluid, host/guards.cpp), from per-block flags; the fields stay on the device.
@@ -90,13 +101,16 @@ class FluidSolver {
   double pre_div_ = 0.0;
   std::vector<double> us_, vs_, ws_, kx_, ky_, kz_, rhs_;
   // Device path.
-  FluidView device_view();
+  std::vector<std::vector<double>*> fields();  // u, v, w, p
+  std::vector<std::vector<double>*> inputs();  // eps .. fz (see the top of this file)
   double* dev(std::vector<double>& a) const;
   double blocks_max(const std::vector<double>& a, double h) const;
   const CgStats& step_device(double dt);
   bool use_device_ = false;
-  mutable bool host_stale_ = false;   // the device holds newer u, v, w, p
-  bool device_fields_stale_ = false;  // the host holds newer u, v, w, p (a host step)
+  mutable bool host_stale_ = false;         // the device holds newer u, v, w, p
+  mutable bool inputs_host_stale_ = false;  // ... and newer inputs (written there)
+  bool inputs_on_device_ = false;           // this step's inputs are current on the device
+  bool device_fields_stale_ = false;        // the host holds newer u, v, w, p (a host step)
   mutable FluidSyncCounts syncs_;
   mutable std::vector<double> red_;  // reduction block partials (resident)
   DeviceMirror mirror_;              // last: released before the arrays

@@ -61,6 +61,7 @@ BedMetrics bed_metrics(const ParticleSoA& p, const Box& box, const std::vector<i
 
 double modified_pressure_at(const FluidSolver& fs, double z)
 {
+  fs.sync_host(FluidSync::Check);  // the device path's p (a no-op when current)
   const FluidGrid& g = fs.grid;
   const Index nl = static_cast<Index>(g.nx) * g.ny;
   auto layer = [&](int k) {
@@ -80,6 +81,7 @@ double modified_pressure_at(const FluidSolver& fs, double z)
 // of those layers. Returns the number of layers (the slope needs 2).
 int interior_gradient(const FluidSolver& fs, double lo, double hi, double& dpdz, double& eps_mean)
 {
+  fs.sync_host(FluidSync::Output);  // the device path's p and eps (a no-op when current)
   const FluidGrid& g = fs.grid;
   const Index nl = static_cast<Index>(g.nx) * g.ny;
   double sz = 0, sp = 0, szz = 0, szp = 0, se = 0;
@@ -128,6 +130,7 @@ VoidProfile particle_void_profile(const ParticleSoA& p, const Box& box, double b
 
 VoidProfile cell_void_profile(const FluidSolver& fs)
 {
+  fs.sync_host(FluidSync::Output);  // the device path's eps (a no-op when current)
   const FluidGrid& g = fs.grid;
   const Index nl = static_cast<Index>(g.nx) * g.ny;
   VoidProfile pr;

@@ -229,7 +229,11 @@ FluidSolver& Simulation::add_fluid(ZBoundary bottom, ZBoundary top, bool hydrost
 void Simulation::fluid_step()
 {
   coupling->deposit();
-  if (fluid_source) fluid_source();
+  if (fluid_source) {  // a host loop over the fluid's inputs: down first, then up with the step
+    fluid->sync_host(FluidSync::Coupling);
+    fluid_source();
+    fluid->inputs_written_on_host();
+  }
   try {
     fluid->step(schedule.fluid_dt);
   } catch (const CgNotConverged& e) {  // with the time; run_case writes the residual history
@@ -240,7 +244,8 @@ void Simulation::fluid_step()
   }
   check_fluid(*fluid, schedule.fluid_dt, dem.steps_done(), dem.time());
   coupling->sample();
-  if (particle_source) {
+  if (particle_source) {  // a host loop over the samples: down first, then up
+    coupling->sync_host();
     particle_source();
     coupling->to_device();
   }

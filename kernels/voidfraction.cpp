@@ -86,31 +86,37 @@ inline void tent(double x, double lo, double h, int n, bool periodic, int& a, in
   b = a + 1 == n ? 0 : a + 1;
 }
 
-// Calls add(cell, weight) for the 29 points of a sphere at (x, y, z) of radius r: each point's one
-// cell (weight 1) or its 8 nearest cell centres (trilinear weights summing to 1).
-template <class Add>
-inline void for_points(const FluidGrid& g, bool linear, double x, double y, double z, double r,
-                       Add add)
+// The cells and weights of point q of the 29 of a sphere at (x, y, z) of radius r: its one cell
+// (weight 1; returns 1) or its 8 nearest cell centres (trilinear weights summing to 1; returns 8),
+// in the order every kernel adds them. Plain outputs, no callback: a kernel body keeps its sums in
+// locals and loops over these (no lambda capturing a local by reference runs on a device;
+// docs/architecture.md, "Offload").
+inline int point_weights(const FluidGrid& g, bool linear, double x, double y, double z, double r,
+                         int q, Index cells[8], double wts[8])
 {
-  for (int q = 0; q < kDividedPoints; ++q) {
-    double ox, oy, oz;
-    divided_point(q, r, ox, oy, oz);
-    const double px = x + ox, py = y + oy, pz = z + oz;
-    if (!linear) {
-      add(point_cell(g, px, py, pz), 1.0);
-      continue;
-    }
-    int ax, bx, ay, by, az, bz;
-    double fx, fy, fz;
-    tent(px, g.lo[0], g.h[0], g.nx, true, ax, bx, fx);
-    tent(py, g.lo[1], g.h[1], g.ny, true, ay, by, fy);
-    tent(pz, g.lo[2], g.h[2], g.nz, g.periodic_z(), az, bz, fz);
-    const int ii[2] = {ax, bx}, jj[2] = {ay, by}, kk[2] = {az, bz};
-    const double wi[2] = {1.0 - fx, fx}, wj[2] = {1.0 - fy, fy}, wk[2] = {1.0 - fz, fz};
-    for (int c = 0; c < 2; ++c)
-      for (int b = 0; b < 2; ++b)
-        for (int a = 0; a < 2; ++a) add(g.cell(ii[a], jj[b], kk[c]), wi[a] * wj[b] * wk[c]);
+  double ox, oy, oz;
+  divided_point(q, r, ox, oy, oz);
+  const double px = x + ox, py = y + oy, pz = z + oz;
+  if (!linear) {
+    cells[0] = point_cell(g, px, py, pz);
+    wts[0] = 1.0;
+    return 1;
   }
+  int ax, bx, ay, by, az, bz;
+  double fx, fy, fz;
+  tent(px, g.lo[0], g.h[0], g.nx, true, ax, bx, fx);
+  tent(py, g.lo[1], g.h[1], g.ny, true, ay, by, fy);
+  tent(pz, g.lo[2], g.h[2], g.nz, g.periodic_z(), az, bz, fz);
+  const int ii[2] = {ax, bx}, jj[2] = {ay, by}, kk[2] = {az, bz};
+  const double wi[2] = {1.0 - fx, fx}, wj[2] = {1.0 - fy, fy}, wk[2] = {1.0 - fz, fz};
+  int m = 0;
+  for (int c = 0; c < 2; ++c)
+    for (int b = 0; b < 2; ++b)
+      for (int a = 0; a < 2; ++a, ++m) {
+        cells[m] = g.cell(ii[a], jj[b], kk[c]);
+        wts[m] = wi[a] * wj[b] * wk[c];
+      }
+  return m;
 }
 
 // Unwrapped index of the cell (linear: of the lower of the two centres) a point's weight starts
@@ -241,8 +247,9 @@ template <class F>
 void for_particles_coloured(const ParticleView& p, const FluidGrid& g, CellParticles s, bool linear,
                             F f)
 {
-  double r_max = 0.0;
-  for (Index i = 0; i < p.n; ++i) r_max = p.radius[i] > r_max ? p.radius[i] : r_max;
+  double r_max = s.r_max;  // the host's copy of the radii, when not given
+  if (!(r_max > 0.0))
+    for (Index i = 0; i < p.n; ++i) r_max = p.radius[i] > r_max ? p.radius[i] : r_max;
   const AxisBlocks bx(g.nx, deposition_reach(r_max, g.h[0], linear), true);
   const AxisBlocks by(g.ny, deposition_reach(r_max, g.h[1], linear), true);
   const AxisBlocks bz(g.nz, deposition_reach(r_max, g.h[2], linear), g.periodic_z());
@@ -276,6 +283,47 @@ void zero(Index n, double* a, double* b, double* c)
 
 }  // namespace
 
+void particle_cells(const ParticleView& p, const FluidGrid& g, int* cell_of)
+{
+  parallel_for(p.n, [=](Index i) {
+    int ci = static_cast<int>(std::floor((p.x[i] - g.lo[0]) / g.h[0]));
+    int cj = static_cast<int>(std::floor((p.y[i] - g.lo[1]) / g.h[1]));
+    int ck = static_cast<int>(std::floor((p.z[i] - g.lo[2]) / g.h[2]));
+    ci = ci < 0 ? 0 : (ci > g.nx - 1 ? g.nx - 1 : ci);
+    cj = cj < 0 ? 0 : (cj > g.ny - 1 ? g.ny - 1 : cj);
+    ck = ck < 0 ? 0 : (ck > g.nz - 1 ? g.nz - 1 : ck);
+    cell_of[i] = static_cast<int>(g.cell(ci, cj, ck));
+  });
+}
+
+void void_fraction_cells(const FluidGrid& g, double eps_min, bool first, const double* solid,
+                         const double* mass, const double* mass_over_d, double* eps,
+                         double* eps_old, double* dmean)
+{
+  const double vcell = g.volume();
+  parallel_for(g.ncell(), [=](Index c) {
+    const double e0 = 1.0 - solid[c] / vcell;
+    const double e = e0 < eps_min ? eps_min : e0;
+    eps_old[c] = first ? e : eps[c];
+    eps[c] = e;
+    dmean[c] = mass_over_d[c] > 0.0 ? mass[c] / mass_over_d[c] : 0.0;
+  });
+}
+
+void cell_drag_fields(const FluidGrid& g, const double* beta_sum, const double* beta_vx,
+                      const double* beta_vy, const double* beta_vz, double* beta, double* upx,
+                      double* upy, double* upz)
+{
+  const double vcell = g.volume();
+  parallel_for(g.ncell(), [=](Index c) {
+    const double b = beta_sum[c];
+    beta[c] = b / vcell;
+    upx[c] = b > 0.0 ? beta_vx[c] / b : 0.0;
+    upy[c] = b > 0.0 ? beta_vy[c] / b : 0.0;
+    upz[c] = b > 0.0 ? beta_vz[c] / b : 0.0;
+  });
+}
+
 void deposit_volume(const ParticleView& p, const FluidGrid& g, CellParticles s, bool linear,
                     double* solid, double* mass, double* mass_over_d)
 {
@@ -285,11 +333,18 @@ void deposit_volume(const ParticleView& p, const FluidGrid& g, CellParticles s, 
     const double r = p.radius[i];
     const double v = sphere_volume(r) / kDividedPoints;
     const double m = p.mass[i] / kDividedPoints, md = m / (2.0 * r);
-    for_points(g, linear, p.x[i], p.y[i], p.z[i], r, [&](Index c, double w) {
-      solid[c] += v * w;
-      mass[c] += m * w;
-      mass_over_d[c] += md * w;
-    });
+    for (int q = 0; q < kDividedPoints; ++q) {
+      Index cells[8];
+      double wts[8];
+      const int nw = point_weights(g, linear, p.x[i], p.y[i], p.z[i], r, q, cells, wts);
+      for (int k = 0; k < nw; ++k) {
+        const Index c = cells[k];
+        const double w = wts[k];
+        solid[c] += v * w;
+        mass[c] += m * w;
+        mass_over_d[c] += md * w;
+      }
+    }
   });
 }
 
@@ -304,12 +359,19 @@ void deposit_drag(const ParticleView& p, const ParticleFluidView& pf, const Flui
     // the reaction to beta (u + delta - v): the fluid sees the particle at v - delta
     const double vx = p.vx[i] - (dux ? dux[id] : 0.0), vy = p.vy[i] - (duy ? duy[id] : 0.0),
                  vz = p.vz[i] - (duz ? duz[id] : 0.0);
-    for_points(g, linear, p.x[i], p.y[i], p.z[i], p.radius[i], [&](Index c, double w) {
-      beta[c] += b * w;
-      beta_vx[c] += b * w * vx;
-      beta_vy[c] += b * w * vy;
-      beta_vz[c] += b * w * vz;
-    });
+    for (int q = 0; q < kDividedPoints; ++q) {
+      Index cells[8];
+      double wts[8];
+      const int nw = point_weights(g, linear, p.x[i], p.y[i], p.z[i], p.radius[i], q, cells, wts);
+      for (int k = 0; k < nw; ++k) {
+        const Index c = cells[k];
+        const double w = wts[k];
+        beta[c] += b * w;
+        beta_vx[c] += b * w * vx;
+        beta_vy[c] += b * w * vy;
+        beta_vz[c] += b * w * vz;
+      }
+    }
   });
 }
 
@@ -321,17 +383,23 @@ void sample_fluid(const ParticleView& p, const FluidGrid& g, bool linear, const 
   parallel_for(p.n, [=](Index i) {
     const double r = p.radius[i];
     double ux = 0, uy = 0, uz = 0, e = 0, dm = 0, gx = 0, gy = 0, gz = 0;
-    auto add = [&](Index c, double w) {
-      ux += w * cux[c];
-      uy += w * cuy[c];
-      uz += w * cuz[c];
-      e += w * eps[c];
-      dm += w * dmean[c];
-      gx += w * gpx[c];
-      gy += w * gpy[c];
-      gz += w * gpz[c];
-    };
-    for_points(g, linear, p.x[i], p.y[i], p.z[i], r, add);
+    for (int q = 0; q < kDividedPoints; ++q) {
+      Index cells[8];
+      double wts[8];
+      const int nw = point_weights(g, linear, p.x[i], p.y[i], p.z[i], r, q, cells, wts);
+      for (int k = 0; k < nw; ++k) {
+        const Index c = cells[k];
+        const double w = wts[k];
+        ux += w * cux[c];
+        uy += w * cuy[c];
+        uz += w * cuz[c];
+        e += w * eps[c];
+        dm += w * dmean[c];
+        gx += w * gpx[c];
+        gy += w * gpy[c];
+        gz += w * gpz[c];
+      }
+    }
     const double w = 1.0 / kDividedPoints;
     const Id id = p.id[i];
     pf.ux[id] = ux * w;
@@ -406,6 +474,53 @@ void correct_self_induced(const ParticleView& p, const FluidGrid& g, bool linear
 
 // ---- cell-centred fields for the sampling ----------------------------------------------------
 
+namespace {
+CAKEFLOW_KERNEL_BEGIN
+
+// The z gradient of p on the face below cell kf of column (i, j): an outlet face sees p = 0 half a
+// cell away; a wall or inlet face takes the gradient of the adjacent interior face.
+inline double face_grad_z(const FluidGrid& g, const double* p, int i, int j, int kf)
+{
+  const double hz = g.h[2];
+  if (g.periodic_z()) return (p[cell_z(g, i, j, kf)] - p[cell_z(g, i, j, kf - 1)]) / hz;
+  if (kf == 0 || kf == g.nz) {
+    const ZBoundary b = kf == 0 ? g.bottom : g.top;
+    if (b == ZBoundary::Outlet)
+      return kf == 0 ? p[g.cell(i, j, 0)] / (0.5 * hz) : -p[g.cell(i, j, g.nz - 1)] / (0.5 * hz);
+    if (g.nz < 2) return 0.0;
+    const int ki = kf == 0 ? 1 : g.nz - 1;  // adjacent interior face
+    return (p[g.cell(i, j, ki)] - p[g.cell(i, j, ki - 1)]) / hz;
+  }
+  return (p[g.cell(i, j, kf)] - p[g.cell(i, j, kf - 1)]) / hz;
+}
+
+// A cell, its x and y neighbours (wrapped) and its indices.
+struct CellNeighbours {
+  Index c, xp, xm, yp, ym;
+  int i, j, k;
+};
+
+// lap(q) of a cell-centred field; z ends: no slip at walls / inlets, zero gradient at outlets.
+inline double cell_laplacian(const FluidGrid& g, const double* q, const CellNeighbours& n)
+{
+  const double hx = g.h[0], hy = g.h[1], hz = g.h[2];
+  const Index c = n.c;
+  double s =
+      (q[n.xp] - 2.0 * q[c] + q[n.xm]) / (hx * hx) + (q[n.yp] - 2.0 * q[c] + q[n.ym]) / (hy * hy);
+  double up, dn;
+  if (g.periodic_z()) {
+    up = q[cell_z(g, n.i, n.j, n.k + 1)];
+    dn = q[cell_z(g, n.i, n.j, n.k - 1)];
+  } else {
+    up = n.k + 1 < g.nz ? q[g.cell(n.i, n.j, n.k + 1)] : tangential_ghost(g.top, q[c]);
+    dn = n.k > 0 ? q[g.cell(n.i, n.j, n.k - 1)] : tangential_ghost(g.bottom, q[c]);
+  }
+  return s + (up - 2.0 * q[c] + dn) / (hz * hz);
+}
+
+CAKEFLOW_KERNEL_END
+}  // namespace
+
 void cell_fields(const FluidView& f, const FluidProps& pr, double* cux, double* cuy, double* cuz,
                  double* gpx, double* gpy, double* gpz)
 {
@@ -425,41 +540,14 @@ void cell_fields(const FluidView& f, const FluidProps& pr, double* cux, double* 
     cell_ijk(g, c, i, j, k);
     const Index xp = g.cell(wrap_p(i, g.nx), j, k), xm = g.cell(wrap_m(i, g.nx), j, k);
     const Index yp = g.cell(i, wrap_p(j, g.ny), k), ym = g.cell(i, wrap_m(j, g.ny), k);
-    const double hx = g.h[0], hy = g.h[1], hz = g.h[2];
+    const double hx = g.h[0], hy = g.h[1];
     const double gx = (p[xp] - p[xm]) / (2.0 * hx), gy = (p[yp] - p[ym]) / (2.0 * hy);
     // z: mean of the two face gradients.
-    const bool per = g.periodic_z();
-    auto face_grad = [&](int kf) -> double {  // gradient on the face below cell kf
-      if (per) return (p[cell_z(g, i, j, kf)] - p[cell_z(g, i, j, kf - 1)]) / hz;
-      if (kf == 0 || kf == g.nz) {
-        const ZBoundary b = kf == 0 ? g.bottom : g.top;
-        if (b == ZBoundary::Outlet)
-          return kf == 0 ? p[g.cell(i, j, 0)] / (0.5 * hz)
-                         : -p[g.cell(i, j, g.nz - 1)] / (0.5 * hz);
-        if (g.nz < 2) return 0.0;
-        const int ki = kf == 0 ? 1 : g.nz - 1;  // adjacent interior face
-        return (p[g.cell(i, j, ki)] - p[g.cell(i, j, ki - 1)]) / hz;
-      }
-      return (p[g.cell(i, j, kf)] - p[g.cell(i, j, kf - 1)]) / hz;
-    };
-    const double gz = 0.5 * (face_grad(k) + face_grad(k + 1));
-    // mu lap(u) of the cell-centred velocity; z ends: no slip at walls / inlets, zero gradient at outlets.
-    auto lap = [&](const double* q) -> double {
-      double s =
-          (q[xp] - 2.0 * q[c] + q[xm]) / (hx * hx) + (q[yp] - 2.0 * q[c] + q[ym]) / (hy * hy);
-      double up, dn;
-      if (per) {
-        up = q[cell_z(g, i, j, k + 1)];
-        dn = q[cell_z(g, i, j, k - 1)];
-      } else {
-        up = k + 1 < g.nz ? q[g.cell(i, j, k + 1)] : tangential_ghost(g.top, q[c]);
-        dn = k > 0 ? q[g.cell(i, j, k - 1)] : tangential_ghost(g.bottom, q[c]);
-      }
-      return s + (up - 2.0 * q[c] + dn) / (hz * hz);
-    };
-    gpx[c] = gx - mu * lap(cux);
-    gpy[c] = gy - mu * lap(cuy);
-    gpz[c] = gz - mu * lap(cuz);
+    const double gz = 0.5 * (face_grad_z(g, p, i, j, k) + face_grad_z(g, p, i, j, k + 1));
+    const CellNeighbours nb{c, xp, xm, yp, ym, i, j, k};
+    gpx[c] = gx - mu * cell_laplacian(g, cux, nb);
+    gpy[c] = gy - mu * cell_laplacian(g, cuy, nb);
+    gpz[c] = gz - mu * cell_laplacian(g, cuz, nb);
   });
 }
 

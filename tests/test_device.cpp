@@ -22,13 +22,17 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "cli_support.hpp"
+#include "coupling.hpp"
+#include "materials.hpp"
 #include "output.hpp"
 #include "particles.hpp"
+#include "test_support.hpp"
 
 using namespace cakeflow;
 
@@ -50,10 +54,12 @@ std::string run_case(const std::string& env, const std::string& cs, const std::s
 }
 
 // The counts of the line "cakeflow: fluid syncs: map M, inputs up U, fields down coupling C output
-// O check K, reduction copies R" (CAKEFLOW_FLUID_SYNCS=1, host/fluid.cpp), in that order.
-std::vector<long> fluid_syncs(const std::string& err)
+// O check K, reduction copies R" (CAKEFLOW_FLUID_SYNCS=1, host/fluid.cpp), in that order; with
+// what = "coupling", those of "cakeflow: coupling syncs: samples down S, samples up U, particles
+// down P" (host/coupling.cpp).
+std::vector<long> fluid_syncs(const std::string& err, const std::string& what = "fluid")
 {
-  const auto at = err.find("cakeflow: fluid syncs:");
+  const auto at = err.find("cakeflow: " + what + " syncs:");
   std::vector<long> v;
   if (at == std::string::npos) return v;
   const std::string line = err.substr(at, err.find('\n', at) - at);
@@ -161,6 +167,94 @@ TEST(Device, MappedArrayKeepsItsHostValue)
   EXPECT_EQ(b[0], -1.0) << "map(tofrom) did not bring the device's value back";
 }
 
+namespace {
+
+// The coupling's state after two depositions and a sampling (the second deposition has
+// coefficients for the self-induced correction) of 120 random spheres (two sizes, some straddling
+// the periodic faces and the bottom and top planes) in a 4 x 4 x 8 grid, the DEM resident on the
+// device (finalize; never stepped) and a non-uniform flow: the device path, or the host path inside
+// a HostScope. The host copies are read after the syncs an experiment makes. 0.7 % solid: dilute
+// enough that the self-induced correction acts on some spheres, dense enough that cells share them.
+struct CouplingState {
+  std::vector<double> sample[13], cell[5];
+};
+
+CouplingState couple_random_bed(bool on_host)
+{
+  std::optional<device::HostScope> host;
+  if (on_host) host.emplace();
+  DemSystem dem;
+  cftest::set_box(dem, 3e-3, 3e-3, 6e-3, 1, 1, 0);
+  dem.table = ContactTable{};
+  dem.table.n_mat = 3;
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b)
+      dem.table.at(a, b) = mix_pair(1e8, 0.3, 1e8, 0.3, cftest::interaction(0.5, 0.3, 0.0));
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> ux(0.0, 3e-3), uz(0.0, 6e-3), uv(-0.01, 0.01);
+  for (int i = 0; i < 120; ++i) {
+    const int sp = i % 3 == 0 ? 0 : 1;
+    const double r = sp == 0 ? 125e-6 : 50e-6;
+    double x = ux(rng), y = ux(rng), z = uz(rng);
+    if (i < 20) x = 3e-3 - 0.3 * r;
+    if (i >= 20 && i < 40) y = 0.2 * r;
+    if (i >= 40 && i < 50) z = 0.5 * r;
+    if (i >= 50 && i < 60) z = 6e-3 - 0.5 * r;
+    dem.particles.add(i, sp, x, y, z, r, 2500.0 + 3000.0 * sp);
+    dem.particles.vz[i] = uv(rng);
+  }
+  dem.finalize();
+  FluidGrid g;
+  g.nx = g.ny = 4;
+  g.nz = 8;
+  for (double& h : g.h) h = 7.5e-4;
+  g.bottom = ZBoundary::Wall;
+  g.top = ZBoundary::Outlet;
+  FluidSolver fluid(g, FluidProps{}, CgOptions{});
+  for (std::size_t k = 0; k < fluid.w.size(); ++k) fluid.w[k] = -0.01 * (1.0 + 0.1 * (k % 7));
+  for (std::size_t k = 0; k < fluid.p.size(); ++k) fluid.p[k] = 3.0 * (k % 5);
+  DragParams dp;
+  dp.self_induced = true;
+  Coupling c(dem, fluid, dp);
+  EXPECT_EQ(c.on_device(), !on_host);
+  c.deposit();
+  c.sample();
+  c.deposit();
+  c.sync_host();
+  fluid.sync_host(FluidSync::Output);
+  CouplingState st;
+  const std::vector<double>* s[13] = {&c.ux,        &c.uy,        &c.uz,      &c.eps,  &c.dmean,
+                                      &c.fx,        &c.fy,        &c.fz,      &c.beta, &c.self_u[0],
+                                      &c.self_u[1], &c.self_u[2], &c.self_eps};
+  for (int a = 0; a < 13; ++a) st.sample[a] = *s[a];
+  const std::vector<double>* f[5] = {&fluid.eps, &fluid.eps_old, &fluid.beta, &fluid.upx,
+                                     &fluid.upz};
+  for (int a = 0; a < 5; ++a) st.cell[a] = *f[a];
+  return st;
+}
+
+}  // namespace
+
+TEST(Device, CouplingKernelsEqualTheHostPathBitwise)
+{
+  // The deposition, sampling, self-induced correction and drag coefficients on the device against
+  // the same kernels on the host copies, in one process: a missing map, a missing copy in
+  // Coupling::sync_host or FluidSolver::sync_host, or a kernel that differs on the device shows
+  // as a difference. Tolerance: none (the same compiler's arithmetic, the same summation order;
+  // sort_by_key gives counting_sort's order).
+  ASSERT_GT(omp_get_num_devices(), 0);
+  ASSERT_TRUE(device::present()) << "CAKEFLOW_DEVICE=gpu";
+  const CouplingState d = couple_random_bed(false), h = couple_random_bed(true);
+  const char* names[13] = {"ux", "uy",   "uz",      "eps",     "dmean",   "fx",      "fy",
+                           "fz", "beta", "self_ux", "self_uy", "self_uz", "self_eps"};
+  for (int a = 0; a < 13; ++a) EXPECT_TRUE(same_bits(d.sample[a], h.sample[a])) << names[a];
+  const char* cells[5] = {"eps", "eps_old", "beta", "upx", "upz"};
+  for (int a = 0; a < 5; ++a) EXPECT_TRUE(same_bits(d.cell[a], h.cell[a])) << cells[a];
+  double corrected = 0.0;
+  for (double x : h.sample[11]) corrected += std::fabs(x);
+  EXPECT_GT(corrected, 0.0) << "the self-induced correction must act somewhere";
+}
+
 TEST(Device, DeterminismPackingEqualsHostBitwise)
 {
   // The determinism pour (tests/test_determinism.cpp) shortened to 300 spheres and 25 ms: the first
@@ -187,12 +281,13 @@ TEST(Device, DeterminismPackingEqualsHostBitwise)
 
 TEST(Device, CoupledSettlingEqualsHostBitwise)
 {
-  // A coupled run: 100 fluid steps of the settling case. The DEM with the per-particle fluid force
-  // and the fluid step (predictor, pressure operator, multigrid-PCG, correction, the fluid checks)
-  // on the device; the deposition and the sampling on the host, so u, v, w, p come down once per
-  // fluid step for the sampling and the deposition's fields go up once (host/fluid.hpp). A stale
-  // copy on either side changes the drag and the velocity.
-  const std::string sets = "--set time.end=0.005";
+  // A coupled run: 100 fluid steps of the settling case, every kernel of it on the device: the DEM
+  // with the per-particle fluid force, the deposition (cell keys, the coloured 29-point sums, eps and
+  // the drag fields), the sampling and the drag coefficients, and the fluid step (predictor,
+  // pressure operator, multigrid-PCG, correction, the fluid checks). A missing map or a stale copy
+  // on either side changes the drag and the velocity. With the self-induced correction (a sphere
+  // alone: its full weight), so that kernel runs on the device too.
+  const std::string sets = "--set time.end=0.005 --set drag.self_induced=true";
   const std::string h = out("device_settle_host"), g1 = out("device_settle_gpu1"),
                     g2 = out("device_settle_gpu2");
   run_case(kHost, "cases/settling.toml", sets, h);
@@ -206,18 +301,64 @@ TEST(Device, CoupledSettlingEqualsHostBitwise)
   EXPECT_EQ(summary(h), summary(g1));
   EXPECT_EQ(summary(g1), summary(g2));
   EXPECT_NE(summary(h).find("\"fluid_steps\": 100"), std::string::npos) << summary(h);
-  // Every host <-> device copy of fluid data: the arrays mapped once (the first step), the
-  // deposition's fields up at each later step (99), u, v, w, p down for each step's sampling (100),
-  // none for the output (fluid.h5 at the end reads the sampling's copy) and none for the checks
-  // (check_fluid and the CFL limit reduce on the device; only block partials come down).
+  // Every host <-> device copy of fluid data: the arrays mapped once (the first deposition), no
+  // inputs up (the deposition writes them on the device), none down for the coupling, one for the
+  // output (fluid.h5 at the end) and none for the checks (check_fluid and the CFL limit reduce on
+  // the device; only block partials come down).
   const std::vector<long> n = fluid_syncs(e1);
   ASSERT_EQ(n.size(), 6u) << e1;
   EXPECT_EQ(n[0], 1) << "maps";
-  EXPECT_EQ(n[1], 99) << "inputs up";
-  EXPECT_EQ(n[2], 100) << "fields down for the coupling";
-  EXPECT_EQ(n[3], 0) << "fields down for output";
+  EXPECT_EQ(n[1], 0) << "inputs up";
+  EXPECT_EQ(n[2], 0) << "fields down for the coupling";
+  EXPECT_EQ(n[3], 1) << "fields down for output";
   EXPECT_EQ(n[4], 0) << "fields down for the checks";
   EXPECT_GT(n[5], 100) << "reduction partials (CG inner products, checks)";
+  // The coupling's copies: the samples down once per interval for the settling observer's
+  // averages (100; output), none up (no particle source), and the particles down 204 times: the
+  // particle guard after each of the 100 batches and the observer's read of the sphere after each
+  // (control flow and output), 4 at set-up and for the end's snapshot and checkpoint. (Before the
+  // coupling ran on the device: 1 map, 99 inputs up, 100 fields down for the coupling, 0 for the
+  // output, and every deposition brought the particles down and every interval sent the samples
+  // up, 100 more of each.)
+  const std::vector<long> m = fluid_syncs(e1, "coupling");
+  ASSERT_EQ(m.size(), 3u) << e1;
+  EXPECT_EQ(m[0], 100) << "samples down (the observer)";
+  EXPECT_EQ(m[1], 0) << "samples up";
+  EXPECT_EQ(m[2], 204) << "particles down (guard, observer, output)";
+}
+
+TEST(Device, CoupledPackingEqualsHostBitwise)
+{
+  // 300 spheres falling through liquid, 50 fluid steps: what the one-sphere settling run cannot
+  // reach of the coupling on the device, the cell sort of many particles, the coloured blocks of
+  // the 29-point deposition (several colours, shared cells) and the sampling of a non-uniform
+  // field, with DEM rebuilds between fluid steps. Tolerance: none (as above).
+  const std::string sets =
+      "--set species.particle.count=300 --set time.end=0.01 "
+      "--set output.snapshot_interval=0.005 --set experiment.min_time=1.0";
+  const std::string h = out("device_liquid_host"), g1 = out("device_liquid_gpu1"),
+                    g2 = out("device_liquid_gpu2");
+  run_case(kHost, "cases/packing_liquid.toml", sets, h);
+  const std::string e1 =
+      run_case(kDevice + " CAKEFLOW_FLUID_SYNCS=1", "cases/packing_liquid.toml", sets, g1);
+  run_case(kDevice, "cases/packing_liquid.toml", sets, g2);
+  expect_same_checkpoint(h, g1);
+  expect_same_checkpoint(g1, g2);
+  for (const char* s : {"kinetic_energy", "z_top"}) {
+    expect_same_series(h, g1, s);
+    expect_same_series(g1, g2, s);
+  }
+  EXPECT_EQ(summary(h), summary(g1));
+  EXPECT_EQ(summary(g1), summary(g2));
+  // No per-step copy of the fluid's inputs or fields (the deposition and the sampling run on the
+  // device); the samples never come down (no observer reads them) nor go up.
+  const std::vector<long> n = fluid_syncs(e1), m = fluid_syncs(e1, "coupling");
+  ASSERT_EQ(n.size(), 6u) << e1;
+  ASSERT_EQ(m.size(), 3u) << e1;
+  EXPECT_EQ(n[1], 0) << "inputs up";
+  EXPECT_EQ(n[2], 0) << "fields down for the coupling";
+  EXPECT_EQ(m[0], 0) << "samples down";
+  EXPECT_EQ(m[1], 0) << "samples up";
 }
 
 TEST(Device, CoupledSettlingWithJacobiMatchesHost)

@@ -173,6 +173,7 @@ Budget run_budget(const Impact& k)
       in_window = true;
       e_start = energy(now, a.gap);
     } else if (in_window) {
+      cp.sync_host();  // the samples below (device path)
       // Drag work, Eqs. 2.10-2.16 with the step's frozen beta and u, at the mid-step velocity.
       for (Index id = 0; id < n; ++id)
         for (int ax = 0; ax < 3; ++ax) {

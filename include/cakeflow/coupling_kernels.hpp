@@ -22,6 +22,9 @@ inline constexpr int kDividedPoints = 29;
 struct CellParticles {
   const Index* __restrict cell_start = nullptr;
   const Index* __restrict order = nullptr;
+  // The largest particle radius (sets the colour blocks); 0: found from the radii, which must then
+  // be host addresses (a host run).
+  double r_max = 0.0;
 };
 
 // Per-particle coupling state, indexed by the particle's persistent id (so it survives the DEM's
@@ -102,6 +105,20 @@ namespace kernels {
 // linear = true: each point is shared between the 8 nearest cell centres with trilinear weights, so
 // eps changes continuously as particles move (no jumps of V_p / 29 when a point crosses a face,
 // which would demand a spurious fluid displacement through d eps/dt).
+// The fluid cell of each particle's centre (clamped into the grid), the key of the cell sort
+// (counting_sort -> CellParticles).
+void particle_cells(const ParticleView& p, const FluidGrid& g, int* cell_of);
+// Per cell, from deposit_volume's sums: eps = max(1 - solid / V_cell, eps_min), with its previous
+// value into eps_old (first: the new value, no d eps/dt at the first step), and <d> = mass /
+// mass_over_d (0 in an empty cell).
+void void_fraction_cells(const FluidGrid& g, double eps_min, bool first, const double* solid,
+                         const double* mass, const double* mass_over_d, double* eps,
+                         double* eps_old, double* dmean);
+// Per cell, from deposit_drag's sums: Eq. 2.75's coefficient beta_sum / V_cell and the mean
+// particle velocity beta_v / beta_sum (0 in a cell without drag).
+void cell_drag_fields(const FluidGrid& g, const double* beta_sum, const double* beta_vx,
+                      const double* beta_vy, const double* beta_vz, double* beta, double* upx,
+                      double* upy, double* upz);
 void deposit_volume(const ParticleView& p, const FluidGrid& g, CellParticles s, bool linear,
                     double* solid, double* mass, double* mass_over_d);
 // Eq. 2.75 hooks: sum over points of beta_p / 29 and beta_p v_p / 29 per cell [kg/s, kg m/s^2].
