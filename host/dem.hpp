@@ -139,6 +139,13 @@ class DemSystem {
     long state_down = 0;
   };
   const DeviceSyncs& device_syncs() const { return syncs_; }
+  // The number of sync_host calls that copied (an offload run's device path; 0 on the host).
+  long host_syncs() const { return syncs_.state_down; }
+  // The particle arrays are resident on the device (an offload run with a device, from finalize on).
+  bool resident() const { return mapped_; }
+  // Makes the device's particle arrays current (the hot records unpacked there) for kernels other
+  // than the DEM's that read them on the device (the coupling's); copies nothing to the host.
+  void sync_device() { hot_sync(); }
   void contact_stats(std::vector<int>& coordination, std::vector<double>& overlap_ratio);
   // kernels::spin_damping_rate of every particle (host copies, as contact_stats).
   void spin_damping_rate(std::vector<double>& rate);

@@ -69,6 +69,10 @@ void check_clump_support(const Case& c)
       throw CaseError(c.file, "species." + sp.name + ".shape",
                       "multisphere bodies run on the host only in this version; run without "
                       "CAKEFLOW_DEVICE=gpu");
+  if (c.fluid.enabled && c.drag.model == DragLaw::LuWeiWei && device::present())
+    throw CaseError(c.file, "drag.model",
+                    "lu_wei_wei runs on the host only in this version (its per-body coefficients, "
+                    "host/body_coupling.cpp); run without CAKEFLOW_DEVICE=gpu");
   if (runs_clumps) return;
   for (const auto& sp : c.species)
     if (sp.clump())
