@@ -50,6 +50,8 @@ constexpr Named<DragLaw> kDragLaws[] = {{DragLaw::Beetstra, "beetstra"},
                                         {DragLaw::ErgunFand, "ergun_fand"},
                                         {DragLaw::DiFelice, "di_felice"},
                                         {DragLaw::Gidaspow, "gidaspow"}};
+constexpr Named<PolyFactor> kPolyFactors[] = {{PolyFactor::ModelA, "model_a"},
+                                              {PolyFactor::Seed, "seed"}};
 constexpr Named<Preconditioner> kPreconditioners[] = {{Preconditioner::Multigrid, "multigrid"},
                                                       {Preconditioner::Jacobi, "jacobi"}};
 
@@ -673,7 +675,8 @@ void check_clumps(Reader& r, const Case& c)
     const std::string key = "species." + sp.name + ".shape";
     if (c.fluid.enabled) {
       for (const char* k : {"drag.model", "drag.viscous_coefficient", "drag.inertial_coefficient",
-                            "drag.voidage_exponent", "drag.column_diameter", "drag.wall_exponent"})
+                            "drag.voidage_exponent", "drag.column_diameter", "drag.wall_exponent",
+                            "drag.polydisperse"})
         if (r.has(k))
           r.fail(k,
                  "is an option of the sphere drag laws (Beetstra and the others); the "
@@ -804,6 +807,11 @@ void read_lubrication_and_drag(Reader& r, Case& c)
                                              : "drag.inertial_coefficient",
            "only used by drag.model = \"ergun\" (model is \"" + std::string(name_of(c.drag.model)) +
                "\")");
+  // Beetstra's poly-disperse factor (drag::beetstra; docs/physics.md, "Drag closures").
+  c.drag.polydisperse = r.choice("drag.polydisperse", c.drag.polydisperse, kPolyFactors);
+  if (r.has("drag.polydisperse") && c.drag.model != DragLaw::Beetstra)
+    r.fail("drag.polydisperse", "only used by drag.model = \"beetstra\" (model is \"" +
+                                    std::string(name_of(c.drag.model)) + "\")");
   // Wall hindrance of a bounded column (drag::wall_factor) and Di Felice's voidage exponent.
   c.drag.column_diameter = r.nonnegative("drag.column_diameter", c.drag.column_diameter);
   c.drag.wall_exponent = r.positive("drag.wall_exponent", c.drag.wall_exponent);

@@ -137,6 +137,7 @@ struct LubricationSpec {  // [lubrication] (coupled runs only; must stay disable
 
 struct DragSpec {  // [drag]
   DragLaw model = DragLaw::Beetstra;
+  PolyFactor polydisperse = PolyFactor::ModelA;  // Beetstra's factor: Model A (erratum) or seed
   double ergun_viscous = 150.0;  // Ergun coefficients for drag.model = "ergun" (Eq. 2.31)
   double ergun_inertial = 1.75;
   double column_diameter = 0.0;   // m, bounded column for the wall hindrance factor; 0: none

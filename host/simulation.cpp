@@ -139,6 +139,7 @@ DragParams drag_params(const Case& c)
   d.voidage_exponent = c.drag.voidage_exponent;
   d.self_induced = c.drag.self_induced;
   d.law = c.drag.model;
+  d.poly = c.drag.polydisperse;
   return d;
 }
 

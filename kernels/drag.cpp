@@ -21,7 +21,8 @@ inline double law_k(const DragParams& dp, double eps, double d, double dmean, do
   const double e = eps < dp.eps_min ? dp.eps_min : (eps > 1.0 ? 1.0 : eps);
   switch (dp.law) {
     case DragLaw::Beetstra:
-      return drag::beetstra(e, d, dmean > 0.0 ? dmean : d, dp.mu, dp.rho, slip);
+      return drag::beetstra(e, d, dmean > 0.0 ? dmean : d, dp.mu, dp.rho, slip,
+                            dp.poly == PolyFactor::Seed);
     case DragLaw::Ergun: return drag::ergun(e, d, dp.mu, dp.rho, slip, dp.ergun_a, dp.ergun_b);
     case DragLaw::ErgunFand: {
       double A, B;

@@ -104,6 +104,20 @@ TEST(Case, AdhesiveLoadIsParsedIntoTheLaw)
                {b, "interaction.adhesive_load", "'thornton' is not one of: net, thornton_yin"});
 }
 
+// drag.polydisperse: Beetstra's Model A factor (the erratum's reading) by default, the seed's Eq.
+// 2.11 on request; refused with another drag law and for an unknown form (naming file and key).
+TEST(Case, BeetstraPolydisperseFactorIsParsed)
+{
+  const std::string p = write_case("minimal.toml", kMinimal);
+  EXPECT_EQ(load_case(p, {"fluid.enabled=true"}).drag.polydisperse, PolyFactor::ModelA);
+  EXPECT_EQ(load_case(p, {"fluid.enabled=true", "drag.polydisperse=seed"}).drag.polydisperse,
+            PolyFactor::Seed);
+  expect_error(p, {"fluid.enabled=true", "drag.polydisperse=seed", "drag.model=gidaspow"},
+               {p, "drag.polydisperse", "only used by drag.model = \"beetstra\""});
+  expect_error(p, {"fluid.enabled=true", "drag.polydisperse=erratum"},
+               {p, "drag.polydisperse", "'erratum' is not one of: model_a, seed"});
+}
+
 TEST(Case, UnknownKeyIsAnErrorNamingFileAndKey)
 {
   const std::string p =

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "cakeflow/laws/drag.hpp"
@@ -242,18 +243,61 @@ TEST(DragLaws, MatchHandComputedValues)
   EXPECT_EQ(A, 225.0);
 }
 
-// Eq. 2.11: one size (y = 1) is the monodisperse Beetstra law exactly; for y = 2 at eps = 0.5 the
-// poly-disperse factor is 0.5 * 2 + 0.5 * 4 + 0.022 * 0.5 * 2 = 3.022 (by hand). Tolerance 1e-14.
+// One size (y = 1) is the monodisperse Beetstra law exactly in both poly-disperse forms; for y = 2
+// at eps = 0.5 (same <d>, so the same F, and k scales as p / d^2) the Model A factor is p = y = 2
+// and the seed's Eq. 2.11 0.5 * 2 + 0.5 * 4 + 0.022 * 0.5 * 2 = 3.022 (by hand). Tolerance 1e-14:
+// a few roundings of exact decimals.
 TEST(DragLaws, BeetstraReducesToMonodisperseForOneSize)
 {
   const double mu = 1e-3, rho = 1000.0;
   for (double eps : {0.4, 0.7, 0.95})
-    EXPECT_EQ(drag::beetstra(eps, 2e-4, 2e-4, mu, rho, 0.01),
-              drag::beetstra_mono(eps, 2e-4, mu, rho, 0.01));
-  // Same <d> (so the same F), particle twice the mean: k scales as poly / d^2.
+    for (bool seed : {false, true})
+      EXPECT_EQ(drag::beetstra(eps, 2e-4, 2e-4, mu, rho, 0.01, seed),
+                drag::beetstra_mono(eps, 2e-4, mu, rho, 0.01));
   const double k1 = drag::beetstra(0.5, 1e-4, 1e-4, mu, rho, 0.01);
-  const double k2 = drag::beetstra(0.5, 2e-4, 1e-4, mu, rho, 0.01);
-  EXPECT_NEAR(k2 / k1, 3.022 / 4.0, 1e-14);
+  EXPECT_NEAR(drag::beetstra(0.5, 2e-4, 1e-4, mu, rho, 0.01) / k1, 2.0 / 4.0, 1e-14);
+  EXPECT_NEAR(drag::beetstra(0.5, 2e-4, 1e-4, mu, rho, 0.01, true) / k1, 3.022 / 4.0, 1e-14);
+}
+
+// The poly-disperse factor of Beetstra et al. (AIChE J. 53 (2007) 489 and its erratum, 3020) in a
+// Model A solver, p = y, against hand values for the 4:1 glass mixture of Table 4.7 at m_b : m_s =
+// 0.5 : 0.5 (d 160 / 40 um): the Sauter mean of Eq. 2.15 is 1 / (0.5 / 160 + 0.5 / 40) = 64 um, so
+// y = 2.5 and 0.625; at eps = 0.45 the seed's Eq. 2.11 gives 1.125 + 3.4375 + 0.045375 = 4.607875
+// and 0.28125 + 0.21484375 - 0.0028359375 = 0.4932578125 (exact decimals, by hand). k is then
+// 18 mu eps p F / d^2 with F of Eq. 2.13 at <d> (checked by MatchHandComputedValues). Both forms
+// give the mixture the drag of a mono bed of <d> (sum over species of x_i k_i = k(<d>): sum x_i /
+// y_i = 1 for the Sauter mean), and differ by 1.022 (1 - eps) y (y - 1), the share of the mean
+// pressure gradient (plus the seed's 0.022 term) that Model A applies separately. Tolerance 1e-13
+// relative: roundings of a dozen operations, far below the 37 % between the two forms here.
+TEST(DragLaws, BeetstraPolydisperseFactorMatchesHandValues)
+{
+  const double db = 160e-6, ds = 40e-6, xb = 0.5, eps = 0.45, mu = 1.4e-3, rho = 1010.0;
+  const double dm = 1.0 / (xb / db + (1.0 - xb) / ds);
+  EXPECT_NEAR(dm / 64e-6, 1.0, 1e-14);
+  EXPECT_NEAR(drag::beetstra_poly_model_a(db / dm), 2.5, 1e-14);
+  EXPECT_NEAR(drag::beetstra_poly_model_a(ds / dm), 0.625, 1e-14);
+  EXPECT_NEAR(drag::beetstra_poly_seed(eps, db / dm) / 4.607875, 1.0, 1e-14);
+  EXPECT_NEAR(drag::beetstra_poly_seed(eps, ds / dm) / 0.4932578125, 1.0, 1e-14);
+  for (double y : {0.25, 0.625, 1.0, 2.5, 4.0})
+    EXPECT_NEAR(drag::beetstra_poly_seed(eps, y) - drag::beetstra_poly_model_a(y),
+                1.022 * (1.0 - eps) * y * (y - 1.0), 1e-14);
+  const double slip = 1e-3;
+  const double F = drag::beetstra_F(eps, drag::reynolds(eps, rho, slip, dm, mu));
+  for (bool seed : {false, true}) {
+    double mix = 0.0;
+    for (auto [d, x] : {std::pair{db, xb}, std::pair{ds, 1.0 - xb}}) {
+      const double p = seed ? drag::beetstra_poly_seed(eps, d / dm) : d / dm;
+      const double k = drag::beetstra(eps, d, dm, mu, rho, slip, seed);
+      EXPECT_NEAR(k / (18.0 * mu * eps * p * F / (d * d)), 1.0, 1e-13);
+      mix += x * k;
+    }
+    EXPECT_NEAR(mix / drag::beetstra_mono(eps, dm, mu, rho, slip), 1.0, 1e-13);
+  }
+  // The two forms share the mixture's drag but not its split: on the big spheres the seed's is
+  // 4.607875 / 2.5 = 1.843 times the Model A drag, on the small ones 0.789 times.
+  EXPECT_NEAR(
+      drag::beetstra(eps, db, dm, mu, rho, slip, true) / drag::beetstra(eps, db, dm, mu, rho, slip),
+      4.607875 / 2.5, 1e-13);
 }
 
 // The calibration switches of the drag: Francis's wall factor ((1 - 0.475 l) / (1 - l))^n at

@@ -57,8 +57,12 @@ CAKEFLOW_KERNEL_END
 
 // Drag closure and fluid properties for the particle forces.
 enum class DragLaw : int { Beetstra = 0, Ergun = 1, ErgunFand = 2, DiFelice = 3, Gidaspow = 4 };
+// Beetstra's poly-disperse factor (cakeflow/laws/drag.hpp): the Model A reading of the erratum
+// (p = y, the default) or the seed's Eq. 2.11 as printed (drag.polydisperse).
+enum class PolyFactor : int { ModelA = 0, Seed = 1 };
 struct DragParams {
   DragLaw law = DragLaw::Beetstra;
+  PolyFactor poly = PolyFactor::ModelA;
   double rho = 1000.0, mu = 1e-3;
   double ergun_a = 150.0, ergun_b = 1.75;
   double eps_min = 0.1;  // floor of the void fraction seen by a drag law

@@ -60,14 +60,34 @@ inline double beetstra_F(double eps, double re)
   return F;
 }
 
+// Poly-disperse factor p(y), y = d / <d> (Eq. 2.12; <d> the Sauter mean of Eq. 2.15), of a
+// Model A solver, in which the particle feels the mean pressure gradient -V_p grad p separately.
+// Beetstra, van der Hoef & Kuipers, AIChE J. 53 (2007) 489, fit the force on species i of a
+// bi-disperse array as F_i / F = eps y + (1 - eps) y^2 + 0.064 eps y^3 (with van der Hoef et al.,
+// J. Fluid Mech. 528 (2005) 233); their erratum (AIChE J. 53 (2007) 3020) states that this factor
+// differs between Models A and B. Its (1 - eps) y^2 part, proportional to the particle's volume, is
+// the share of the mean pressure gradient; with that share applied separately the Model A drag
+// factor is y_i (MFIX's reading of the erratum: F_cor = y_i for Model A, the y^3 term neglected;
+// CFDEMcoupling-PFM keeps y + 0.064 y^3). p = y gives the mixture exactly the drag of a mono bed of
+// <d> (sum x_i p(y_i) / y_i^2 = sum x_i / y_i = 1) and p(1) = 1. docs/physics.md, "Drag closures".
+inline double beetstra_poly_model_a(double y) { return y; }
+// The seed's Eq. 2.11 as printed: eps y + (1 - eps) y^2 + 0.022 (1 - eps) (y^2 - y)
+// = y + 1.022 (1 - eps) y (y - 1): the total-force factor (with 0.022 (y^2 - y) in place of the
+// paper's 0.064 eps y^3) applied to the Model A drag; drag.polydisperse = "seed".
+inline double beetstra_poly_seed(double eps, double y)
+{
+  const double s = 1.0 - eps;
+  return eps * y + s * y * y + 0.022 * s * (y * y - y);
+}
+
 // Beetstra, Eq. 2.10: a particle feels 3 pi mu d eps beta_j (u - V), beta_j = p(y) F (Eq. 2.11)
-// with y = d / <d> (Eq. 2.12) and F at the mean Reynolds number of Eq. 2.14 (built on <d>); per
-// unit particle volume k = 18 mu eps p(y) F / d^2. One size: y = 1, p = 1.
-inline double beetstra(double eps, double d, double dmean, double mu, double rho, double slip)
+// with F at the mean Reynolds number of Eq. 2.14 (built on <d>); per unit particle volume
+// k = 18 mu eps p(y) F / d^2. One size: y = 1, p = 1 in both forms.
+inline double beetstra(double eps, double d, double dmean, double mu, double rho, double slip,
+                       bool seed_factor = false)
 {
   const double y = d / dmean;
-  const double s = 1.0 - eps;
-  const double poly = eps * y + s * y * y + 0.022 * s * (y * y - y);  // Eq. 2.11 without F
+  const double poly = seed_factor ? beetstra_poly_seed(eps, y) : beetstra_poly_model_a(y);
   const double F = beetstra_F(eps, reynolds(eps, rho, slip, dmean, mu));
   return 18.0 * mu * eps * poly * F / (d * d);
 }
