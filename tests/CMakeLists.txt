@@ -230,6 +230,33 @@ add_test(NAME long.consolidation_study_re_sweep
                  --png ${CMAKE_CURRENT_BINARY_DIR}/out/consolidation_study/consolidation_study.png)
 set_tests_properties(long.consolidation_study_re_sweep PROPERTIES LABELS long TIMEOUT 14400)
 
+# Issue 22, 4 (g): the bi-disperse 4:1 cake study of cases/studies/bidisperse_4to1/ (Table 4.7,
+# Fig. 4.11; its driver states the bounds and their reasons; a dry stand-in, docs/validation.md).
+# The small version: the 40 um end (250 spheres) with and without adhesion and the 0.5 : 0.5
+# mixture without adhesion in a 2.5 d_b column (1.9e8 particle-steps: 39 s on the loaded shared
+# machine, about 20 s on a quiet core); the full study (mixtures 0.5 / 0.35 / 0.25 and both ends,
+# with and without adhesion, mu_s 0.6; 27 min on one thread) is long.
+add_test(NAME validation.bidisperse_4to1_small
+         COMMAND ${CAKEFLOW_PYTHON3} ${CMAKE_SOURCE_DIR}/cases/studies/bidisperse_4to1/study.py
+                 $<TARGET_FILE:cakeflow> ${CMAKE_CURRENT_BINARY_DIR}/out/bidisperse_4to1_small
+                 --quick --check --threads 1)
+set_tests_properties(validation.bidisperse_4to1_small PROPERTIES LABELS validation TIMEOUT 400)
+add_test(NAME long.bidisperse_4to1_study
+         COMMAND ${CAKEFLOW_PYTHON3} ${CMAKE_SOURCE_DIR}/cases/studies/bidisperse_4to1/study.py
+                 $<TARGET_FILE:cakeflow> ${CMAKE_CURRENT_BINARY_DIR}/out/bidisperse_4to1
+                 --check --jobs 2 --threads 1
+                 --png ${CMAKE_CURRENT_BINARY_DIR}/out/bidisperse_4to1/bidisperse_4to1.png)
+set_tests_properties(long.bidisperse_4to1_study PROPERTIES LABELS long TIMEOUT 14400)
+
+# Issue 22, 4 (g): the bi-disperse 2:1 consolidation of cases/studies/bidisperse_2to1/ (Table 4.8,
+# Eqs. 4.10-4.12; three mixtures x 6 Re through `cakeflow sweep`; its driver states the bounds).
+add_test(NAME long.bidisperse_2to1_consolidation
+         COMMAND ${CAKEFLOW_PYTHON3} ${CMAKE_SOURCE_DIR}/cases/studies/bidisperse_2to1/study.py
+                 $<TARGET_FILE:cakeflow> ${CMAKE_CURRENT_BINARY_DIR}/out/bidisperse_2to1
+                 --check --jobs 2 --threads 1
+                 --png ${CMAKE_CURRENT_BINARY_DIR}/out/bidisperse_2to1/bidisperse_2to1.png)
+set_tests_properties(long.bidisperse_2to1_consolidation PROPERTIES LABELS long TIMEOUT 28800)
+
 # The hand-computed drag values of test_coupling.cpp (DragLaws.MatchHandComputedValues) against the
 # independent Python transcription that produced them (tests/drag_values.py; 1e-12 relative).
 add_test(NAME DragLaws.HandValuesScript
