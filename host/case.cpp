@@ -50,6 +50,8 @@ constexpr Named<DragLaw> kDragLaws[] = {
     {DragLaw::Beetstra, "beetstra"},    {DragLaw::Ergun, "ergun"},
     {DragLaw::ErgunFand, "ergun_fand"}, {DragLaw::DiFelice, "di_felice"},
     {DragLaw::Gidaspow, "gidaspow"},    {DragLaw::LuWeiWei, "lu_wei_wei"}};
+constexpr Named<PolyFactor> kPolyFactors[] = {{PolyFactor::ModelA, "model_a"},
+                                              {PolyFactor::Seed, "seed"}};
 constexpr Named<Preconditioner> kPreconditioners[] = {{Preconditioner::Multigrid, "multigrid"},
                                                       {Preconditioner::Jacobi, "jacobi"}};
 
@@ -683,7 +685,7 @@ void check_clumps(Reader& r, const Case& c)
                                "' needs the Lu-Wei-Wei drag (drag.model = \"lu_wei_wei\")");
     for (const char* k :
          {"drag.viscous_coefficient", "drag.inertial_coefficient", "drag.voidage_exponent",
-          "drag.column_diameter", "drag.wall_exponent", "drag.self_induced"})
+          "drag.column_diameter", "drag.wall_exponent", "drag.self_induced", "drag.polydisperse"})
       if (r.has(k))
         r.fail(k,
                "is an option of the sphere drag laws (Beetstra and the others), not of the "
@@ -811,6 +813,11 @@ void read_lubrication_and_drag(Reader& r, Case& c)
                                              : "drag.inertial_coefficient",
            "only used by drag.model = \"ergun\" (model is \"" + std::string(name_of(c.drag.model)) +
                "\")");
+  // Beetstra's poly-disperse factor (drag::beetstra; docs/physics.md, "Drag closures").
+  c.drag.polydisperse = r.choice("drag.polydisperse", c.drag.polydisperse, kPolyFactors);
+  if (r.has("drag.polydisperse") && c.drag.model != DragLaw::Beetstra)
+    r.fail("drag.polydisperse", "only used by drag.model = \"beetstra\" (model is \"" +
+                                    std::string(name_of(c.drag.model)) + "\")");
   // Wall hindrance of a bounded column (drag::wall_factor) and Di Felice's voidage exponent.
   c.drag.column_diameter = r.nonnegative("drag.column_diameter", c.drag.column_diameter);
   c.drag.wall_exponent = r.positive("drag.wall_exponent", c.drag.wall_exponent);

@@ -72,8 +72,12 @@ enum class DragLaw : int {
   Gidaspow = 4,
   LuWeiWei = 5
 };
+// Beetstra's poly-disperse factor (cakeflow/laws/drag.hpp): the Model A reading of the erratum
+// (p = y, the default) or the seed's Eq. 2.11 as printed (drag.polydisperse).
+enum class PolyFactor : int { ModelA = 0, Seed = 1 };
 struct DragParams {
   DragLaw law = DragLaw::Beetstra;
+  PolyFactor poly = PolyFactor::ModelA;
   double rho = 1000.0, mu = 1e-3;
   double ergun_a = 150.0, ergun_b = 1.75;
   double eps_min = 0.1;  // floor of the void fraction seen by a drag law
