@@ -146,8 +146,7 @@ ExperimentResult run_settling(const Case& c, const RunOptions& opt)
   FluidSolver& fluid = sim.add_fluid(ZBoundary::Wall, ZBoundary::Outlet, true);
   const FluidGrid& g = fluid.grid;
   const FluidProps& pr = fluid.props;
-  const double dt_f = sim.schedule.fluid_dt;
-  const double u_tc = expected_velocity(sp, cl, pr);
+  const double dt_f = sim.schedule.fluid_dt, u_tc = expected_velocity(sp, cl, pr);
   check_fluid_step(c, fluid, dt_f, u_tc, 1.0, 1.5, "1.5 x the expected terminal velocity",
                    opt.force);
 

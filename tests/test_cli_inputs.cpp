@@ -168,7 +168,8 @@ TEST(CliInputs, BadMultisphereShapesAreRefusedNamingTheKey)
        "species.pair.shape.sub_diameter: must be a positive number (got 0)"},
       {"species.pair.shape={spheres=[[0,0,0,1e-4],[1.5e-4,0,0,1e-4],[3e-3,0,0,1e-4]]}",
        "species.pair.shape.spheres: sub-sphere 3 is disconnected"},
-      {"fluid.enabled=true --set experiment.kind=\"settling\" --set drag.column_diameter=0.01",
+      {"fluid.enabled=true --set experiment.kind=\"settling\" --set drag.model=\"lu_wei_wei\" "
+       "--set drag.column_diameter=0.01",
        "--set drag.column_diameter: is an option of the sphere drag laws"},
       {"fluid.enabled=true --set experiment.kind=\"settling\" --set drag.model=\"beetstra\"",
        "--set drag.model: is beetstra, a sphere drag"},
