@@ -34,7 +34,8 @@ def main():
     subprocess.run([cakeflow, "run", case, "--out", out, "--quiet", "--set", "time.end=0.02",
                     "--set", "experiment.tilt=30", "--set", "domain.size=[9e-3,9e-3,36e-3]",
                     "--set", "experiment.release_height=27e-3"], check=True,
-                   stdout=subprocess.DEVNULL, env=dict(os.environ, OMP_NUM_THREADS="1"))
+                   stdout=subprocess.DEVNULL, env={k: v for k, v in dict(os.environ, OMP_NUM_THREADS="1").items()
+                        if k != "CAKEFLOW_DEVICE"})  # bodies run on the host only
     r, c = 125e-6, 141e-6
     lens_v = math.pi * (4 * r + c) * (2 * r - c) ** 2 / 12
     v = 2 * 4 / 3 * math.pi * r ** 3 - lens_v

@@ -342,9 +342,11 @@ TEST(Device, CoupledSettlingEqualsHostBitwise)
   EXPECT_EQ(n[4], 0) << "fields down for the checks";
   EXPECT_GT(n[5], 100) << "reduction partials (CG inner products, checks)";
   // The coupling's copies: the samples down once per interval for the settling observer's
-  // averages (100; output), none up (no particle source), and the particles down 204 times: the
+  // averages (100; output), none up (no particle source), and the particles down 250 times: the
   // particle guard after each of the 100 batches and the observer's read of the sphere after each
-  // (control flow and output), 4 at set-up and for the end's snapshot and checkpoint. (Before the
+  // (control flow and output), 4 at set-up and for the end's snapshot and checkpoint, and 46 for
+  // the spin-damping guard (Simulation::check_spin_damping: at most once per 1e-4 s of simulated
+  // time, so about 50 in these 5 ms; control flow). (Before the
   // coupling ran on the device: 1 map, 99 inputs up, 100 fields down for the coupling, 0 for the
   // output, and every deposition brought the particles down and every interval sent the samples
   // up, 100 more of each.)
@@ -352,7 +354,7 @@ TEST(Device, CoupledSettlingEqualsHostBitwise)
   ASSERT_EQ(m.size(), 3u) << e1;
   EXPECT_EQ(m[0], 100) << "samples down (the observer)";
   EXPECT_EQ(m[1], 0) << "samples up";
-  EXPECT_EQ(m[2], 204) << "particles down (guard, observer, output)";
+  EXPECT_EQ(m[2], 250) << "particles down (guards, observer, output)";
 }
 
 TEST(Device, CoupledPackingEqualsHostBitwise)

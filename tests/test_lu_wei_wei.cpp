@@ -15,6 +15,7 @@
 
 #include "body_coupling.hpp"
 #include "cakeflow/body_coupling.hpp"
+#include "cakeflow/parallel.hpp"
 #include "cakeflow/laws/lu_wei_wei.hpp"
 #include "clump_properties.hpp"
 #include "coupling.hpp"
@@ -224,6 +225,7 @@ TEST(ShapeDescriptors, LatticeSurfaceIsWithinItsStatedError)
 // sphere its own law (psi = 1). Same arithmetic as the law: 1e-12 relative.
 TEST(BodyDrag, ClumpInAUniformStreamGetsTheLaw)
 {
+  device::HostScope host;  // the body kernels on host arrays (bodies run on the host only)
   const double r = 125e-6, c = 141e-6, tilt = 30.0 * kPi / 180.0;
   ParticleSoA p;
   BodySoA b;
@@ -268,6 +270,7 @@ namespace {
 // member order), and each body's members share its coefficient in the ratio of their weights.
 TEST(BodyDrag, SameBitsForAnyThreadCountAndSharedByWeight)
 {
+  device::HostScope host;  // the body kernels on host arrays (bodies run on the host only)
   ParticleSoA p;
   BodySoA b;
   Id next = 0;
